@@ -1,0 +1,331 @@
+"""Every default of safeland, in one place.
+
+Configs are frozen dataclasses with a docstring comment per field. Each validates itself in
+``__post_init__`` and raises :class:`ConfigError`, naming the field and what is allowed.
+The ``checkerboard`` defaults are the values fixed by the thesis's public code
+(``nanaimi/LSD_RL``, package ``real_lsd``; Unreal centimetres converted to metres), see
+``SPEC.md`` "What the thesis's own code fixes".
+
+This module imports nothing else of safeland.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = [
+    "ConfigError",
+    "SceneConfig",
+    "CameraConfig",
+    "MotionConfig",
+    "TaskConfig",
+    "RewardConfig",
+    "EnvConfig",
+    "REWARD_PRESETS",
+    "reward_preset",
+    "ACTION_FRAMES",
+]
+
+
+class ConfigError(ValueError):
+    """A configuration value is out of its allowed range; the message names the field."""
+
+
+def _require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
+    if not ok:
+        raise ConfigError(f"{field_name} must be {allowed}, got {value!r}")
+
+
+ACTION_FRAMES = ("body", "world")
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """The built-in ``checkerboard`` scene (thesis 3.3).
+
+    A board of ``cells`` x ``cells`` square cells of ``cell_size`` metres, centred on the
+    origin, green cells safe and red cells unsafe. Outside the board lies unsafe grey ground
+    up to ``margin`` metres, so that a camera at the ceiling sees defined ground everywhere.
+    """
+
+    name: str = "checkerboard"
+    """Scene name; ``checkerboard`` is the thesis's scene."""
+    cells: int = 6
+    """Cells per side of the board."""
+    cell_size: float = 5.0
+    """Side of one cell in metres (6 x 5 m covers the 30 m x 30 m reset area)."""
+    texels_per_metre: float = 20.0
+    """Texture resolution of the finest mip level (20 -> 5 cm texels)."""
+    margin: float = 5.0
+    """Width in metres of unsafe grey ground drawn around the board; beyond it the camera
+    sees the texture's edge repeated, i.e. more of the same grey."""
+    safe_first: bool = True
+    """Whether the cell at the board's lower-left corner (min x, min y) is safe (green)."""
+
+    def __post_init__(self) -> None:
+        _require(self.cells >= 1, "SceneConfig.cells", "an integer >= 1", self.cells)
+        _require(self.cell_size > 0, "SceneConfig.cell_size", "> 0 metres", self.cell_size)
+        _require(
+            self.texels_per_metre > 0,
+            "SceneConfig.texels_per_metre",
+            "> 0",
+            self.texels_per_metre,
+        )
+        _require(self.margin >= 0, "SceneConfig.margin", ">= 0 metres", self.margin)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """The downward pinhole camera: image plane parallel to the floor, yaw only (thesis 3.4)."""
+
+    fov_deg: float = 90.0
+    """Horizontal field of view in degrees, in (0, 180). Unreal's default is 90."""
+    width: int = 64
+    """Image width in pixels."""
+    height: int = 64
+    """Image height in pixels. Pixels are square: the vertical FOV follows the aspect ratio."""
+
+    def __post_init__(self) -> None:
+        _require(
+            0.0 < self.fov_deg < 180.0,
+            "CameraConfig.fov_deg",
+            "in the open interval (0, 180) degrees",
+            self.fov_deg,
+        )
+        _require(
+            isinstance(self.width, int) and self.width >= 1,
+            "CameraConfig.width",
+            "an integer >= 1 pixels",
+            self.width,
+        )
+        _require(
+            isinstance(self.height, int) and self.height >= 1,
+            "CameraConfig.height",
+            "an integer >= 1 pixels",
+            self.height,
+        )
+
+    @property
+    def half_tan(self) -> float:
+        """tan(fov / 2) of the horizontal field of view."""
+        return math.tan(math.radians(self.fov_deg) / 2.0)
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """The 27-action lattice, the flyable volume and the reset distribution (thesis 3.4)."""
+
+    step: float = 0.2
+    """Length in metres of one lattice move along each axis (stepscale 20 cm)."""
+    action_frame: str = "body"
+    """``body``: moves in the camera's frame ("right in the image" is one action);
+    ``world``: added to the world position as the thesis's code does."""
+    x_range: tuple[float, float] = (-15.0, 15.0)
+    """Reset area and walls along x, metres."""
+    y_range: tuple[float, float] = (-15.0, 15.0)
+    """Reset area and walls along y, metres."""
+    z_range: tuple[float, float] = (5.0, 25.0)
+    """Reset altitude range, metres."""
+    ceiling: float = 25.0
+    """Altitude of the invisible ceiling, metres; flying above it is a collision."""
+    yaw_integer_degrees: bool = True
+    """Reset yaw as a uniform integer number of degrees in [0, 360) as the thesis's code does;
+    ``False`` draws it uniform in [0, 2 pi)."""
+
+    def __post_init__(self) -> None:
+        _require(self.step > 0, "MotionConfig.step", "> 0 metres", self.step)
+        _require(
+            self.action_frame in ACTION_FRAMES,
+            "MotionConfig.action_frame",
+            f"one of {ACTION_FRAMES}",
+            self.action_frame,
+        )
+        for name in ("x_range", "y_range", "z_range"):
+            lo, hi = getattr(self, name)
+            _require(lo < hi, f"MotionConfig.{name}", "(low, high) with low < high", (lo, hi))
+        _require(self.z_range[0] > 0, "MotionConfig.z_range", "above the floor (low > 0)",
+                 self.z_range)
+        _require(
+            self.ceiling >= self.z_range[1],
+            "MotionConfig.ceiling",
+            f">= the top of z_range ({self.z_range[1]})",
+            self.ceiling,
+        )
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Episode rules: touchdown, success, time limit, early termination (thesis 5.3)."""
+
+    touchdown_height: float = 0.6
+    """Touchdown when the altitude falls below this, metres (z < 60 cm)."""
+    success_threshold: float = 0.8
+    """Success when the landable fraction l of the image exceeds this at touchdown."""
+    max_steps: int = 300
+    """Time limit in steps; reaching it truncates the episode."""
+    early_termination: bool = False
+    """Cut the episode when the stationary action is chosen ``trigger_limit`` times."""
+    trigger_limit: int = 3
+    """Stationary actions in one episode that end it under early termination."""
+
+    def __post_init__(self) -> None:
+        _require(
+            self.touchdown_height > 0,
+            "TaskConfig.touchdown_height",
+            "> 0 metres",
+            self.touchdown_height,
+        )
+        _require(
+            0.0 <= self.success_threshold < 1.0,
+            "TaskConfig.success_threshold",
+            "in [0, 1)",
+            self.success_threshold,
+        )
+        _require(self.max_steps >= 1, "TaskConfig.max_steps", "an integer >= 1", self.max_steps)
+        _require(
+            self.trigger_limit >= 1, "TaskConfig.trigger_limit", "an integer >= 1",
+            self.trigger_limit,
+        )
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Coefficients of the thesis's reward, eq. 4.4 / 5.5.
+
+    ``R = c_fov R_FOV(l) - c_height tanh(z / height_scale) + hasLanded + c_step R_Step(s)``
+    """
+
+    name: str = "early-termination"
+    """Preset name this config came from (informational)."""
+    c_fov: float = 100.0
+    """Scale of the field-of-view term, eq. 4.1."""
+    c_height: float = 300.0
+    """Scale of the height penalty, eq. 4.2."""
+    c_step: float = 0.0
+    """Scale of the step penalty, eq. 4.3 (R_Step(s) = -s)."""
+    height_scale: float = 30.0
+    """h = z / height_scale; the thesis's code uses 3000 cm."""
+    landed_reward: float = 500.0
+    """hasLanded at a touchdown with l above the success threshold."""
+    unsafe_landing_penalty: float = 500.0
+    """Subtracted at a touchdown with l at or below the success threshold."""
+    collision_penalty: float = 500.0
+    """Subtracted when the MAV hits a wall or the ceiling."""
+    timeout_penalty: float = 500.0
+    """Subtracted when the time limit ends the episode without success."""
+    early_stop_penalty: float = 500.0
+    """Subtracted when early termination ends the episode."""
+    train_with_early_termination: bool = False
+    """Whether the thesis trained this configuration with early termination (thesis 5.3).
+    Training switches :attr:`TaskConfig.early_termination` on from it; evaluation never does."""
+
+    def __post_init__(self) -> None:
+        _require(self.height_scale > 0, "RewardConfig.height_scale", "> 0 metres",
+                 self.height_scale)
+        for name in ("landed_reward", "unsafe_landing_penalty", "collision_penalty",
+                     "timeout_penalty", "early_stop_penalty"):
+            _require(getattr(self, name) >= 0, f"RewardConfig.{name}", ">= 0 (a magnitude)",
+                     getattr(self, name))
+
+
+REWARD_PRESETS: dict[str, RewardConfig] = {
+    "fov-height-100-100": RewardConfig(name="fov-height-100-100", c_fov=100.0, c_height=100.0),
+    "fov-height-100-300": RewardConfig(name="fov-height-100-300", c_fov=100.0, c_height=300.0),
+    "fov-height-step": RewardConfig(
+        name="fov-height-step", c_fov=100.0, c_height=300.0, c_step=10.0,
+        train_with_early_termination=True
+    ),
+    "early-termination": RewardConfig(
+        name="early-termination", c_fov=100.0, c_height=300.0,
+        train_with_early_termination=True
+    ),
+}
+"""The four reward configurations of thesis ch. 5 (SPEC table), by name."""
+
+
+def reward_preset(name: str) -> RewardConfig:
+    """The reward configuration called ``name``; raises :class:`ConfigError` if unknown."""
+    try:
+        return REWARD_PRESETS[name]
+    except KeyError:
+        raise ConfigError(
+            f"reward preset must be one of {sorted(REWARD_PRESETS)}, got {name!r}"
+        ) from None
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything a :class:`~safeland.envs.LandingEnv` needs."""
+
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    task: TaskConfig = field(default_factory=TaskConfig)
+    reward: RewardConfig = field(default_factory=lambda: REWARD_PRESETS["early-termination"])
+
+    def __post_init__(self) -> None:
+        for name, cls in (("scene", SceneConfig), ("camera", CameraConfig),
+                          ("motion", MotionConfig), ("task", TaskConfig),
+                          ("reward", RewardConfig)):
+            _require(isinstance(getattr(self, name), cls), f"EnvConfig.{name}",
+                     f"a {cls.__name__}", getattr(self, name))
+
+    def replace(self, **changes: Any) -> EnvConfig:
+        """A copy with fields changed; nested fields by ``section__field=value``.
+
+        ``cfg.replace(camera__fov_deg=60, reward="fov-height-100-300")`` changes the camera's
+        field of view and swaps the reward preset by name.
+        """
+        top: dict[str, Any] = {}
+        nested: dict[str, dict[str, Any]] = {}
+        for key, value in changes.items():
+            if "__" in key:
+                section, sub = key.split("__", 1)
+                nested.setdefault(section, {})[sub] = value
+            else:
+                top[key] = value
+        if isinstance(top.get("reward"), str):
+            top["reward"] = reward_preset(top["reward"])
+        for section, subs in nested.items():
+            if section not in {f.name for f in dataclasses.fields(self)}:
+                raise ConfigError(
+                    f"EnvConfig section must be one of scene, camera, motion, task, reward; "
+                    f"got {section!r}"
+                )
+            base = top.get(section, getattr(self, section))
+            valid = {f.name for f in dataclasses.fields(base)}
+            for sub in subs:
+                if sub not in valid:
+                    raise ConfigError(
+                        f"{type(base).__name__} has no field {sub!r}; fields are {sorted(valid)}"
+                    )
+            top[section] = dataclasses.replace(base, **subs)
+        return dataclasses.replace(self, **top)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-serialisable dict of the whole configuration."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
+        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
+        sections = {"scene": SceneConfig, "camera": CameraConfig, "motion": MotionConfig,
+                    "task": TaskConfig, "reward": RewardConfig}
+        kwargs: dict[str, Any] = {}
+        for key, value in data.items():
+            if key not in sections:
+                raise ConfigError(f"EnvConfig key must be one of {sorted(sections)}, got {key!r}")
+            sub_cls = sections[key]
+            valid = {f.name for f in dataclasses.fields(sub_cls)}
+            unknown = set(value) - valid
+            if unknown:
+                raise ConfigError(
+                    f"{sub_cls.__name__} has no field(s) {sorted(unknown)}; fields are "
+                    f"{sorted(valid)}"
+                )
+            value = {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
+            kwargs[key] = sub_cls(**value)
+        return cls(**kwargs)

@@ -1,0 +1,214 @@
+"""The batched landing task over any backend: the one implementation behind every env.
+
+:class:`LandingCore` holds the episode state of ``N`` MAVs (step counts, early-termination
+triggers, the last observation) and turns lattice actions into observations, the thesis's
+reward terms and outcomes. :class:`~safeland.envs.LandingEnv` is this core with N = 1 and
+:class:`~safeland.envs.LandingVectorEnv` with N > 1.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from safeland.backends.base import Backend
+from safeland.backends.builtin import BuiltinBackend
+from safeland.config import ConfigError, EnvConfig
+from safeland.sim.camera import landable_fraction
+from safeland.sim.motion import NUM_ACTIONS, STATIONARY_ACTION, lattice_delta, sample_reset_pose
+from safeland.sim.rewards import reward_terms
+from safeland.sim.scene import Scene, make_scene
+from safeland.sim.task import OUTCOME_NAMES, TERMINAL_OUTCOMES, Outcome, classify_outcome
+
+__all__ = ["LandingCore", "make_backend", "resolve_config", "STEP_INFO_KEYS"]
+
+STEP_INFO_KEYS = (
+    "reward_fov",
+    "reward_height",
+    "reward_step",
+    "reward_landed",
+    "landable_fraction",
+    "position",
+    "yaw",
+    "steps",
+    "outcome",
+    "is_success",
+)
+"""Keys every step's ``info`` carries (arrays in the vector env)."""
+
+_TERMINAL_CODES = np.array([int(o) for o in TERMINAL_OUTCOMES])
+
+
+def resolve_config(
+    config: EnvConfig | None = None,
+    reward: Any = None,
+    **overrides: Any,
+) -> EnvConfig:
+    """An :class:`EnvConfig` from a base config, a reward preset name and ``section__field``
+    overrides (e.g. ``camera__width=32``, ``motion__action_frame="world"``)."""
+    cfg = config if config is not None else EnvConfig()
+    if not isinstance(cfg, EnvConfig):
+        raise ConfigError(f"config must be an EnvConfig, got {type(cfg).__name__}")
+    if reward is not None:
+        overrides["reward"] = reward
+    return cfg.replace(**overrides) if overrides else cfg
+
+
+def make_backend(
+    backend: str | Backend,
+    config: EnvConfig,
+    num_envs: int,
+    scene: Scene | None = None,
+    **backend_kwargs: Any,
+) -> Backend:
+    """The backend named ``backend`` (or ``backend`` itself if it is one) for ``num_envs``."""
+    if isinstance(backend, Backend):
+        if backend.num_envs != num_envs:
+            raise ConfigError(
+                f"backend.num_envs must equal num_envs={num_envs}, got {backend.num_envs}"
+            )
+        return backend
+    if backend == "builtin":
+        if backend_kwargs:
+            raise ConfigError(
+                f"the builtin backend takes no backend options, got {sorted(backend_kwargs)}"
+            )
+        return BuiltinBackend(scene or make_scene(config.scene), config.camera, config.motion,
+                              num_envs)
+    from safeland.backends import registry
+
+    return registry.create(backend, config, num_envs, **backend_kwargs)
+
+
+class LandingCore:
+    """Episode logic of ``num_envs`` landings, stepped together.
+
+    Observations are written into preallocated buffers ``image`` ``(N, 3, H, W)`` uint8 and
+    ``altitude`` ``(N, 1)`` float32.
+    """
+
+    def __init__(self, config: EnvConfig, backend: Backend):
+        self.config = config
+        self.backend = backend
+        self.num_envs = backend.num_envs
+        n, cam = self.num_envs, config.camera
+        self.image = np.zeros((n, 3, cam.height, cam.width), dtype=np.uint8)
+        self.altitude = np.zeros((n, 1), dtype=np.float32)
+        self.landable = np.zeros(n, dtype=np.float64)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.triggers = np.zeros(n, dtype=np.int64)
+        self.safe_view: np.ndarray | None = None
+
+    # -- observation -------------------------------------------------------------------
+    def _observe(self, index: np.ndarray | None = None) -> None:
+        image, safe = self.backend.render(index)
+        position, _ = self.backend.poses()
+        sel = slice(None) if index is None else index
+        self.image[sel] = image
+        self.landable[sel] = landable_fraction(safe)
+        self.altitude[sel, 0] = position[sel, 2]
+        if index is None:
+            self.safe_view = safe
+        elif self.safe_view is not None:
+            self.safe_view[sel] = safe
+
+    def observation(self, index: int | slice | None = None) -> dict[str, np.ndarray]:
+        """A copy of the observation of env ``index`` (default all envs, batched)."""
+        sel = slice(None) if index is None else index
+        return {"image": self.image[sel].copy(), "altitude": self.altitude[sel].copy()}
+
+    # -- reset -------------------------------------------------------------------------
+    def reset(
+        self,
+        index: np.ndarray,
+        rngs: list[np.random.Generator],
+        poses: list[tuple[float, float, float, float] | None] | None = None,
+    ) -> None:
+        """Start new episodes in envs ``index``, drawing each pose from ``rngs[i]``.
+
+        ``poses[j]``, when given, fixes env ``index[j]``'s start as ``(x, y, z, yaw)``.
+        """
+        index = np.asarray(index, dtype=np.int64)
+        if index.size == 0:
+            return
+        position = np.empty((index.size, 3))
+        yaw = np.empty(index.size)
+        for j, i in enumerate(index):
+            fixed = poses[j] if poses is not None else None
+            if fixed is None:
+                position[j], yaw[j] = sample_reset_pose(rngs[i], self.config.motion)
+            else:
+                position[j], yaw[j] = self._check_pose(fixed)
+        self.backend.set_poses(index, position, yaw)
+        self.steps[index] = 0
+        self.triggers[index] = 0
+        self._observe(None if index.size == self.num_envs else index)
+
+    def _check_pose(self, pose: Any) -> tuple[np.ndarray, float]:
+        m = self.config.motion
+        try:
+            x, y, z, yaw = (float(v) for v in pose)
+        except (TypeError, ValueError):
+            raise ConfigError(f"options['pose'] must be (x, y, z, yaw), got {pose!r}") from None
+        if not (m.x_range[0] <= x <= m.x_range[1] and m.y_range[0] <= y <= m.y_range[1]
+                and 0.0 < z <= m.ceiling):
+            raise ConfigError(
+                f"options['pose'] must lie in the flyable volume x in {m.x_range}, y in "
+                f"{m.y_range}, z in (0, {m.ceiling}], got {pose!r}"
+            )
+        return np.array([x, y, z]), yaw
+
+    # -- step --------------------------------------------------------------------------
+    def check_actions(self, actions: Any) -> np.ndarray:
+        """Actions as an ``(N,)`` int64 array; raises ValueError naming the allowed range."""
+        a = np.asarray(actions)
+        if a.shape not in ((self.num_envs,), ()) or (a.shape == () and self.num_envs != 1):
+            raise ValueError(
+                f"action must have shape ({self.num_envs},) of integers in [0, {NUM_ACTIONS}), "
+                f"got shape {a.shape}"
+            )
+        if not np.issubdtype(a.dtype, np.integer):
+            if np.issubdtype(a.dtype, np.floating) and np.all(a == np.round(a)):
+                a = a.astype(np.int64)
+            else:
+                raise ValueError(
+                    f"action must be an integer in [0, {NUM_ACTIONS}), got {actions!r}"
+                )
+        a = a.reshape(self.num_envs).astype(np.int64)
+        if np.any((a < 0) | (a >= NUM_ACTIONS)):
+            raise ValueError(f"action must be an integer in [0, {NUM_ACTIONS}), got {actions!r}")
+        return a
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+        """Advance every env one lattice move.
+
+        Returns ``reward`` ``(N,)``, ``terminated`` ``(N,)``, ``truncated`` ``(N,)`` and the
+        step ``info`` as a dict of ``(N, ...)`` arrays with :data:`STEP_INFO_KEYS`.
+        """
+        cfg = self.config
+        position, yaw = self.backend.poses()
+        delta = lattice_delta(actions, yaw, cfg.motion.step, cfg.motion.action_frame)
+        collided = self.backend.move(delta)
+        self.steps += 1
+        self.triggers += actions == STATIONARY_ACTION
+        self._observe()
+        position, yaw = self.backend.poses()
+        z = position[:, 2]
+        outcome = classify_outcome(z, collided, self.landable, self.steps, self.triggers, cfg.task)
+        terms = reward_terms(self.landable, z, self.steps, outcome, cfg.reward)
+        terminated = np.isin(outcome, _TERMINAL_CODES)
+        truncated = outcome == Outcome.TIMEOUT
+        info = {
+            "reward_fov": terms["reward_fov"],
+            "reward_height": terms["reward_height"],
+            "reward_step": terms["reward_step"],
+            "reward_landed": terms["reward_landed"],
+            "landable_fraction": self.landable.copy(),
+            "position": position.copy(),
+            "yaw": yaw.copy(),
+            "steps": self.steps.copy(),
+            "outcome": OUTCOME_NAMES[outcome],
+            "is_success": outcome == Outcome.SUCCESS,
+        }
+        return terms["reward"], terminated, truncated, info

@@ -1,0 +1,160 @@
+"""``LandingEnv``: the thesis's landing task as a single Gymnasium environment."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from safeland.backends.base import Backend
+from safeland.config import EnvConfig
+from safeland.envs.core import LandingCore, make_backend, resolve_config
+from safeland.envs.render import top_down_view
+from safeland.sim.motion import NUM_ACTIONS
+from safeland.sim.scene import Scene
+
+__all__ = ["LandingEnv", "observation_space", "action_space"]
+
+
+def observation_space(config: EnvConfig) -> spaces.Dict:
+    """``Dict(image=Box(uint8, (3, H, W)), altitude=Box(float32, (1,)))`` of one MAV."""
+    cam = config.camera
+    return spaces.Dict(
+        {
+            # Channel-first RGB so SB3 recognises an image.
+            "image": spaces.Box(0, 255, (3, cam.height, cam.width), dtype=np.uint8),
+            # Altitude above the floor in metres, between the floor and the ceiling.
+            "altitude": spaces.Box(0.0, config.motion.ceiling, (1,), dtype=np.float32),
+        }
+    )
+
+
+def action_space() -> spaces.Discrete:
+    """``Discrete(27)``: the 3 x 3 x 3 lattice of moves (see :mod:`safeland.sim.motion`)."""
+    return spaces.Discrete(NUM_ACTIONS)
+
+
+class LandingEnv(gym.Env):
+    """Land a MAV with a downward camera on safe ground it is never told about.
+
+    ## Description
+    The task of "Reinforcement Learning for Implicit Landing Site Detection and Autonomous
+    Landing of MAVs" (thesis ch. 3). A MAV hovers over a scene (by default the thesis's
+    checkerboard: green cells safe, red unsafe, grey unsafe ground outside the board) inside
+    invisible walls and a ceiling. It must touch down where at least 80 % of its camera image
+    shows safe ground, from camera images and its altitude alone.
+
+    ## Action Space
+    ``Discrete(27)``: action ``a`` moves by ``(a // 9 - 1, (a // 3) % 3 - 1, a % 3 - 1)``
+    lattice steps of ``motion.step`` (0.2 m) along (x, y, z). In the default ``body`` frame
+    x is image right and y image up; ``motion__action_frame="world"`` moves along world axes
+    as the thesis's code does. 13 is stationary, 12 is straight down. No action turns.
+
+    ## Observation Space
+    ``Dict(image=Box(0, 255, (3, H, W), uint8), altitude=Box(0, ceiling, (1,), float32))``:
+    the camera image (64 x 64, 90 degree FOV by default), channel-first, and z in metres.
+
+    ## Rewards
+    Thesis eq. 4.4 / 5.5 with one of four named presets (default ``early-termination``):
+    ``R = c_fov R_FOV(l) - c_height tanh(z / 30 m) + hasLanded + c_step R_Step(s)``, with l
+    the safe fraction of the image, hasLanded +500 for a safe touchdown and -500 for an unsafe
+    one, a collision, the time limit, or an early stop. Every term is in ``info``.
+
+    ## Starting State
+    x, y uniform in [-15, 15] m, z uniform in [5, 25] m, yaw a uniform integer number of
+    degrees, as the thesis's code draws them. ``reset(options={"pose": (x, y, z, yaw)})``
+    starts from a given pose instead.
+
+    ## Episode Termination
+    ``terminated`` on touchdown (z < 0.6 m: success if l > 0.8, else an unsafe landing), on a
+    collision with a wall or the ceiling, and, with early termination on, at the third
+    stationary action. ``truncated`` at the 300-step time limit.
+
+    ## Arguments
+    ``config`` (an :class:`~safeland.config.EnvConfig`), ``reward`` (preset name or
+    :class:`~safeland.config.RewardConfig`), ``render_mode`` (``"rgb_array"``), ``backend``
+    (``"builtin"``, another registered backend name, or a :class:`Backend`), ``scene`` (a
+    :class:`~safeland.sim.scene.Scene` to fly over), ``backend_kwargs``, and any
+    ``section__field=value`` override, e.g. ``camera__width=32`` or
+    ``task__early_termination=True``.
+
+    ## Info
+    ``reward_fov``, ``reward_height``, ``reward_step``, ``reward_landed``,
+    ``landable_fraction``, ``position``, ``yaw``, ``steps``, ``outcome`` (``running``,
+    ``success``, ``unsafe-landing``, ``collision``, ``timeout``, ``early-stop``), ``is_success``.
+
+    ## Version History
+    * v0: first release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        config: EnvConfig | None = None,
+        *,
+        reward: Any = None,
+        render_mode: str | None = None,
+        backend: str | Backend = "builtin",
+        scene: Scene | None = None,
+        backend_kwargs: dict[str, Any] | None = None,
+        **overrides: Any,
+    ):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.config = resolve_config(config, reward, **overrides)
+        self.render_mode = render_mode
+        self.backend = make_backend(backend, self.config, 1, scene=scene,
+                                    **(backend_kwargs or {}))
+        self.core = LandingCore(self.config, self.backend)
+        self.observation_space = observation_space(self.config)
+        self.action_space = action_space()
+        self._track: list[np.ndarray] = []
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed)
+        pose = (options or {}).get("pose")
+        self.core.reset(np.array([0]), [self.np_random], poses=[pose])
+        self._track = [self.backend.poses()[0][0].copy()]
+        position, yaw = self.backend.poses()
+        info = {"position": position[0].copy(), "yaw": float(yaw[0]),
+                "landable_fraction": float(self.core.landable[0])}
+        return self.core.observation(0), info
+
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
+        actions = self.core.check_actions(action)
+        reward, terminated, truncated, info = self.core.step(actions)
+        self._track.append(info["position"][0].copy())
+        single = {k: (v[0].item() if v[0].ndim == 0 else v[0]) for k, v in info.items()}
+        return (
+            self.core.observation(0),
+            float(reward[0]),
+            bool(terminated[0]),
+            bool(truncated[0]),
+            single,
+        )
+
+    @property
+    def safe_view(self) -> np.ndarray | None:
+        """Ground-truth safe fraction of each pixel of the current view, ``(H, W)``."""
+        return None if self.core.safe_view is None else self.core.safe_view[0]
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        scene = getattr(self.backend, "scene", None)
+        if scene is None:
+            return np.transpose(self.core.image[0], (1, 2, 0)).copy()
+        _, yaw = self.backend.poses()
+        return top_down_view(scene, self.config.motion, self.config.camera,
+                             np.array(self._track), float(yaw[0]))
+
+    def close(self) -> None:
+        self.backend.close()

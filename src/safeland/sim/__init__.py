@@ -1,0 +1,1 @@
+"""The built-in simulator: pure functions over batched NumPy arrays (no gymnasium, no torch)."""

@@ -1,0 +1,197 @@
+"""The downward pinhole camera: batched, anti-aliased rendering of image and safe mask.
+
+The image plane is parallel to the floor (thesis 3.4), so every pixel of one frame covers the
+same ground area: a square of side :func:`pixel_ground_size`. The kernel picks, per frame, the
+mip level whose texels are closest to that size and samples it bilinearly, so a pixel shows the area average of the ground it covers instead of a
+shimmering nearest sample.
+
+Image axes: column ``u`` grows to the right, row ``v`` downwards. In the body frame, image
+right is body +x and image up is body +y; at yaw 0 they are world +x and +y (a north-up map),
+and yaw turns the body frame counter-clockwise about world +z.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from safeland.config import CameraConfig
+from safeland.sim.scene import Scene
+
+__all__ = [
+    "footprint_width",
+    "pixel_ground_size",
+    "pixel_world_coordinates",
+    "render",
+    "landable_fraction",
+]
+
+
+def footprint_width(z: np.ndarray | float, fov_deg: float) -> np.ndarray | float:
+    """Width in metres of the ground the image spans at altitude ``z``: 2 z tan(fov / 2)."""
+    return 2.0 * np.asarray(z) * math.tan(math.radians(fov_deg) / 2.0)
+
+
+def pixel_ground_size(z: np.ndarray | float, camera: CameraConfig) -> np.ndarray | float:
+    """Side in metres of the ground square one pixel covers at altitude ``z``."""
+    return footprint_width(z, camera.fov_deg) / camera.width
+
+
+def pixel_world_coordinates(
+    position: np.ndarray, yaw: np.ndarray, camera: CameraConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """World (x, y) of every pixel centre, each ``(N, H, W)``, for poses ``(N, 3)``, ``(N,)``.
+
+    The reference geometry of the render kernel, in plain NumPy.
+    """
+    position = np.atleast_2d(np.asarray(position, dtype=np.float64))
+    yaw = np.atleast_1d(np.asarray(yaw, dtype=np.float64))
+    s = pixel_ground_size(position[:, 2], camera)[:, None, None]
+    u = np.arange(camera.width) + 0.5 - camera.width / 2.0
+    v = camera.height / 2.0 - (np.arange(camera.height) + 0.5)
+    bx = u[None, None, :] * s
+    by = v[None, :, None] * s
+    c, sn = np.cos(yaw)[:, None, None], np.sin(yaw)[:, None, None]
+    x = position[:, 0, None, None] + c * bx - sn * by
+    y = position[:, 1, None, None] + sn * bx + c * by
+    return x, y
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
+def _bilinear(data, off, w, h, row, col):
+    """Bilinear sample (R, G, B, safe) of one padded mip level at texel coordinates.
+
+    Texel centres sit at .5; coordinates beyond the level repeat its edge.
+    """
+    r = min(max(row - 0.5, 0.0), h - 1.0)
+    c = min(max(col - 0.5, 0.0), w - 1.0)
+    r0 = int(r)
+    c0 = int(c)
+    fr = np.float32(r - r0)
+    fc = np.float32(c - c0)
+    stride = w + 1
+    i0 = off + r0 * stride + c0
+    p00 = data[i0]
+    p01 = data[i0 + 1]
+    p10 = data[i0 + stride]
+    p11 = data[i0 + stride + 1]
+    one = np.float32(1.0)
+    w00 = (one - fr) * (one - fc)
+    w01 = (one - fr) * fc
+    w10 = fr * (one - fc)
+    w11 = fr * fc
+    s0 = (
+        w00 * np.float32(p00 & 255) + w01 * np.float32(p01 & 255)
+        + w10 * np.float32(p10 & 255) + w11 * np.float32(p11 & 255)
+    )  # fmt: skip
+    s1 = (
+        w00 * np.float32((p00 >> 8) & 255) + w01 * np.float32((p01 >> 8) & 255)
+        + w10 * np.float32((p10 >> 8) & 255) + w11 * np.float32((p11 >> 8) & 255)
+    )  # fmt: skip
+    s2 = (
+        w00 * np.float32((p00 >> 16) & 255) + w01 * np.float32((p01 >> 16) & 255)
+        + w10 * np.float32((p10 >> 16) & 255) + w11 * np.float32((p11 >> 16) & 255)
+    )  # fmt: skip
+    s3 = (
+        w00 * np.float32(p00 >> 24) + w01 * np.float32(p01 >> 24)
+        + w10 * np.float32(p10 >> 24) + w11 * np.float32(p11 >> 24)
+    )  # fmt: skip
+    return s0, s1, s2, s3
+
+
+@numba.njit(cache=True, fastmath=True, parallel=True)
+def _render_kernel(
+    data, offsets, widths, heights, texel_x, texel_y, x_min, y_max,
+    position, yaw, index, half_tan, out_image, out_safe,
+):  # fmt: skip
+    n = index.shape[0]
+    height = out_image.shape[2]
+    width = out_image.shape[3]
+    levels = offsets.shape[0]
+    half = np.float32(0.5)
+    inv255 = np.float32(1.0 / 255.0)
+    for job in numba.prange(n * height):
+        j = job // height
+        v = job - j * height
+        b = index[j]
+        z = max(position[b, 2], 1e-6)
+        s = 2.0 * z * half_tan / width
+        # Level of detail: the mip level whose texels are closest in size to one pixel
+        # (log2 rounded to nearest), sampled bilinearly: an area average of the pixel.
+        lod = math.log2(max(s / max(texel_x, texel_y), 1e-12))
+        lvl = min(max(int(math.floor(lod + 0.5)), 0), levels - 1)
+        scale = 1.0 / (1 << lvl)
+        cy = math.cos(yaw[b])
+        sy = math.sin(yaw[b])
+        by = (height / 2.0 - (v + 0.5)) * s
+        bx0 = (0.5 - width / 2.0) * s
+        # Texel coordinates of the row's first pixel and per-column steps at this level.
+        gx0 = (position[b, 0] + cy * bx0 - sy * by - x_min) / texel_x * scale
+        gy0 = (y_max - (position[b, 1] + sy * bx0 + cy * by)) / texel_y * scale
+        dgx = cy * s / texel_x * scale
+        dgy = -sy * s / texel_y * scale
+        off, w, h = offsets[lvl], widths[lvl], heights[lvl]
+        for u in range(width):
+            a0, a1, a2, a3 = _bilinear(data, off, w, h, gy0 + u * dgy, gx0 + u * dgx)
+            out_image[j, 0, v, u] = np.int32(a0 + half)
+            out_image[j, 1, v, u] = np.int32(a1 + half)
+            out_image[j, 2, v, u] = np.int32(a2 + half)
+            out_safe[j, v, u] = a3 * inv255
+
+
+def render(
+    scene: Scene,
+    position: np.ndarray,
+    yaw: np.ndarray,
+    camera: CameraConfig,
+    index: np.ndarray | None = None,
+    out_image: np.ndarray | None = None,
+    out_safe: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Render camera images and safe masks for a batch of poses in one compiled call.
+
+    Args:
+        scene: the ground to look at.
+        position: ``(N, 3)`` float64 world positions (x, y, z) in metres.
+        yaw: ``(N,)`` yaw in radians.
+        camera: field of view and resolution.
+        index: which poses to render (default all); output row ``j`` is pose ``index[j]``.
+        out_image, out_safe: optional preallocated outputs, written in place.
+
+    Returns:
+        ``image`` ``(K, 3, H, W)`` uint8 (channel-first) and ``safe`` ``(K, H, W)`` float32,
+        the area-averaged safe fraction of each pixel in [0, 1].
+    """
+    position = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 3)
+    yaw = np.ascontiguousarray(yaw, dtype=np.float64).reshape(-1)
+    if index is None:
+        index = np.arange(position.shape[0], dtype=np.int64)
+    else:
+        index = np.ascontiguousarray(index, dtype=np.int64).reshape(-1)
+    k = index.shape[0]
+    shape = (k, 3, camera.height, camera.width)
+    if out_image is None:
+        out_image = np.empty(shape, dtype=np.uint8)
+    if out_safe is None:
+        out_safe = np.empty((k, camera.height, camera.width), dtype=np.float32)
+    if out_image.shape != shape or out_safe.shape != (k, camera.height, camera.width):
+        raise ValueError(
+            f"render outputs must have shapes {shape} and {(k, camera.height, camera.width)}, "
+            f"got {out_image.shape} and {out_safe.shape}"
+        )
+    tx, ty = scene.texel_size
+    mip = scene.mip
+    _render_kernel(
+        mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
+        scene.extent[0], scene.extent[3], position, yaw, index, camera.half_tan,
+        out_image, out_safe,
+    )  # fmt: skip
+    return out_image, out_safe
+
+
+def landable_fraction(safe: np.ndarray) -> np.ndarray:
+    """l of SPEC: the fraction of the image that shows safe ground, per frame ``(N,)``."""
+    l = safe.reshape(safe.shape[0], -1).mean(axis=1, dtype=np.float64)
+    return np.clip(l, 0.0, 1.0)

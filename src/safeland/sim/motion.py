@@ -1,0 +1,96 @@
+"""The 27-action lattice, walls and ceiling, and the reset distribution (thesis 3.4).
+
+Action ``a`` in ``Discrete(27)`` moves to lattice vertex
+``(dx, dy, dz) = (a // 9 - 1, (a // 3) % 3 - 1, a % 3 - 1)`` times the step size. No action
+changes yaw. Action 13 is stationary (the thesis's early-termination "trigger"), action 12 is
+straight down (JustLand).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from safeland.config import MotionConfig
+
+__all__ = [
+    "NUM_ACTIONS",
+    "LATTICE",
+    "STATIONARY_ACTION",
+    "DOWN_ACTION",
+    "action_index",
+    "lattice_delta",
+    "apply_move",
+    "sample_reset_pose",
+]
+
+NUM_ACTIONS = 27
+LATTICE = np.array(
+    [(a // 9 - 1, (a // 3) % 3 - 1, a % 3 - 1) for a in range(NUM_ACTIONS)], dtype=np.int64
+)
+"""``(27, 3)`` unit moves (dx, dy, dz) of each action, each component in {-1, 0, +1}."""
+
+
+def action_index(dx: int, dy: int, dz: int) -> int:
+    """The action that moves by the unit lattice vector ``(dx, dy, dz)``."""
+    for name, value in (("dx", dx), ("dy", dy), ("dz", dz)):
+        if value not in (-1, 0, 1):
+            raise ValueError(f"{name} must be one of -1, 0, 1, got {value!r}")
+    return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)
+
+
+STATIONARY_ACTION = action_index(0, 0, 0)
+DOWN_ACTION = action_index(0, 0, -1)
+
+
+def lattice_delta(
+    actions: np.ndarray, yaw: np.ndarray, step: float, frame: str = "body"
+) -> np.ndarray:
+    """World-frame displacement ``(N, 3)`` of lattice actions ``(N,)`` at yaws ``(N,)``.
+
+    In the ``body`` frame, dx is image right and dy image up, rotated by yaw into the world;
+    in the ``world`` frame (the thesis's code) they are world x and y.
+    """
+    unit = LATTICE[np.asarray(actions, dtype=np.int64)].astype(np.float64)
+    if frame == "body":
+        c, s = np.cos(yaw), np.sin(yaw)
+        bx, by = unit[:, 0].copy(), unit[:, 1].copy()
+        unit[:, 0] = c * bx - s * by
+        unit[:, 1] = s * bx + c * by
+    elif frame != "world":
+        raise ValueError(f"frame must be 'body' or 'world', got {frame!r}")
+    return unit * step
+
+
+def apply_move(
+    position: np.ndarray, delta: np.ndarray, motion: MotionConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Move and sweep against the walls and the ceiling.
+
+    Returns the new positions ``(N, 3)``, stopped at the boundary they hit, and whether each
+    move collided ``(N,)``. The floor is not a wall: reaching it is a touchdown, and the
+    position is kept at or above z = 0.
+    """
+    target = position + delta
+    lo = np.array([motion.x_range[0], motion.y_range[0], 0.0])
+    hi = np.array([motion.x_range[1], motion.y_range[1], motion.ceiling])
+    clipped = np.clip(target, lo, hi)
+    out_xy = (target[:, :2] < lo[:2]) | (target[:, :2] > hi[:2])
+    collided = out_xy.any(axis=1) | (target[:, 2] > motion.ceiling)
+    return clipped, collided
+
+
+def sample_reset_pose(rng: np.random.Generator, motion: MotionConfig) -> tuple[np.ndarray, float]:
+    """One reset pose: x, y, z uniform in the reset area, yaw as the thesis's code draws it.
+
+    The draws are made in a fixed order (x, y, z, yaw) so that one seed gives one pose.
+    """
+    x = rng.uniform(*motion.x_range)
+    y = rng.uniform(*motion.y_range)
+    z = rng.uniform(*motion.z_range)
+    if motion.yaw_integer_degrees:
+        yaw = math.radians(int(rng.integers(0, 360)))
+    else:
+        yaw = float(rng.uniform(0.0, 2.0 * math.pi))
+    return np.array([x, y, z]), yaw

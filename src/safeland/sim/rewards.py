@@ -1,0 +1,76 @@
+"""The thesis's reward terms (thesis ch. 4), one pure array function each.
+
+``l`` is the landable fraction of the camera image, ``h = z / height_scale`` the normalised
+height, ``s`` the episode's step count. All functions take and return NumPy arrays (or floats).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from safeland.config import RewardConfig
+from safeland.sim.task import Outcome
+
+__all__ = ["fov_reward", "height_penalty", "step_penalty", "has_landed", "reward_terms"]
+
+
+def fov_reward(l: np.ndarray) -> np.ndarray:  # noqa: E741 - the thesis's symbol
+    """Field-of-view reward, thesis eq. 4.1, unitless, in about [-1.64, 1.19] for l in [0, 1].
+
+    R_FOV(l) = tanh((2 pi l - pi) / 9) + tanh((2 pi l - 1.5 pi) / 2)
+    """
+    l = np.asarray(l, dtype=np.float64)  # noqa: E741
+    return np.tanh((2.0 * np.pi * l - np.pi) / 9.0) + np.tanh((2.0 * np.pi * l - 1.5 * np.pi) / 2.0)
+
+
+def height_penalty(h: np.ndarray) -> np.ndarray:
+    """Height term, thesis eq. 4.2: R_Height(h) = tanh(h), h = z / z_scale (unitless).
+
+    It enters the total reward with a minus sign (the thesis's code: -max(0, 300 tanh(h))).
+    """
+    return np.tanh(np.maximum(np.asarray(h, dtype=np.float64), 0.0))
+
+
+def step_penalty(s: np.ndarray) -> np.ndarray:
+    """Step penalty, thesis eq. 4.3: R_Step(s) = -s, s the episode's step count."""
+    return -np.asarray(s, dtype=np.float64)
+
+
+def has_landed(outcome: np.ndarray, config: RewardConfig) -> np.ndarray:
+    """Terminal reward hasLanded (thesis 4.2.3) per outcome code, values of the thesis's code.
+
+    +landed_reward on success; -unsafe_landing_penalty on an unsafe touchdown;
+    -collision_penalty on a collision; -timeout_penalty at the time limit; -early_stop_penalty
+    when early termination ends the episode; 0 while the episode runs.
+    """
+    table = np.zeros(len(Outcome), dtype=np.float64)
+    table[Outcome.SUCCESS] = config.landed_reward
+    table[Outcome.UNSAFE_LANDING] = -config.unsafe_landing_penalty
+    table[Outcome.COLLISION] = -config.collision_penalty
+    table[Outcome.TIMEOUT] = -config.timeout_penalty
+    table[Outcome.EARLY_STOP] = -config.early_stop_penalty
+    return table[np.asarray(outcome, dtype=np.int64)]
+
+
+def reward_terms(
+    l: np.ndarray,  # noqa: E741
+    z: np.ndarray,
+    steps: np.ndarray,
+    outcome: np.ndarray,
+    config: RewardConfig,
+) -> dict[str, np.ndarray]:
+    """Every weighted term of thesis eq. 4.4 / 5.5 and their sum, each ``(N,)``.
+
+    R = c_FOV R_FOV(l) - c_Height tanh(z / height_scale) + hasLanded + c_Step R_Step(s)
+    """
+    fov = config.c_fov * fov_reward(l)
+    height = -config.c_height * height_penalty(np.asarray(z) / config.height_scale)
+    step = config.c_step * step_penalty(steps)
+    landed = has_landed(outcome, config)
+    return {
+        "reward_fov": fov,
+        "reward_height": height,
+        "reward_step": step,
+        "reward_landed": landed,
+        "reward": fov + height + step + landed,
+    }

@@ -1,0 +1,186 @@
+"""Scenes: an RGB texture, its safe-ground mask, and the metric extent they cover.
+
+Texture convention (that of an orthophoto): row 0 is the northern edge (largest y), column 0
+the western edge (smallest x). Beyond the texture the ground repeats its edge texels, so a
+scene should be framed by unsafe ground (the built-in ones are).
+
+A :class:`Scene` carries an area-averaged mip pyramid of texture and safe mask, so the
+camera can show the mean of the ground a pixel covers at any altitude.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from safeland.config import ConfigError, SceneConfig
+
+__all__ = ["Scene", "MipPyramid", "build_mip_pyramid", "checkerboard_scene", "make_scene"]
+
+SAFE_GREEN = (46, 160, 67)
+"""Colour of safe checkerboard cells."""
+UNSAFE_RED = (200, 40, 40)
+"""Colour of unsafe checkerboard cells."""
+OUTSIDE_GREY = (110, 110, 110)
+"""Colour of the unsafe ground around the board."""
+
+
+@dataclass(frozen=True, eq=False)
+class MipPyramid:
+    """All mip levels of a scene packed into one flat buffer for the render kernel.
+
+    Each texel is one little-endian uint32 holding R, G, B and the safe fraction x 255.
+    Level ``k`` has texels ``2**k`` times the size of level 0's; odd sizes are padded by
+    repeating the edge, so a level's extent can exceed the scene's by one coarse texel. Each
+    stored level carries one extra row and column (the edge repeated) so that the bilinear
+    kernel needs no second clamp.
+    """
+
+    data: np.ndarray
+    """Flat uint32 buffer holding every level, row-major, ``(heights+1) x (widths+1)`` each."""
+    offsets: np.ndarray
+    """Start of each level in ``data`` (int64, one per level)."""
+    widths: np.ndarray
+    """Texels per row of each level, without the padding column (int64)."""
+    heights: np.ndarray
+    """Rows of each level, without the padding row (int64)."""
+
+    @property
+    def levels(self) -> int:
+        return len(self.offsets)
+
+    def level(self, k: int) -> np.ndarray:
+        """Level ``k`` as an ``(H, W, 4)`` uint8 array (R, G, B, safe x 255)."""
+        h, w = int(self.heights[k]), int(self.widths[k])
+        start = int(self.offsets[k])
+        packed = self.data[start : start + (h + 1) * (w + 1)].reshape(h + 1, w + 1)[:h, :w]
+        return np.ascontiguousarray(packed).view(np.uint8).reshape(h, w, 4)
+
+
+def _downsample_2x(level: np.ndarray) -> np.ndarray:
+    """Area-average 2 x 2 texel blocks of an ``(H, W, C)`` float array, padding odd sizes."""
+    h, w = level.shape[:2]
+    if h % 2:
+        level = np.concatenate([level, level[-1:]], axis=0)
+    if w % 2:
+        level = np.concatenate([level, level[:, -1:]], axis=1)
+    return 0.25 * (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2])
+
+
+def build_mip_pyramid(texture: np.ndarray, safe: np.ndarray) -> MipPyramid:
+    """The area-averaged mip pyramid of a texture and its safe mask, down to one texel."""
+    current = np.concatenate(
+        [texture.astype(np.float32), safe.astype(np.float32)[..., None] * 255.0], axis=2
+    )
+    levels = [current]
+    while current.shape[0] > 1 or current.shape[1] > 1:
+        current = _downsample_2x(current)
+        levels.append(current)
+    packed = []
+    for lv in levels:
+        texels = np.clip(np.rint(lv), 0, 255).astype(np.uint8)
+        texels = np.pad(texels, ((0, 1), (0, 1), (0, 0)), mode="edge")
+        packed.append(np.ascontiguousarray(texels).view("<u4")[..., 0])
+    sizes = np.array([p.size for p in packed], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    return MipPyramid(
+        data=np.concatenate([p.ravel() for p in packed]).astype(np.uint32),
+        offsets=offsets,
+        widths=np.array([p.shape[1] - 1 for p in packed], dtype=np.int64),
+        heights=np.array([p.shape[0] - 1 for p in packed], dtype=np.int64),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A flat scene: what the ground looks like and where it is safe to land."""
+
+    texture: np.ndarray
+    """``(H, W, 3)`` uint8 RGB; row 0 is the northern (max y) edge."""
+    safe: np.ndarray
+    """``(H, W)`` bool, True where landing is safe; same pixels as ``texture``."""
+    extent: tuple[float, float, float, float]
+    """``(x_min, x_max, y_min, y_max)`` in metres covered by the texture."""
+    name: str = "scene"
+    """Human-readable name, e.g. ``checkerboard``."""
+    mip: MipPyramid = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        tex, safe = np.asarray(self.texture), np.asarray(self.safe)
+        if tex.ndim != 3 or tex.shape[2] != 3 or tex.dtype != np.uint8:
+            raise ConfigError(
+                f"Scene.texture must be an (H, W, 3) uint8 array, got shape {tex.shape} "
+                f"dtype {tex.dtype}"
+            )
+        if safe.shape != tex.shape[:2]:
+            raise ConfigError(
+                f"Scene.safe must have the texture's size {tex.shape[:2]}, got {safe.shape}"
+            )
+        if safe.dtype != np.bool_:
+            raise ConfigError(f"Scene.safe must be a bool array, got dtype {safe.dtype}")
+        x0, x1, y0, y1 = (float(v) for v in self.extent)
+        if not (x1 > x0 and y1 > y0):
+            raise ConfigError(
+                f"Scene.extent must be (x_min, x_max, y_min, y_max) with max > min, "
+                f"got {self.extent}"
+            )
+        object.__setattr__(self, "texture", np.ascontiguousarray(tex))
+        object.__setattr__(self, "safe", np.ascontiguousarray(safe))
+        object.__setattr__(self, "extent", (x0, x1, y0, y1))
+        object.__setattr__(self, "mip", build_mip_pyramid(tex, safe))
+
+    @property
+    def texel_size(self) -> tuple[float, float]:
+        """Metres per texel along x and along y at mip level 0."""
+        x0, x1, y0, y1 = self.extent
+        return (x1 - x0) / self.texture.shape[1], (y1 - y0) / self.texture.shape[0]
+
+    def world_to_texel(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous (row, col) texel coordinates of world points; texel centres at +0.5."""
+        x0, _, _, y1 = self.extent
+        tx, ty = self.texel_size
+        return (y1 - np.asarray(y)) / ty, (np.asarray(x) - x0) / tx
+
+    def safe_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Whether the ground at world points is safe (nearest texel, edge repeated)."""
+        row, col = self.world_to_texel(x, y)
+        r = np.clip(np.floor(row).astype(np.int64), 0, self.safe.shape[0] - 1)
+        c = np.clip(np.floor(col).astype(np.int64), 0, self.safe.shape[1] - 1)
+        return self.safe[r, c]
+
+
+def checkerboard_scene(config: SceneConfig | None = None) -> Scene:
+    """The thesis's checkerboard (thesis 3.3): green safe cells, red unsafe, grey outside."""
+    cfg = config or SceneConfig()
+    half = cfg.cells * cfg.cell_size / 2.0
+    size = half + cfg.margin
+    n = max(2, int(round(2 * size * cfg.texels_per_metre)))
+    centres = -size + (np.arange(n) + 0.5) * (2 * size / n)
+    xs = centres[None, :]
+    ys = centres[::-1][:, None]  # row 0 is max y
+    inside = (np.abs(xs) < half) & (np.abs(ys) < half)
+    ix = np.floor((xs + half) / cfg.cell_size).astype(np.int64)
+    iy = np.floor((ys + half) / cfg.cell_size).astype(np.int64)
+    parity = ((ix + iy) % 2 == 0) == cfg.safe_first
+    safe = inside & parity
+    texture = np.empty((n, n, 3), dtype=np.uint8)
+    texture[:] = OUTSIDE_GREY
+    texture[inside & parity] = SAFE_GREEN
+    texture[inside & ~parity] = UNSAFE_RED
+    return Scene(texture=texture, safe=safe, extent=(-size, size, -size, size), name=cfg.name)
+
+
+_BUILTIN = {"checkerboard": checkerboard_scene}
+
+
+def make_scene(config: SceneConfig | None = None) -> Scene:
+    """The scene a :class:`SceneConfig` names."""
+    cfg = config or SceneConfig()
+    try:
+        factory = _BUILTIN[cfg.name]
+    except KeyError:
+        raise ConfigError(
+            f"SceneConfig.name must be one of {sorted(_BUILTIN)}, got {cfg.name!r}"
+        ) from None
+    return factory(cfg)

@@ -1,0 +1,56 @@
+"""Episode outcomes: touchdown, success, collision, time limit and early stop (SPEC)."""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+from safeland.config import TaskConfig
+
+__all__ = ["Outcome", "OUTCOME_NAMES", "classify_outcome"]
+
+
+class Outcome(enum.IntEnum):
+    """How a step left the episode. Codes index :data:`OUTCOME_NAMES`."""
+
+    RUNNING = 0
+    SUCCESS = 1
+    UNSAFE_LANDING = 2
+    COLLISION = 3
+    TIMEOUT = 4
+    EARLY_STOP = 5
+
+
+OUTCOME_NAMES = np.array([o.name.lower().replace("_", "-") for o in Outcome])
+"""``running``, ``success``, ``unsafe-landing``, ``collision``, ``timeout``, ``early-stop``."""
+
+
+def classify_outcome(
+    z: np.ndarray,
+    collided: np.ndarray,
+    landable: np.ndarray,
+    steps: np.ndarray,
+    triggers: np.ndarray,
+    task: TaskConfig,
+) -> np.ndarray:
+    """Outcome code per env after a step, by precedence.
+
+    Collision first (a swept move that hit a wall or the ceiling), then touchdown
+    (z < touchdown height: success when l > success threshold, else unsafe), then early stop
+    (the ``trigger_limit``-th stationary action, when early termination is on), then the time
+    limit (steps >= max_steps). Otherwise the episode runs on.
+    """
+    out = np.full(np.shape(z), Outcome.RUNNING, dtype=np.int64)
+    out[steps >= task.max_steps] = Outcome.TIMEOUT
+    if task.early_termination:
+        out[triggers >= task.trigger_limit] = Outcome.EARLY_STOP
+    touchdown = z < task.touchdown_height
+    out[touchdown & (landable > task.success_threshold)] = Outcome.SUCCESS
+    out[touchdown & ~(landable > task.success_threshold)] = Outcome.UNSAFE_LANDING
+    out[collided] = Outcome.COLLISION
+    return out
+
+
+TERMINAL_OUTCOMES = (Outcome.SUCCESS, Outcome.UNSAFE_LANDING, Outcome.COLLISION, Outcome.EARLY_STOP)
+"""Outcomes that terminate (``terminated``); TIMEOUT truncates instead."""
