@@ -146,8 +146,9 @@ class MotionConfig:
         for name in ("x_range", "y_range", "z_range"):
             lo, hi = getattr(self, name)
             _require(lo < hi, f"MotionConfig.{name}", "(low, high) with low < high", (lo, hi))
-        _require(self.z_range[0] > 0, "MotionConfig.z_range", "above the floor (low > 0)",
-                 self.z_range)
+        _require(
+            self.z_range[0] > 0, "MotionConfig.z_range", "above the floor (low > 0)", self.z_range
+        )
         _require(
             self.ceiling >= self.z_range[1],
             "MotionConfig.ceiling",
@@ -186,7 +187,9 @@ class TaskConfig:
         )
         _require(self.max_steps >= 1, "TaskConfig.max_steps", "an integer >= 1", self.max_steps)
         _require(
-            self.trigger_limit >= 1, "TaskConfig.trigger_limit", "an integer >= 1",
+            self.trigger_limit >= 1,
+            "TaskConfig.trigger_limit",
+            "an integer >= 1",
             self.trigger_limit,
         )
 
@@ -223,24 +226,36 @@ class RewardConfig:
     Training switches :attr:`TaskConfig.early_termination` on from it; evaluation never does."""
 
     def __post_init__(self) -> None:
-        _require(self.height_scale > 0, "RewardConfig.height_scale", "> 0 metres",
-                 self.height_scale)
-        for name in ("landed_reward", "unsafe_landing_penalty", "collision_penalty",
-                     "timeout_penalty", "early_stop_penalty"):
-            _require(getattr(self, name) >= 0, f"RewardConfig.{name}", ">= 0 (a magnitude)",
-                     getattr(self, name))
+        _require(
+            self.height_scale > 0, "RewardConfig.height_scale", "> 0 metres", self.height_scale
+        )
+        for name in (
+            "landed_reward",
+            "unsafe_landing_penalty",
+            "collision_penalty",
+            "timeout_penalty",
+            "early_stop_penalty",
+        ):
+            _require(
+                getattr(self, name) >= 0,
+                f"RewardConfig.{name}",
+                ">= 0 (a magnitude)",
+                getattr(self, name),
+            )
 
 
 REWARD_PRESETS: dict[str, RewardConfig] = {
     "fov-height-100-100": RewardConfig(name="fov-height-100-100", c_fov=100.0, c_height=100.0),
     "fov-height-100-300": RewardConfig(name="fov-height-100-300", c_fov=100.0, c_height=300.0),
     "fov-height-step": RewardConfig(
-        name="fov-height-step", c_fov=100.0, c_height=300.0, c_step=10.0,
-        train_with_early_termination=True
+        name="fov-height-step",
+        c_fov=100.0,
+        c_height=300.0,
+        c_step=10.0,
+        train_with_early_termination=True,
     ),
     "early-termination": RewardConfig(
-        name="early-termination", c_fov=100.0, c_height=300.0,
-        train_with_early_termination=True
+        name="early-termination", c_fov=100.0, c_height=300.0, train_with_early_termination=True
     ),
 }
 """The four reward configurations of thesis ch. 5 (SPEC table), by name."""
@@ -267,11 +282,19 @@ class EnvConfig:
     reward: RewardConfig = field(default_factory=lambda: REWARD_PRESETS["early-termination"])
 
     def __post_init__(self) -> None:
-        for name, cls in (("scene", SceneConfig), ("camera", CameraConfig),
-                          ("motion", MotionConfig), ("task", TaskConfig),
-                          ("reward", RewardConfig)):
-            _require(isinstance(getattr(self, name), cls), f"EnvConfig.{name}",
-                     f"a {cls.__name__}", getattr(self, name))
+        for name, cls in (
+            ("scene", SceneConfig),
+            ("camera", CameraConfig),
+            ("motion", MotionConfig),
+            ("task", TaskConfig),
+            ("reward", RewardConfig),
+        ):
+            _require(
+                isinstance(getattr(self, name), cls),
+                f"EnvConfig.{name}",
+                f"a {cls.__name__}",
+                getattr(self, name),
+            )
 
     def replace(self, **changes: Any) -> EnvConfig:
         """A copy with fields changed; nested fields by ``section__field=value``.
@@ -312,8 +335,13 @@ class EnvConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
         """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
-        sections = {"scene": SceneConfig, "camera": CameraConfig, "motion": MotionConfig,
-                    "task": TaskConfig, "reward": RewardConfig}
+        sections = {
+            "scene": SceneConfig,
+            "camera": CameraConfig,
+            "motion": MotionConfig,
+            "task": TaskConfig,
+            "reward": RewardConfig,
+        }
         kwargs: dict[str, Any] = {}
         for key, value in data.items():
             if key not in sections:

@@ -39,18 +39,27 @@ def run_episode_strip(out: Path, seed: int = 3, frames: int = 6) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     imageio.imwrite(out / "episode_strip.png", strip)
     imageio.mimsave(out / "episode.gif", tiles, duration=0.1, loop=0)
-    return {"steps": int(info["steps"]), "outcome": info["outcome"],
-            "landable_fraction": float(info["landable_fraction"])}
+    return {
+        "steps": int(info["steps"]),
+        "outcome": info["outcome"],
+        "landable_fraction": float(info["landable_fraction"]),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", type=Path, default=Path("runs/demo"),
-                        help="directory for the demo's files (created if missing)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("runs/demo"),
+        help="directory for the demo's files (created if missing)",
+    )
     args = parser.parse_args(argv)
     result = run_episode_strip(args.out)
-    print(f"JustLand episode: {result['outcome']} after {result['steps']} steps, "
-          f"l = {result['landable_fraction']:.2f}")
+    print(
+        f"JustLand episode: {result['outcome']} after {result['steps']} steps, "
+        f"l = {result['landable_fraction']:.2f}"
+    )
     print(f"episode strip: {args.out / 'episode_strip.png'}")
     print(f"episode video: {args.out / 'episode.gif'}")
     return 0

@@ -74,8 +74,9 @@ def make_backend(
             raise ConfigError(
                 f"the builtin backend takes no backend options, got {sorted(backend_kwargs)}"
             )
-        return BuiltinBackend(scene or make_scene(config.scene), config.camera, config.motion,
-                              num_envs)
+        return BuiltinBackend(
+            scene or make_scene(config.scene), config.camera, config.motion, num_envs
+        )
     from safeland.backends import registry
 
     return registry.create(backend, config, num_envs, **backend_kwargs)
@@ -85,11 +86,15 @@ class LandingCore:
     """Episode logic of ``num_envs`` landings, stepped together.
 
     Observations are written into preallocated buffers ``image`` ``(N, 3, H, W)`` uint8 and
-    ``altitude`` ``(N, 1)`` float32.
+    ``altitude`` ``(N, 1)`` float32. With ``observe_safe_mask`` the observation also holds
+    ``safe_mask`` ``(N, H, W)`` float32, the ground-truth safe fraction of each pixel (what
+    the thesis reads from Unreal's object mask): privileged input for explicit baselines such
+    as ``explicit-lsd``, never for the learning agent.
     """
 
-    def __init__(self, config: EnvConfig, backend: Backend):
+    def __init__(self, config: EnvConfig, backend: Backend, observe_safe_mask: bool = False):
         self.config = config
+        self.observe_safe_mask = bool(observe_safe_mask)
         self.backend = backend
         self.num_envs = backend.num_envs
         n, cam = self.num_envs, config.camera
@@ -98,7 +103,7 @@ class LandingCore:
         self.landable = np.zeros(n, dtype=np.float64)
         self.steps = np.zeros(n, dtype=np.int64)
         self.triggers = np.zeros(n, dtype=np.int64)
-        self.safe_view: np.ndarray | None = None
+        self.safe_view = np.zeros((n, cam.height, cam.width), dtype=np.float32)
 
     # -- observation -------------------------------------------------------------------
     def _observe(self, index: np.ndarray | None = None) -> None:
@@ -108,15 +113,15 @@ class LandingCore:
         self.image[sel] = image
         self.landable[sel] = landable_fraction(safe)
         self.altitude[sel, 0] = position[sel, 2]
-        if index is None:
-            self.safe_view = safe
-        elif self.safe_view is not None:
-            self.safe_view[sel] = safe
+        self.safe_view[sel] = safe
 
     def observation(self, index: int | slice | None = None) -> dict[str, np.ndarray]:
         """A copy of the observation of env ``index`` (default all envs, batched)."""
         sel = slice(None) if index is None else index
-        return {"image": self.image[sel].copy(), "altitude": self.altitude[sel].copy()}
+        obs = {"image": self.image[sel].copy(), "altitude": self.altitude[sel].copy()}
+        if self.observe_safe_mask:
+            obs["safe_mask"] = self.safe_view[sel].copy()
+        return obs
 
     # -- reset -------------------------------------------------------------------------
     def reset(
@@ -151,8 +156,11 @@ class LandingCore:
             x, y, z, yaw = (float(v) for v in pose)
         except (TypeError, ValueError):
             raise ConfigError(f"options['pose'] must be (x, y, z, yaw), got {pose!r}") from None
-        if not (m.x_range[0] <= x <= m.x_range[1] and m.y_range[0] <= y <= m.y_range[1]
-                and 0.0 < z <= m.ceiling):
+        if not (
+            m.x_range[0] <= x <= m.x_range[1]
+            and m.y_range[0] <= y <= m.y_range[1]
+            and 0.0 < z <= m.ceiling
+        ):
             raise ConfigError(
                 f"options['pose'] must lie in the flyable volume x in {m.x_range}, y in "
                 f"{m.y_range}, z in (0, {m.ceiling}], got {pose!r}"

@@ -18,17 +18,20 @@ from safeland.sim.scene import Scene
 __all__ = ["LandingEnv", "observation_space", "action_space"]
 
 
-def observation_space(config: EnvConfig) -> spaces.Dict:
-    """``Dict(image=Box(uint8, (3, H, W)), altitude=Box(float32, (1,)))`` of one MAV."""
+def observation_space(config: EnvConfig, observe_safe_mask: bool = False) -> spaces.Dict:
+    """``Dict(image=Box(uint8, (3, H, W)), altitude=Box(float32, (1,)))`` of one MAV, plus
+    ``safe_mask=Box(float32, (H, W))`` with ``observe_safe_mask``."""
     cam = config.camera
-    return spaces.Dict(
-        {
-            # Channel-first RGB so SB3 recognises an image.
-            "image": spaces.Box(0, 255, (3, cam.height, cam.width), dtype=np.uint8),
-            # Altitude above the floor in metres, between the floor and the ceiling.
-            "altitude": spaces.Box(0.0, config.motion.ceiling, (1,), dtype=np.float32),
-        }
-    )
+    entries = {
+        # Channel-first RGB so SB3 recognises an image.
+        "image": spaces.Box(0, 255, (3, cam.height, cam.width), dtype=np.uint8),
+        # Altitude above the floor in metres, between the floor and the ceiling.
+        "altitude": spaces.Box(0.0, config.motion.ceiling, (1,), dtype=np.float32),
+    }
+    if observe_safe_mask:
+        # Ground-truth safe fraction of each pixel, in [0, 1] (privileged; baselines only).
+        entries["safe_mask"] = spaces.Box(0.0, 1.0, (cam.height, cam.width), dtype=np.float32)
+    return spaces.Dict(entries)
 
 
 def action_space() -> spaces.Discrete:
@@ -100,6 +103,7 @@ class LandingEnv(gym.Env):
         backend: str | Backend = "builtin",
         scene: Scene | None = None,
         backend_kwargs: dict[str, Any] | None = None,
+        observe_safe_mask: bool = False,
         **overrides: Any,
     ):
         if render_mode not in (None, *self.metadata["render_modes"]):
@@ -109,10 +113,9 @@ class LandingEnv(gym.Env):
             )
         self.config = resolve_config(config, reward, **overrides)
         self.render_mode = render_mode
-        self.backend = make_backend(backend, self.config, 1, scene=scene,
-                                    **(backend_kwargs or {}))
-        self.core = LandingCore(self.config, self.backend)
-        self.observation_space = observation_space(self.config)
+        self.backend = make_backend(backend, self.config, 1, scene=scene, **(backend_kwargs or {}))
+        self.core = LandingCore(self.config, self.backend, observe_safe_mask)
+        self.observation_space = observation_space(self.config, observe_safe_mask)
         self.action_space = action_space()
         self._track: list[np.ndarray] = []
 
@@ -124,8 +127,11 @@ class LandingEnv(gym.Env):
         self.core.reset(np.array([0]), [self.np_random], poses=[pose])
         self._track = [self.backend.poses()[0][0].copy()]
         position, yaw = self.backend.poses()
-        info = {"position": position[0].copy(), "yaw": float(yaw[0]),
-                "landable_fraction": float(self.core.landable[0])}
+        info = {
+            "position": position[0].copy(),
+            "yaw": float(yaw[0]),
+            "landable_fraction": float(self.core.landable[0]),
+        }
         return self.core.observation(0), info
 
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
@@ -142,9 +148,9 @@ class LandingEnv(gym.Env):
         )
 
     @property
-    def safe_view(self) -> np.ndarray | None:
+    def safe_view(self) -> np.ndarray:
         """Ground-truth safe fraction of each pixel of the current view, ``(H, W)``."""
-        return None if self.core.safe_view is None else self.core.safe_view[0]
+        return self.core.safe_view[0]
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
@@ -153,8 +159,9 @@ class LandingEnv(gym.Env):
         if scene is None:
             return np.transpose(self.core.image[0], (1, 2, 0)).copy()
         _, yaw = self.backend.poses()
-        return top_down_view(scene, self.config.motion, self.config.camera,
-                             np.array(self._track), float(yaw[0]))
+        return top_down_view(
+            scene, self.config.motion, self.config.camera, np.array(self._track), float(yaw[0])
+        )
 
     def close(self) -> None:
         self.backend.close()

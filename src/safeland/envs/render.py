@@ -57,11 +57,13 @@ def top_down_view(
     rows = y0 + span - (np.arange(size) + 0.5) * metres_per_px
     # Sample the mip level whose texels match one map pixel.
     tx, ty = scene.texel_size
-    level = int(np.clip(np.floor(np.log2(max(metres_per_px / max(tx, ty), 1.0))), 0,
-                        scene.mip.levels - 1))
+    level = int(
+        np.clip(np.floor(np.log2(max(metres_per_px / max(tx, ty), 1.0))), 0, scene.mip.levels - 1)
+    )
     tex = scene.mip.level(level)
-    r, c = scene.world_to_texel(np.broadcast_to(cols[None, :], (size, size)),
-                                np.broadcast_to(rows[:, None], (size, size)))
+    r, c = scene.world_to_texel(
+        np.broadcast_to(cols[None, :], (size, size)), np.broadcast_to(rows[:, None], (size, size))
+    )
     r = np.clip((r / 2**level).astype(int), 0, tex.shape[0] - 1)
     c = np.clip((c / 2**level).astype(int), 0, tex.shape[1] - 1)
     img = np.ascontiguousarray(tex[r, c, :3])
@@ -69,8 +71,12 @@ def top_down_view(
     def to_px(p):
         return (y0 + span - p[1]) / metres_per_px - 0.5, (p[0] - x0) / metres_per_px - 0.5
 
-    corners = [(motion.x_range[0], motion.y_range[0]), (motion.x_range[1], motion.y_range[0]),
-               (motion.x_range[1], motion.y_range[1]), (motion.x_range[0], motion.y_range[1])]
+    corners = [
+        (motion.x_range[0], motion.y_range[0]),
+        (motion.x_range[1], motion.y_range[0]),
+        (motion.x_range[1], motion.y_range[1]),
+        (motion.x_range[0], motion.y_range[1]),
+    ]
     for k in range(4):
         _draw_line(img, corners[k], corners[(k + 1) % 4], _WALL, to_px)
     track = np.atleast_2d(np.asarray(track, dtype=np.float64))

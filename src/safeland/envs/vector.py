@@ -52,6 +52,7 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         backend: str | Backend = "builtin",
         scene: Scene | None = None,
         backend_kwargs: dict[str, Any] | None = None,
+        observe_safe_mask: bool = False,
         **overrides: Any,
     ):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
@@ -64,10 +65,11 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         self.num_envs = int(num_envs)
         self.config = resolve_config(config, reward, **overrides)
         self.render_mode = render_mode
-        self.backend = make_backend(backend, self.config, self.num_envs, scene=scene,
-                                    **(backend_kwargs or {}))
-        self.core = LandingCore(self.config, self.backend)
-        self.single_observation_space = observation_space(self.config)
+        self.backend = make_backend(
+            backend, self.config, self.num_envs, scene=scene, **(backend_kwargs or {})
+        )
+        self.core = LandingCore(self.config, self.backend, observe_safe_mask)
+        self.single_observation_space = observation_space(self.config, observe_safe_mask)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -82,8 +84,9 @@ class LandingVectorEnv(gym.vector.VectorEnv):
             return
         seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
         if len(seeds) != self.num_envs:
-            raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, "
-                             f"got {len(seeds)}")
+            raise ValueError(
+                f"seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}"
+            )
         self._rngs = [seeding.np_random(s)[0] for s in seeds]
 
     def reset(
@@ -101,8 +104,11 @@ class LandingVectorEnv(gym.vector.VectorEnv):
             raise ValueError(f"options['poses'] must hold {self.num_envs} poses, got {len(poses)}")
         self.core.reset(self._all, self._rngs, poses=poses)
         position, yaw = self.backend.poses()
-        info = {"position": position.copy(), "yaw": yaw.copy(),
-                "landable_fraction": self.core.landable.copy()}
+        info = {
+            "position": position.copy(),
+            "yaw": yaw.copy(),
+            "landable_fraction": self.core.landable.copy(),
+        }
         return self.core.observation(), info
 
     def step(self, actions: Any):
@@ -114,8 +120,7 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         if done.size:
             final_obs = np.empty(self.num_envs, dtype=object)
             for i in done:
-                final_obs[i] = {"image": self.core.image[i].copy(),
-                                "altitude": self.core.altitude[i].copy()}
+                final_obs[i] = self.core.observation(int(i))
             info["final_obs"] = final_obs
             info["_final_obs"] = terminated | truncated
             self.core.reset(done, self._rngs)
@@ -132,8 +137,9 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         if scene is None:
             return tuple(np.transpose(im, (1, 2, 0)).copy() for im in self.core.image)
         return tuple(
-            top_down_view(scene, self.config.motion, self.config.camera, position[i:i + 1],
-                          float(yaw[i]))
+            top_down_view(
+                scene, self.config.motion, self.config.camera, position[i : i + 1], float(yaw[i])
+            )
             for i in range(self.num_envs)
         )
 

@@ -2,8 +2,8 @@
 
 The image plane is parallel to the floor (thesis 3.4), so every pixel of one frame covers the
 same ground area: a square of side :func:`pixel_ground_size`. The kernel picks, per frame, the
-mip level whose texels are closest to that size and samples it bilinearly, so a pixel shows the area average of the ground it covers instead of a
-shimmering nearest sample.
+mip level whose texels are closest to that size and samples it bilinearly, so a pixel shows
+the area average of the ground it covers instead of a shimmering nearest sample.
 
 Image axes: column ``u`` grows to the right, row ``v`` downwards. In the body frame, image
 right is body +x and image up is body +y; at yaw 0 they are world +x and +y (a north-up map),
@@ -112,6 +112,7 @@ def _render_kernel(
     levels = offsets.shape[0]
     half = np.float32(0.5)
     inv255 = np.float32(1.0 / 255.0)
+    one = np.float32(1.0)
     for job in numba.prange(n * height):
         j = job // height
         v = job - j * height
@@ -138,7 +139,7 @@ def _render_kernel(
             out_image[j, 0, v, u] = np.int32(a0 + half)
             out_image[j, 1, v, u] = np.int32(a1 + half)
             out_image[j, 2, v, u] = np.int32(a2 + half)
-            out_safe[j, v, u] = a3 * inv255
+            out_safe[j, v, u] = min(a3 * inv255, one)
 
 
 def render(

@@ -1,0 +1,48 @@
+"""The ``safeland`` command line: argument parsing and exit codes, no logic of its own.
+
+Each subcommand lives in its own module ``safeland.cli.<name>`` exposing
+``add_arguments(parser)`` and ``run(args) -> int``; :data:`COMMANDS` lists them. Library
+errors (``ConfigError``, ``ValueError``, ``FileNotFoundError``, ``FileExistsError``) become a
+one-line message on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+__all__ = ["main", "COMMANDS"]
+
+COMMANDS: dict[str, str] = {
+    # name: one-line help. Module safeland.cli.<name with - as _> implements it.
+    "info": "print the version, the reward presets and the default configuration",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="safeland", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, help_text in COMMANDS.items():
+        module = importlib.import_module(f"safeland.cli.{name.replace('-', '_')}")
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        module.add_arguments(p)
+        p.set_defaults(_module=module)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._module.run(args) or 0)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, FileNotFoundError, FileExistsError, ImportError) as exc:
+        print(f"safeland {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
