@@ -17,6 +17,7 @@ __all__ = ["main", "COMMANDS"]
 COMMANDS: dict[str, str] = {
     # name: one-line help. Module safeland.cli.<name with - as _> implements it.
     "info": "print the version, the reward presets and the default configuration",
+    "train": "train PPO (Stable-Baselines3) on the landing task into a run directory",
 }
 
 

@@ -39,6 +39,9 @@ class SB3VecEnv(VecEnv):
         self.venv = venv
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
         self._actions: np.ndarray | None = None
+        self.step_info: dict[str, Any] = {}
+        """The last step's batched info of the LandingVectorEnv (per-step reward terms for
+        training callbacks)."""
 
     def reset(self) -> dict[str, np.ndarray]:
         seeds = self._seeds if all(s is not None for s in self._seeds) else None
@@ -52,6 +55,7 @@ class SB3VecEnv(VecEnv):
 
     def step_wait(self):
         obs, reward, terminated, truncated, info = self.venv.step(self._actions)
+        self.step_info = info
         dones = terminated | truncated
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(dones):

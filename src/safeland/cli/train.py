@@ -1,0 +1,64 @@
+"""``safeland train``: train PPO (Stable-Baselines3) on the landing task into a run directory."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from safeland.config import REWARD_PRESETS, ConfigError
+from safeland.train.presets import TRAIN_PRESETS, train_preset
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--preset",
+        default="fast",
+        help=f"training preset, one of {', '.join(TRAIN_PRESETS)} (default fast)",
+    )
+    parser.add_argument(
+        "--reward",
+        default=None,
+        help=f"reward preset, one of {', '.join(REWARD_PRESETS)} (default: the preset's)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    parser.add_argument("--out", required=True, help="run directory (created; must not hold a run)")
+    parser.add_argument(
+        "--total-steps", type=int, default=None, help="env steps to train (overrides the preset)"
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the interrupted run in --out from its last checkpoint",
+    )
+    parser.add_argument(
+        "--mobilenet-weights",
+        default=None,
+        help="state_dict file of torchvision's mobilenet_v2 ImageNet weights (thesis preset)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    preset = train_preset(args.preset)
+    if args.reward is not None and args.reward not in REWARD_PRESETS:
+        raise ConfigError(f"--reward must be one of {sorted(REWARD_PRESETS)}, got {args.reward!r}")
+    if args.total_steps is not None and args.total_steps < 1:
+        raise ConfigError(f"--total-steps must be an integer >= 1, got {args.total_steps}")
+    from safeland.train.run import train
+
+    result = train(
+        preset,
+        args.out,
+        reward=args.reward,
+        seed=args.seed,
+        total_steps=args.total_steps,
+        resume=args.resume,
+        mobilenet_weights=args.mobilenet_weights,
+        progress=not args.no_progress,
+        command=["safeland", "train", *sys.argv[2:]] if sys.argv[1:2] == ["train"] else None,
+    )
+    print(
+        f"trained {result.num_timesteps:,} steps in {result.wall_s:.1f} s "
+        f"({result.steps_per_s:,.0f} steps/s, encoder {result.encoder}); model: {result.model_path}"
+    )
+    return 0

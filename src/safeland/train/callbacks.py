@@ -1,0 +1,163 @@
+"""Stable-Baselines3 callbacks of ``safeland train``: progress bar, reward-term logging and
+atomic checkpoints.
+
+- :class:`ProgressBar`: a tqdm bar over the run's whole budget (starting where a resumed run
+  left off) showing env steps, the success rate of the last 100 episodes and steps/s.
+- :class:`RewardTermsLogger`: sums each reward term (``reward_fov``, ``reward_height``,
+  ``reward_step``, ``reward_landed``) over every finished episode and logs their means,
+  and the fraction of each episode outcome, to TensorBoard under ``rollout/`` (SB3 itself
+  logs ``rollout/success_rate`` from ``is_success``).
+- :class:`AtomicCheckpoint`: after every PPO update that crosses a multiple of ``every``
+  env steps, writes ``checkpoint.zip`` through a temporary file and ``os.replace``, so an
+  interruption at any moment leaves the previous checkpoint intact.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from safeland.sim.task import OUTCOME_NAMES
+
+__all__ = ["ProgressBar", "RewardTermsLogger", "AtomicCheckpoint", "atomic_save", "REWARD_TERMS"]
+
+REWARD_TERMS = ("reward_fov", "reward_height", "reward_step", "reward_landed")
+
+
+def _landing_env(vec_env: Any) -> Any:
+    """The SB3VecEnv under any SB3 wrappers (it holds the per-step info)."""
+    env = vec_env
+    while not hasattr(env, "step_info") and hasattr(env, "venv"):
+        env = env.venv
+    return env
+
+
+class ProgressBar(BaseCallback):
+    """tqdm bar over ``total`` env steps: steps, success rate (last 100 episodes), steps/s."""
+
+    def __init__(self, total: int, disable: bool = False):
+        super().__init__()
+        self.total = int(total)
+        self.disable = disable
+        self.bar = None
+
+    def _on_training_start(self) -> None:
+        from tqdm.auto import tqdm
+
+        self.bar = tqdm(
+            total=self.total,
+            initial=self.model.num_timesteps,
+            unit="step",
+            desc="train",
+            disable=self.disable,
+            dynamic_ncols=True,
+        )
+        self._t0 = time.perf_counter()
+        self._n0 = self.model.num_timesteps
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        buf = self.model.ep_success_buffer
+        rate = f"{np.mean(buf):.0%}" if len(buf) else "-"
+        elapsed = max(time.perf_counter() - self._t0, 1e-9)
+        sps = (self.model.num_timesteps - self._n0) / elapsed
+        self.bar.set_postfix_str(f"success {rate}, {sps:,.0f} steps/s", refresh=False)
+        self.bar.update(self.model.num_timesteps - self.bar.n)
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.update(self.model.num_timesteps - self.bar.n)
+            self.bar.close()
+
+
+class RewardTermsLogger(BaseCallback):
+    """Per-episode sums of each reward term and outcome fractions, logged at every rollout."""
+
+    def _on_training_start(self) -> None:
+        self._env = _landing_env(self.training_env)
+        n = self.training_env.num_envs
+        self._sums = {k: np.zeros(n) for k in REWARD_TERMS}
+        self._finished: dict[str, list[float]] = {k: [] for k in REWARD_TERMS}
+        self._outcomes: list[str] = []
+
+    def _on_step(self) -> bool:
+        info = self._env.step_info
+        dones = self.locals["dones"]
+        for k in REWARD_TERMS:
+            self._sums[k] += info[k]
+        for i in np.flatnonzero(dones):
+            for k in REWARD_TERMS:
+                self._finished[k].append(float(self._sums[k][i]))
+                self._sums[k][i] = 0.0
+            self._outcomes.append(str(info["outcome"][i]))
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if not self._outcomes:
+            return
+        for k in REWARD_TERMS:
+            self.logger.record(f"rollout/ep_{k}_mean", float(np.mean(self._finished[k])))
+            self._finished[k].clear()
+        outcomes = np.array(self._outcomes)
+        for name in OUTCOME_NAMES[1:]:
+            self.logger.record(f"outcomes/{name}", float(np.mean(outcomes == name)))
+        self._outcomes.clear()
+
+
+def atomic_save(write: Callable[[Any], None], path: Path) -> None:
+    """Write ``path`` through ``write(file)`` into a temporary file beside it, then fsync and
+    ``os.replace``: readers see the old file or the complete new one, never a partial one."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "wb") as f:
+        write(f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+class AtomicCheckpoint(BaseCallback):
+    """Save ``checkpoint.zip`` (and ``checkpoint.json``: steps and time) in ``directory``
+    after each PPO update that reaches a multiple of ``every`` env steps.
+
+    The save happens at the start of the next rollout, after the update, so the checkpoint's
+    step count covers exactly the samples its weights were trained on. ``on_save`` is called
+    with the step count after each save (the run records it).
+    """
+
+    def __init__(self, directory: Path, every: int, on_save: Callable[[int], None] | None = None):
+        super().__init__()
+        self.directory = Path(directory)
+        self.every = int(every)
+        self.on_save = on_save
+        self._next = None
+
+    def _on_training_start(self) -> None:
+        n = self.model.num_timesteps
+        self._next = (n // self.every + 1) * self.every if self.every else None
+
+    def _on_rollout_start(self) -> None:
+        if self._next is not None and self.model.num_timesteps >= self._next:
+            self.save()
+            self._next = (self.model.num_timesteps // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        return True
+
+    def save(self) -> None:
+        """Write the checkpoint now."""
+        steps = int(self.model.num_timesteps)
+        atomic_save(self.model.save, self.directory / "checkpoint.zip")
+        meta = json.dumps({"num_timesteps": steps, "saved_at": time.time()}).encode()
+        atomic_save(lambda f: f.write(meta), self.directory / "checkpoint.json")
+        if self.on_save is not None:
+            self.on_save(steps)

@@ -1,0 +1,132 @@
+"""Features extractors for Stable-Baselines3 policies: camera image plus altitude.
+
+Each is a ``BaseFeaturesExtractor`` over the env's ``Dict(image, altitude)`` observation, so
+PPO is customised through ``policy_kwargs`` only. SB3 has already divided the uint8 image by
+255 when an extractor sees it; the altitude is divided by the observation space's upper
+bound (the ceiling), so both inputs lie in [0, 1].
+
+- :class:`SmallCNN`: the project's trainable image encoder, a three-layer strided CNN; what
+  the ``fast`` preset uses, and the ``thesis`` preset's fallback when MobileNetV2 is missing.
+- :class:`MobileNetV2Features`: the thesis's "HeightFeatures": altitude followed by the
+  flattened output of torchvision's MobileNetV2 ``features`` with frozen ImageNet weights
+  (image resized to 256 and centre-cropped to 224). Needs torchvision and a weights file.
+
+This module imports torch; ``safeland.train`` imports it only when a model is built.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+try:
+    import torch
+    from gymnasium import spaces
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+    from torch import nn
+except ImportError as exc:  # pragma: no cover - exercised only without the extra
+    raise ImportError(
+        "safeland.train needs torch and Stable-Baselines3: pip install 'safeland[sb3]'"
+    ) from exc
+
+__all__ = ["SmallCNN", "MobileNetV2Features", "mobilenet_unavailable_reason"]
+
+
+class _AltitudeScale(nn.Module):
+    """Altitude in metres -> altitude / ceiling (the altitude space's upper bound)."""
+
+    def __init__(self, ceiling: float):
+        super().__init__()
+        self.register_buffer("inv", torch.tensor(1.0 / float(ceiling)))
+
+    def forward(self, altitude: torch.Tensor) -> torch.Tensor:
+        return altitude * self.inv
+
+
+class SmallCNN(BaseFeaturesExtractor):
+    """Trainable CNN on the image, concatenated with the scaled altitude.
+
+    Three strided convolutions (``channels``, kernel 8/4/3, strides 4/2/1 at 64 x 64 as in
+    the Nature DQN encoder, narrower), ReLU, then a linear layer to ``image_features``.
+    ``features_dim = image_features + 1``.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        image_features: int = 128,
+        channels: tuple[int, int, int] = (16, 32, 32),
+    ):
+        image_space = observation_space["image"]
+        c, h, w = image_space.shape
+        super().__init__(observation_space, features_dim=image_features + 1)
+        c1, c2, c3 = channels
+        self.cnn = nn.Sequential(
+            nn.Conv2d(c, c1, kernel_size=8, stride=4),
+            nn.ReLU(),
+            nn.Conv2d(c1, c2, kernel_size=4, stride=2),
+            nn.ReLU(),
+            nn.Conv2d(c2, c3, kernel_size=3, stride=1),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            n_flat = self.cnn(torch.zeros(1, c, h, w)).shape[1]
+        self.linear = nn.Sequential(nn.Linear(n_flat, image_features), nn.ReLU())
+        self.altitude = _AltitudeScale(float(observation_space["altitude"].high[0]))
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        image = self.linear(self.cnn(observations["image"]))
+        return torch.cat([image, self.altitude(observations["altitude"])], dim=1)
+
+
+def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
+    """Why the frozen MobileNetV2 encoder cannot run here, or None if it can.
+
+    It needs torchvision importable and a local ImageNet weights file (nothing is downloaded
+    at run time).
+    """
+    try:
+        import torchvision  # noqa: F401
+    except ImportError as exc:
+        return f"torchvision is not importable ({exc}); pip install torchvision"
+    if weights_path is None:
+        return "no MobileNetV2 weights file given (--mobilenet-weights PATH)"
+    if not Path(weights_path).is_file():
+        return f"MobileNetV2 weights file {str(weights_path)!r} does not exist"
+    return None
+
+
+class MobileNetV2Features(BaseFeaturesExtractor):
+    """The thesis's observation: [z] followed by flattened frozen MobileNetV2 features.
+
+    ``weights_path`` is a ``state_dict`` file of torchvision's ``mobilenet_v2`` with ImageNet
+    weights. The image is resized to 256, centre-cropped to 224 and normalised with the
+    ImageNet mean and standard deviation, as torchvision's preset transform does; the
+    1280 x 7 x 7 output is flattened (62,720 features). Nothing of it is trained.
+    """
+
+    def __init__(self, observation_space: spaces.Dict, weights_path: str):
+        reason = mobilenet_unavailable_reason(weights_path)
+        if reason is not None:
+            raise ImportError(f"MobileNetV2 encoder unavailable: {reason}")
+        import torchvision
+
+        net = torchvision.models.mobilenet_v2(weights=None)
+        net.load_state_dict(torch.load(weights_path, map_location="cpu", weights_only=True))
+        features = net.features.eval()
+        for p in features.parameters():
+            p.requires_grad_(False)
+        super().__init__(observation_space, features_dim=1 + 1280 * 7 * 7)
+        self.features = features
+        self.altitude = _AltitudeScale(float(observation_space["altitude"].high[0]))
+        self.register_buffer("mean", torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1))
+        self.register_buffer("std", torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1))
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        image = observations["image"]
+        image = nn.functional.interpolate(image, size=256, mode="bilinear", align_corners=False)
+        top = (256 - 224) // 2
+        image = image[:, :, top : top + 224, top : top + 224]
+        with torch.no_grad():
+            f = self.features((image - self.mean) / self.std)
+        return torch.cat([self.altitude(observations["altitude"]), f.flatten(1)], dim=1)

@@ -1,0 +1,189 @@
+"""Training presets: the thesis's PPO setup (appendix A) and the project's ``fast`` setup.
+
+A preset is a frozen :class:`TrainPreset`; :data:`TRAIN_PRESETS` holds both by name and
+:func:`train_preset` looks one up, naming the allowed names when it is unknown. The reward is
+not part of the preset: it is a reward preset of :data:`safeland.config.REWARD_PRESETS`,
+chosen with ``--reward`` (each preset names its default).
+
+This module imports neither torch nor Stable-Baselines3.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from safeland.config import REWARD_PRESETS, ConfigError
+
+__all__ = ["TrainPreset", "TRAIN_PRESETS", "train_preset", "ENCODERS", "ACTIVATIONS"]
+
+ENCODERS = ("cnn", "mobilenet-v2")
+ACTIVATIONS = ("tanh", "relu", "leaky-relu")
+
+
+def _require(ok: bool, name: str, allowed: str, value: Any) -> None:
+    if not ok:
+        raise ConfigError(f"TrainPreset.{name} must be {allowed}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class TrainPreset:
+    """Everything PPO training needs besides the env config, the reward and the seed."""
+
+    name: str
+    """Preset name (``thesis`` or ``fast``)."""
+    reward: str
+    """Default reward preset (a key of ``REWARD_PRESETS``); ``--reward`` overrides it."""
+    num_envs: int
+    """Envs stepped together in one batched ``LandingVectorEnv``."""
+    total_steps: int
+    """Training budget in env steps (all envs together); ``--total-steps`` overrides it."""
+    n_steps: int
+    """Rollout length T per env and PPO iteration; GAE is truncated at it (eq. 2.13)."""
+    batch_size: int
+    """Minibatch size of each gradient step."""
+    n_epochs: int
+    """Passes over each rollout."""
+    learning_rate: float
+    """Adam learning rate (constant)."""
+    gamma: float
+    """Discount factor."""
+    gae_lambda: float
+    """GAE lambda (eq. 2.13)."""
+    clip_range: float
+    """PPO clip epsilon (eq. 2.6)."""
+    ent_coef: float
+    """Entropy bonus coefficient."""
+    vf_coef: float
+    """Value loss coefficient."""
+    max_grad_norm: float
+    """Global gradient-norm clip."""
+    pi_layers: tuple[int, ...]
+    """Hidden layer widths of the actor's MLP (after the features extractor)."""
+    vf_layers: tuple[int, ...]
+    """Hidden layer widths of the critic's MLP."""
+    activation: str
+    """Activation of the MLPs: one of ``tanh``, ``relu``, ``leaky-relu``."""
+    share_features_extractor: bool
+    """Whether actor and critic share one image encoder (False: separate networks)."""
+    encoder: str
+    """Image encoder: ``cnn`` (the trainable :class:`~safeland.train.extractors.SmallCNN`) or
+    ``mobilenet-v2`` (frozen ImageNet MobileNetV2; falls back to ``cnn`` when torchvision or
+    its weights are missing, and the run records which one ran)."""
+    cnn_channels: tuple[int, int, int]
+    """Output channels of the CNN's three convolutions."""
+    image_features: int
+    """Width of the CNN's image feature vector (the altitude is appended to it)."""
+    torch_threads: int
+    """``torch.set_num_threads`` for training; 0 leaves torch's default."""
+    checkpoint_every: int
+    """Write a checkpoint after the first PPO iteration that reaches each multiple of this
+    many env steps (0: only at the end)."""
+
+    def __post_init__(self) -> None:
+        _require(
+            self.reward in REWARD_PRESETS, "reward", f"one of {sorted(REWARD_PRESETS)}", self.reward
+        )
+        for name in ("num_envs", "total_steps", "n_steps", "batch_size", "n_epochs"):
+            value = getattr(self, name)
+            _require(isinstance(value, int) and value >= 1, name, "an integer >= 1", value)
+        _require(
+            self.batch_size <= self.n_steps * self.num_envs,
+            "batch_size",
+            f"<= n_steps * num_envs = {self.n_steps * self.num_envs}",
+            self.batch_size,
+        )
+        _require(self.learning_rate > 0, "learning_rate", "> 0", self.learning_rate)
+        _require(0 < self.gamma <= 1, "gamma", "in (0, 1]", self.gamma)
+        _require(0 <= self.gae_lambda <= 1, "gae_lambda", "in [0, 1]", self.gae_lambda)
+        _require(self.clip_range > 0, "clip_range", "> 0", self.clip_range)
+        _require(
+            self.activation in ACTIVATIONS, "activation", f"one of {ACTIVATIONS}", self.activation
+        )
+        _require(self.encoder in ENCODERS, "encoder", f"one of {ENCODERS}", self.encoder)
+        _require(self.torch_threads >= 0, "torch_threads", "an integer >= 0", self.torch_threads)
+        _require(self.checkpoint_every >= 0, "checkpoint_every", ">= 0", self.checkpoint_every)
+
+    def replace(self, **changes: Any) -> TrainPreset:
+        """A copy with fields changed (validated again); unknown fields raise ConfigError."""
+        valid = {f.name for f in dataclasses.fields(self)}
+        unknown = set(changes) - valid
+        if unknown:
+            raise ConfigError(
+                f"TrainPreset has no field(s) {sorted(unknown)}; fields are {sorted(valid)}"
+            )
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-serialisable dict of the preset."""
+        return dataclasses.asdict(self)
+
+
+TRAIN_PRESETS: dict[str, TrainPreset] = {
+    # Thesis appendix A: one env, T = 20, minibatch 5, 4 epochs, 15,000 steps, separate actor
+    # and critic of 2 x 256 LeakyReLU over altitude + frozen MobileNetV2 features.
+    "thesis": TrainPreset(
+        name="thesis",
+        reward="early-termination",
+        num_envs=1,
+        total_steps=15_000,
+        n_steps=20,
+        batch_size=5,
+        n_epochs=4,
+        learning_rate=3e-4,
+        gamma=0.99,
+        gae_lambda=0.95,
+        clip_range=0.2,
+        ent_coef=0.0,
+        vf_coef=0.5,
+        max_grad_norm=0.5,
+        pi_layers=(256, 256),
+        vf_layers=(256, 256),
+        activation="leaky-relu",
+        share_features_extractor=False,
+        encoder="mobilenet-v2",
+        cnn_channels=(16, 32, 32),
+        image_features=128,
+        torch_threads=2,
+        checkpoint_every=5_000,
+    ),
+    # Chosen by measurement on the 2-core machine (see README "Training"): 16 batched envs,
+    # a small shared CNN, large rollouts and few epochs so updates do not dominate.
+    "fast": TrainPreset(
+        name="fast",
+        reward="fast",
+        num_envs=16,
+        total_steps=250_000,
+        n_steps=128,
+        batch_size=512,
+        n_epochs=4,
+        learning_rate=5e-4,
+        gamma=0.995,
+        gae_lambda=0.95,
+        clip_range=0.2,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        max_grad_norm=0.5,
+        pi_layers=(64, 64),
+        vf_layers=(64, 64),
+        activation="tanh",
+        share_features_extractor=True,
+        encoder="cnn",
+        cnn_channels=(16, 32, 32),
+        image_features=128,
+        torch_threads=2,
+        checkpoint_every=100_000,
+    ),
+}
+"""Training presets by name."""
+
+
+def train_preset(name: str) -> TrainPreset:
+    """The training preset called ``name``; raises ConfigError naming the allowed names."""
+    try:
+        return TRAIN_PRESETS[name]
+    except KeyError:
+        raise ConfigError(
+            f"training preset must be one of {sorted(TRAIN_PRESETS)}, got {name!r}"
+        ) from None

@@ -1,0 +1,373 @@
+"""Train PPO (Stable-Baselines3) on the landing task into a run directory, and resume it.
+
+A run directory holds::
+
+    run.json          preset, full env config, seed, versions, git commit, encoder, progress
+    checkpoint.zip    the latest checkpoint (written atomically), checkpoint.json its steps
+    model.zip         the final model: a plain SB3 PPO zip (PPO.load reads it)
+    tb/               TensorBoard logs (success rate, each reward term, outcomes, losses)
+
+:func:`train` starts a run or, with ``resume=True``, continues one from its last checkpoint,
+continuing the step count, the TensorBoard log and the budget (so schedules continue too).
+Early termination (thesis 5.3) is switched on in training where the reward preset says the
+thesis trained with it; evaluation never uses it.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+import sys
+import time
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from safeland.config import EnvConfig, reward_preset
+from safeland.train.presets import TrainPreset
+
+__all__ = [
+    "CheckpointError",
+    "TrainResult",
+    "train",
+    "training_env_config",
+    "build_model",
+    "make_training_env",
+    "load_checkpoint",
+    "package_versions",
+    "git_commit",
+]
+
+RUN_FILE = "run.json"
+CHECKPOINT = "checkpoint.zip"
+MODEL = "model.zip"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint or run directory cannot be used; the message names the file."""
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What a finished :func:`train` call produced."""
+
+    out: Path
+    """The run directory."""
+    model_path: Path
+    """``out / "model.zip"``."""
+    num_timesteps: int
+    """Env steps trained in total (across resumes)."""
+    wall_s: float
+    """Wall time of this call's training (model construction and learning), seconds."""
+    steps_per_s: float
+    """Env steps per second of this call, rollouts and updates together."""
+    encoder: str
+    """The image encoder that ran (``cnn`` or ``mobilenet-v2``)."""
+
+
+def _require_sb3() -> None:
+    try:
+        import stable_baselines3  # noqa: F401
+        import torch  # noqa: F401
+    except ImportError as exc:
+        raise ImportError(
+            f"training needs torch and Stable-Baselines3 ({exc}): pip install 'safeland[sb3]'"
+        ) from exc
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of Python and of the packages a run depends on."""
+    import importlib.metadata as md
+
+    versions = {"python": platform.python_version()}
+    for name in ("safeland", "numpy", "gymnasium", "numba", "torch", "stable-baselines3"):
+        try:
+            versions[name] = md.version(name)
+        except md.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def git_commit(path: Path | None = None) -> dict[str, Any]:
+    """The git commit of the safeland source tree and whether it had uncommitted changes."""
+    where = Path(path) if path is not None else Path(__file__).resolve().parent
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=where,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return {"commit": None, "dirty": None}
+    return {"commit": commit, "dirty": bool(dirty)}
+
+
+def training_env_config(config: EnvConfig | None, reward: str) -> EnvConfig:
+    """The env config training uses: ``config`` with reward preset ``reward`` and early
+    termination on exactly when the thesis trained that reward with it (thesis 5.3)."""
+    rc = reward_preset(reward)
+    base = config if config is not None else EnvConfig()
+    return base.replace(reward=rc, task__early_termination=rc.train_with_early_termination)
+
+
+def make_training_env(config: EnvConfig, num_envs: int, seed: int):
+    """The batched env as an SB3 ``VecEnv`` (with episode statistics), seeded with ``seed``."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from safeland.envs.sb3 import SB3VecEnv
+    from safeland.envs.vector import LandingVectorEnv
+
+    vec = VecMonitor(SB3VecEnv(LandingVectorEnv(num_envs, config=config)))
+    vec.seed(seed)
+    return vec
+
+
+def resolve_encoder(preset: TrainPreset, mobilenet_weights: str | None) -> tuple[str, str]:
+    """``(encoder that will run, why)``: MobileNetV2 falls back to the CNN when unavailable."""
+    if preset.encoder == "mobilenet-v2":
+        from safeland.train.extractors import mobilenet_unavailable_reason
+
+        reason = mobilenet_unavailable_reason(mobilenet_weights)
+        if reason is not None:
+            return "cnn", f"MobileNetV2 unavailable ({reason}); using the trainable CNN encoder"
+        return "mobilenet-v2", f"frozen MobileNetV2 from {mobilenet_weights}"
+    return "cnn", "trainable CNN encoder (preset)"
+
+
+def policy_kwargs(preset: TrainPreset, encoder: str, mobilenet_weights: str | None) -> dict:
+    """SB3 ``policy_kwargs`` of ``preset``: features extractor, actor/critic MLPs, activation."""
+    from torch import nn
+
+    from safeland.train.extractors import MobileNetV2Features, SmallCNN
+
+    activation = {"tanh": nn.Tanh, "relu": nn.ReLU, "leaky-relu": nn.LeakyReLU}[preset.activation]
+    if encoder == "mobilenet-v2":
+        extractor, extractor_kwargs = MobileNetV2Features, {"weights_path": mobilenet_weights}
+    else:
+        extractor = SmallCNN
+        extractor_kwargs = {
+            "channels": tuple(preset.cnn_channels),
+            "image_features": preset.image_features,
+        }
+    return {
+        "features_extractor_class": extractor,
+        "features_extractor_kwargs": extractor_kwargs,
+        "net_arch": {"pi": list(preset.pi_layers), "vf": list(preset.vf_layers)},
+        "activation_fn": activation,
+        "share_features_extractor": preset.share_features_extractor,
+    }
+
+
+def build_model(
+    preset: TrainPreset,
+    env: Any,
+    seed: int,
+    tensorboard_log: str | None = None,
+    encoder: str = "cnn",
+    mobilenet_weights: str | None = None,
+):
+    """An SB3 ``PPO`` with ``preset``'s hyperparameters on ``env`` (no fork of SB3)."""
+    from stable_baselines3 import PPO
+
+    return PPO(
+        "MultiInputPolicy",
+        env,
+        learning_rate=preset.learning_rate,
+        n_steps=preset.n_steps,
+        batch_size=preset.batch_size,
+        n_epochs=preset.n_epochs,
+        gamma=preset.gamma,
+        gae_lambda=preset.gae_lambda,
+        clip_range=preset.clip_range,
+        ent_coef=preset.ent_coef,
+        vf_coef=preset.vf_coef,
+        max_grad_norm=preset.max_grad_norm,
+        policy_kwargs=policy_kwargs(preset, encoder, mobilenet_weights),
+        tensorboard_log=tensorboard_log,
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
+def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
+    """``PPO.load(path)``, raising :class:`CheckpointError` naming ``path`` if it is missing,
+    truncated or not an SB3 PPO zip."""
+    from stable_baselines3 import PPO
+
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {str(path)!r} does not exist")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            bad = zf.testzip()
+            names = set(zf.namelist())
+        if bad is not None:
+            raise CheckpointError(f"checkpoint {str(path)!r} is corrupted (bad member {bad!r})")
+        missing = {"data", "policy.pth"} - names
+        if missing:
+            raise CheckpointError(
+                f"checkpoint {str(path)!r} is not an SB3 model zip (missing {sorted(missing)})"
+            )
+        return PPO.load(path, env=env, device="cpu", **kwargs)
+    except CheckpointError:
+        raise
+    except Exception as exc:  # zipfile.BadZipFile, EOFError, pickle/torch errors
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} is truncated or corrupted and cannot be loaded: "
+            f"{type(exc).__name__}: {exc}"
+        ) from exc
+
+
+def _write_json(path: Path, doc: dict) -> None:
+    from safeland.train.callbacks import atomic_save
+
+    data = (json.dumps(doc, indent=2, default=str) + "\n").encode()
+    atomic_save(lambda f: f.write(data), path)
+
+
+def _read_run(out: Path) -> dict:
+    path = out / RUN_FILE
+    if not path.is_file():
+        raise CheckpointError(f"{str(path)!r} does not exist: {str(out)!r} holds no run to resume")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from exc
+
+
+def train(
+    preset: TrainPreset,
+    out: str | Path,
+    *,
+    reward: str | None = None,
+    seed: int = 0,
+    total_steps: int | None = None,
+    resume: bool = False,
+    config: EnvConfig | None = None,
+    mobilenet_weights: str | None = None,
+    progress: bool = True,
+    command: list[str] | None = None,
+) -> TrainResult:
+    """Train ``preset`` into run directory ``out`` (see module docstring) and return the result.
+
+    ``reward`` (default the preset's) names a reward preset; ``total_steps`` overrides the
+    preset's budget. Without ``resume``, ``out`` must not already hold a run (nothing there is
+    overwritten); with it, training continues from ``out/checkpoint.zip`` with the run's
+    recorded preset, reward, seed and config, up to the recorded (or the new) budget.
+    """
+    _require_sb3()
+    import torch
+
+    from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
+
+    out = Path(out)
+    if resume:
+        record = _read_run(out)
+        preset = TrainPreset(
+            **{k: tuple(v) if isinstance(v, list) else v for k, v in record["preset"].items()}
+        )
+        reward = record["reward"]
+        seed = int(record["seed"])
+        env_config = EnvConfig.from_dict(record["env_config"])
+        budget = int(total_steps if total_steps is not None else record["total_steps"])
+        encoder = record["encoder"]
+        mobilenet_weights = record.get("mobilenet_weights")
+    else:
+        if (out / RUN_FILE).exists():
+            raise FileExistsError(
+                f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
+                f"or choose another --out"
+            )
+        reward = reward if reward is not None else preset.reward
+        env_config = training_env_config(config, reward)
+        budget = int(total_steps if total_steps is not None else preset.total_steps)
+        if budget < 1:
+            raise ValueError(f"--total-steps must be >= 1, got {budget}")
+        encoder, encoder_note = resolve_encoder(preset, mobilenet_weights)
+        if preset.encoder != encoder:
+            print(f"safeland train: {encoder_note}", file=sys.stderr)
+        out.mkdir(parents=True, exist_ok=True)
+        record = {
+            "preset": preset.to_dict(),
+            "reward": reward,
+            "seed": seed,
+            "total_steps": budget,
+            "env_config": env_config.to_dict(),
+            "encoder": encoder,
+            "encoder_note": encoder_note,
+            "mobilenet_weights": mobilenet_weights,
+            "versions": package_versions(),
+            "git": git_commit(),
+            "command": command if command is not None else sys.argv,
+            "platform": platform.platform(),
+            "started_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "segments": [],
+            "checkpoint_steps": None,
+            "finished": None,
+        }
+        _write_json(out / RUN_FILE, record)
+
+    if preset.torch_threads:
+        torch.set_num_threads(preset.torch_threads)
+    torch.set_flush_denormal(True)  # denormal weights slow CPU convolutions many times over
+
+    t0 = time.perf_counter()
+    cpu0 = time.process_time()
+    env = make_training_env(env_config, preset.num_envs, seed)
+    tb = str(out / "tb")
+    if resume:
+        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
+    else:
+        model = build_model(preset, env, seed, tb, encoder, mobilenet_weights)
+    start_steps = int(model.num_timesteps)
+    if start_steps >= budget and resume and (out / MODEL).exists():
+        raise ValueError(
+            f"run in {str(out)!r} is already complete ({start_steps} >= {budget} steps)"
+        )
+
+    def on_save(steps: int) -> None:
+        record["checkpoint_steps"] = steps
+        _write_json(out / RUN_FILE, record)
+
+    checkpoint = AtomicCheckpoint(out, preset.checkpoint_every, on_save)
+    callbacks = [RewardTermsLogger(), checkpoint, ProgressBar(budget, disable=not progress)]
+    segment = {"start_steps": start_steps, "resumed": resume}
+    record["segments"].append(segment)
+    _write_json(out / RUN_FILE, record)
+    model.learn(
+        total_timesteps=max(budget - start_steps, 0),
+        callback=callbacks,
+        reset_num_timesteps=not resume,
+        tb_log_name="PPO",
+        progress_bar=False,
+    )
+    wall = time.perf_counter() - t0
+    steps = int(model.num_timesteps)
+    checkpoint.save()
+    from safeland.train.callbacks import atomic_save
+
+    atomic_save(model.save, out / MODEL)
+    sps = (steps - start_steps) / wall if wall > 0 else 0.0
+    segment.update(
+        end_steps=steps,
+        wall_s=round(wall, 2),
+        cpu_s=round(time.process_time() - cpu0, 2),
+        steps_per_s=round(sps, 1),
+    )
+    record["finished"] = {
+        "num_timesteps": steps,
+        "wall_s": round(sum(s.get("wall_s", 0.0) for s in record["segments"]), 2),
+        "model": MODEL,
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    _write_json(out / RUN_FILE, record)
+    env.close()
+    return TrainResult(out, out / MODEL, steps, wall, sps, encoder)
