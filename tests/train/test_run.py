@@ -1,0 +1,99 @@
+import json
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from safeland.cli import main  # noqa: E402
+from safeland.train import callbacks  # noqa: E402
+from safeland.train.presets import train_preset  # noqa: E402
+from safeland.train.run import CheckpointError, load_checkpoint, train  # noqa: E402
+
+TINY = train_preset("fast").replace(
+    num_envs=4,
+    n_steps=16,
+    batch_size=32,
+    n_epochs=1,
+    cnn_channels=(4, 8, 8),
+    image_features=16,
+    pi_layers=(16,),
+    vf_layers=(16,),
+    checkpoint_every=64,
+    torch_threads=1,
+)
+
+
+def test_tiny_run_end_to_end(tmp_path):
+    out = tmp_path / "run"
+    result = train(TINY, out, seed=3, total_steps=128, progress=False)
+    assert result.num_timesteps == 128 and result.encoder == "cnn"
+    record = json.loads((out / "run.json").read_text())
+    assert record["seed"] == 3 and record["reward"] == "fast"
+    assert record["env_config"]["reward"]["name"] == "fast"
+    assert record["env_config"]["task"]["early_termination"] is False
+    assert {"torch", "stable-baselines3", "numpy", "python"} <= set(record["versions"])
+    assert "commit" in record["git"]
+    assert record["finished"]["num_timesteps"] == 128
+    from stable_baselines3 import PPO
+
+    model = PPO.load(out / "model.zip")  # a plain SB3 zip
+    assert model.num_timesteps == 128
+    assert list((out / "tb").iterdir())
+    with pytest.raises(FileExistsError, match="--resume"):
+        train(TINY, out, seed=3, total_steps=128, progress=False)
+
+
+def test_early_termination_follows_the_reward_preset(tmp_path):
+    out = tmp_path / "et"
+    train(TINY, out, reward="early-termination", total_steps=64, progress=False)
+    record = json.loads((out / "run.json").read_text())
+    assert record["env_config"]["task"]["early_termination"] is True
+
+
+def test_resume_after_interruption_continues_the_step_count(tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    original = callbacks.ProgressBar._on_rollout_end
+
+    def interrupt(self):
+        original(self)
+        if self.model.num_timesteps >= 192:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(callbacks.ProgressBar, "_on_rollout_end", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        train(TINY, out, seed=1, total_steps=320, progress=False)
+    monkeypatch.setattr(callbacks.ProgressBar, "_on_rollout_end", original)
+    assert not (out / "model.zip").exists()
+    saved = json.loads((out / "checkpoint.json").read_text())["num_timesteps"]
+    assert saved == 128  # the last checkpoint before the interruption at 192
+    result = train(TINY, out, resume=True, progress=False)
+    assert result.num_timesteps == 320
+    record = json.loads((out / "run.json").read_text())
+    assert [s["start_steps"] for s in record["segments"]] == [0, 128]
+    assert load_checkpoint(out / "model.zip").num_timesteps == 320
+    assert len(list((out / "tb").iterdir())) == 1  # one TensorBoard run, continued
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage"])
+def test_corrupted_checkpoint_names_the_file(tmp_path, damage):
+    out = tmp_path / "run"
+    train(TINY, out, total_steps=64, progress=False)
+    ckpt = out / "checkpoint.zip"
+    data = ckpt.read_bytes()
+    ckpt.write_bytes(data[: len(data) // 2] if damage == "truncate" else b"not a zip" * 10)
+    with pytest.raises(CheckpointError, match="checkpoint.zip"):
+        train(TINY, out, resume=True, total_steps=128, progress=False)
+    assert (out / "model.zip").exists()  # nothing already written is lost
+
+
+def test_resume_without_a_run(tmp_path):
+    with pytest.raises(CheckpointError, match="run.json"):
+        train(TINY, tmp_path, resume=True, progress=False)
+
+
+def test_cli_rejects_bad_names(tmp_path, capsys):
+    assert main(["train", "--preset", "slow", "--out", str(tmp_path / "a")]) == 2
+    assert "thesis" in capsys.readouterr().err
+    assert main(["train", "--reward", "nope", "--out", str(tmp_path / "b")]) == 2
+    assert "early-termination" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
