@@ -1,0 +1,325 @@
+"""Engine settings files (YAML or JSON) in the spirit of gym-unrealcv's, and backend options.
+
+A settings file names the engine (``backend: unrealcv`` or ``airsim``), how to reach it (host,
+port, timeouts, optionally a binary to launch with a map, port and window resolution), the
+camera, the objects that count as safe ground, and the task's sizes in the engine's units
+(gym-unrealcv keys: ``reset_area``, ``stepscale``, ``done_th``, ``success_th``, ``maxsteps``,
+``collision_th``; centimetres for UnrealCV, metres for AirSim). :meth:`EngineSettings.env_config`
+maps the task sizes onto :class:`~safeland.config.EnvConfig`; :meth:`EngineSettings.backend_kwargs`
+gives the options of the backend. The defaults of every backend option live in the two
+dataclasses below (engine options are not part of :class:`~safeland.config.EnvConfig`, which
+describes the task whatever engine runs it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from safeland.config import ConfigError, EnvConfig
+
+__all__ = [
+    "UnrealCVOptions",
+    "AirSimOptions",
+    "EngineSettings",
+    "load_settings",
+    "BACKEND_OPTIONS",
+]
+
+
+def _check(ok: bool, name: str, allowed: str, value: Any) -> None:
+    if not ok:
+        raise ConfigError(f"{name} must be {allowed}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class UnrealCVOptions:
+    """How the ``unrealcv`` backend reaches an Unreal build with the UnrealCV plugin."""
+
+    host: str = "127.0.0.1"
+    """Host of the UnrealCV server."""
+    port: int | tuple[int, ...] = 9000
+    """UnrealCV port (``unrealcv.ini``), or one port per env for several engine instances."""
+    cam_id: int = 0
+    """UnrealCV camera id of the downward camera."""
+    safe_objects: tuple[str, ...] = ("FloorGood",)
+    """Names of the objects whose object-mask colour counts as safe ground."""
+    timeout: float = 10.0
+    """Seconds to wait for the handshake and for each reply."""
+    attempts: int = 3
+    """Tries per request; each failed try drops the connection and re-dials."""
+    backoff: float = 0.25
+    """Seconds before the first retry; doubled for each further retry."""
+    backoff_max: float = 4.0
+    """Longest wait between retries, seconds."""
+    collision_tolerance: float = 0.1
+    """A ``moveto`` that ends more than this many metres from its target collided (10 cm)."""
+    color_tolerance: int = 3
+    """Per-channel tolerance when matching object-mask colours (gym-unrealcv uses 3)."""
+    env_bin: str | None = None
+    """Path of the packaged Unreal binary to launch; ``None`` connects to a running one."""
+    env_map: str | None = None
+    """Map to open when launching (passed as the first argument)."""
+    resolution: tuple[int, int] = (320, 240)
+    """Window width and height written to ``unrealcv.ini`` when launching."""
+    launch_args: tuple[str, ...] = ("-windowed",)
+    """Extra command-line arguments of the launched binary."""
+    launch_wait: float = 30.0
+    """Seconds to wait for a launched binary to accept the connection."""
+
+    def __post_init__(self) -> None:
+        ports = self.port if isinstance(self.port, tuple) else (self.port,)
+        _check(
+            len(ports) >= 1 and all(isinstance(p, int) and 0 < p < 65536 for p in ports),
+            "UnrealCVOptions.port",
+            "a TCP port in 1..65535 or a list of them",
+            self.port,
+        )
+        _check(self.timeout > 0, "UnrealCVOptions.timeout", "> 0 seconds", self.timeout)
+        _check(
+            isinstance(self.attempts, int) and self.attempts >= 1,
+            "UnrealCVOptions.attempts",
+            "an integer >= 1",
+            self.attempts,
+        )
+        _check(self.backoff >= 0, "UnrealCVOptions.backoff", ">= 0 seconds", self.backoff)
+        _check(
+            self.backoff_max >= self.backoff,
+            "UnrealCVOptions.backoff_max",
+            f">= backoff ({self.backoff})",
+            self.backoff_max,
+        )
+        _check(
+            len(self.safe_objects) >= 1 and all(isinstance(s, str) for s in self.safe_objects),
+            "UnrealCVOptions.safe_objects",
+            "a non-empty list of object names",
+            self.safe_objects,
+        )
+        _check(
+            self.collision_tolerance > 0,
+            "UnrealCVOptions.collision_tolerance",
+            "> 0 metres",
+            self.collision_tolerance,
+        )
+        _check(
+            0 <= self.color_tolerance <= 255,
+            "UnrealCVOptions.color_tolerance",
+            "in 0..255",
+            self.color_tolerance,
+        )
+
+    @property
+    def ports(self) -> tuple[int, ...]:
+        """One port per env."""
+        return self.port if isinstance(self.port, tuple) else (self.port,)
+
+
+@dataclass(frozen=True)
+class AirSimOptions:
+    """How the ``airsim`` backend reaches an AirSim (Cosys-AirSim) multirotor simulation."""
+
+    host: str = "127.0.0.1"
+    """Host of the AirSim RPC server."""
+    port: int = 41451
+    """AirSim RPC port."""
+    vehicles: tuple[str, ...] = ("",)
+    """Vehicle name per env (``""`` is the default vehicle of ``settings.json``)."""
+    camera: str = "bottom_center"
+    """Name of the downward camera."""
+    safe_meshes: tuple[str, ...] = ("FloorGood.*",)
+    """Regular expressions of the meshes that count as safe ground."""
+    safe_segmentation_id: int = 42
+    """Segmentation id given to the safe meshes (every other mesh gets 0)."""
+    safe_color: tuple[int, int, int] | None = None
+    """Segmentation colour of ``safe_segmentation_id``; ``None`` reads the client's colour
+    map (``colormap.npy`` shipped with the client)."""
+    origin_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """NED position (metres) of safeland's origin, the floor point below the world origin."""
+    velocity: float = 1.0
+    """Speed of a ``moveToPosition`` move, metres per second."""
+    timeout: int = 10
+    """Seconds per RPC call (msgpack-rpc counts whole seconds; the wait is up to one more)."""
+    attempts: int = 3
+    """Tries per call; each failed try drops the connection and re-dials."""
+    backoff: float = 0.25
+    """Seconds before the first retry; doubled for each further retry."""
+    backoff_max: float = 4.0
+    """Longest wait between retries, seconds."""
+    collision_tolerance: float = 0.1
+    """A move ending more than this many metres from its target collided."""
+    color_tolerance: int = 0
+    """Per-channel tolerance when matching segmentation colours."""
+
+    def __post_init__(self) -> None:
+        _check(0 < self.port < 65536, "AirSimOptions.port", "a TCP port in 1..65535", self.port)
+        _check(
+            isinstance(self.timeout, int) and self.timeout >= 1,
+            "AirSimOptions.timeout",
+            "an integer >= 1 (msgpack-rpc counts whole seconds)",
+            self.timeout,
+        )
+        _check(
+            isinstance(self.attempts, int) and self.attempts >= 1,
+            "AirSimOptions.attempts",
+            "an integer >= 1",
+            self.attempts,
+        )
+        _check(self.backoff >= 0, "AirSimOptions.backoff", ">= 0 seconds", self.backoff)
+        _check(
+            self.backoff_max >= self.backoff,
+            "AirSimOptions.backoff_max",
+            f">= backoff ({self.backoff})",
+            self.backoff_max,
+        )
+        _check(self.velocity > 0, "AirSimOptions.velocity", "> 0 m/s", self.velocity)
+        _check(len(self.vehicles) >= 1, "AirSimOptions.vehicles", "a non-empty list", self.vehicles)
+        _check(
+            0 <= self.safe_segmentation_id <= 255,
+            "AirSimOptions.safe_segmentation_id",
+            "in 0..255",
+            self.safe_segmentation_id,
+        )
+
+
+BACKEND_OPTIONS: dict[str, type] = {"unrealcv": UnrealCVOptions, "airsim": AirSimOptions}
+"""The options dataclass of each engine backend, by name."""
+
+# Task keys of a settings file, gym-unrealcv spelling -> (EnvConfig field, unit kind).
+_TASK_KEYS = {
+    "stepscale": ("motion__step", "length"),
+    "done_th": ("task__touchdown_height", "length"),
+    "success_th": ("task__success_threshold", "plain"),
+    "maxsteps": ("task__max_steps", "plain"),
+    "ceiling": ("motion__ceiling", "length"),
+    "fov": ("camera__fov_deg", "plain"),
+}
+_UNIT_SCALE = {"unrealcv": 0.01, "airsim": 1.0}  # engine length unit -> metres
+_DESCRIPTIVE_KEYS = {"backend", "env_name", "targets", "target_object", "test_xyz", "reset_area"}
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    """A parsed settings file: the backend name, its options, and task overrides."""
+
+    backend: str
+    """``unrealcv`` or ``airsim``."""
+    options: UnrealCVOptions | AirSimOptions
+    """Backend options (connection, camera, safe objects, ...)."""
+    overrides: dict[str, Any] = field(default_factory=dict)
+    """``section__field`` overrides of :class:`EnvConfig`, in metres."""
+    source: str = "<dict>"
+    """Where the settings came from (for error messages)."""
+
+    def env_config(self, base: EnvConfig | None = None) -> EnvConfig:
+        """``base`` (default :class:`EnvConfig`) with the file's task sizes applied."""
+        return (base or EnvConfig()).replace(**self.overrides)
+
+    def backend_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments for ``LandingEnv(backend=..., backend_kwargs=...)``."""
+        return {"options": self.options}
+
+
+def _tupled(value: Any) -> Any:
+    if isinstance(value, list):
+        return tuple(_tupled(v) for v in value)
+    return value
+
+
+def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
+                       base_dir: str | None = None) -> EngineSettings:  # fmt: skip
+    """:class:`EngineSettings` of an already-parsed settings mapping."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: settings must be a mapping, got {type(data).__name__}")
+    backend = data.get("backend", "unrealcv")
+    if backend not in BACKEND_OPTIONS:
+        raise ConfigError(
+            f"{source}: backend must be one of {sorted(BACKEND_OPTIONS)}, got {backend!r}"
+        )
+    opt_cls = BACKEND_OPTIONS[backend]
+    opt_fields = {f.name for f in dataclasses.fields(opt_cls)}
+    aliases = {"cam_id": "cam_id", "collision_th": "collision_tolerance"}
+    scale = _UNIT_SCALE[backend]
+    opts: dict[str, Any] = {}
+    overrides: dict[str, Any] = {}
+    for key, value in data.items():
+        if key in _DESCRIPTIVE_KEYS:
+            continue
+        if key in _TASK_KEYS:
+            target, kind = _TASK_KEYS[key]
+            overrides[target] = float(value) * scale if kind == "length" else value
+        elif key == "collision_th":
+            opts["collision_tolerance"] = float(value) * scale
+        elif key in opt_fields or key in aliases:
+            opts[aliases.get(key, key)] = _tupled(value)
+        else:
+            allowed = sorted(opt_fields | set(_TASK_KEYS) | _DESCRIPTIVE_KEYS | {"collision_th"})
+            raise ConfigError(f"{source}: unknown settings key {key!r}; allowed keys: {allowed}")
+    if "reset_area" in data:
+        area = data["reset_area"]
+        if not (isinstance(area, (list, tuple)) and len(area) == 6):
+            raise ConfigError(
+                f"{source}: reset_area must be [x_min, x_max, y_min, y_max, z_min, z_max], "
+                f"got {area!r}"
+            )
+        x0, x1, y0, y1, z0, z1 = (float(v) * scale for v in area)
+        overrides["motion__x_range"] = (x0, x1)
+        overrides["motion__y_range"] = (y0, y1)
+        overrides["motion__z_range"] = (z0, z1)
+        overrides.setdefault("motion__ceiling", z1)
+    if "targets" in data and "safe_objects" not in data and backend == "unrealcv":
+        # gym-unrealcv: targets maps a category to object names; the target_object's are safe.
+        target = data.get("target_object", "FloorGood")
+        names = data["targets"].get(target) if isinstance(data["targets"], dict) else None
+        if names:
+            opts["safe_objects"] = tuple(names)
+    if opts.get("env_bin") and base_dir and not os.path.isabs(opts["env_bin"]):
+        opts["env_bin"] = os.path.join(base_dir, opts["env_bin"])
+    try:
+        options = opt_cls(**opts)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    except TypeError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    settings = EngineSettings(backend, options, overrides, source)
+    try:
+        settings.env_config()
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+    return settings
+
+
+def load_settings(path: str | os.PathLike) -> EngineSettings:
+    """Read a ``.yaml``/``.yml`` or ``.json`` settings file.
+
+    Relative ``env_bin`` paths are taken relative to the file's folder.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"settings file {str(p)!r} does not exist")
+    text = p.read_text(encoding="utf-8")
+    suffix = p.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        try:
+            import yaml
+        except ImportError:
+            raise ImportError(
+                "reading YAML settings needs PyYAML: pip install 'safeland[unrealcv]'"
+            ) from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"settings file {str(p)!r} is not valid YAML: {exc}") from None
+    elif suffix == ".json":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f"settings file {str(p)!r} is not valid JSON: {exc}") from None
+    else:
+        raise ConfigError(
+            f"settings file {str(p)!r} must end in .yaml, .yml or .json, got {suffix!r}"
+        )
+    return settings_from_dict(data, source=str(p), base_dir=str(p.parent))
