@@ -153,6 +153,8 @@ class AirSimOptions:
     """A move ending more than this many metres from its target collided."""
     color_tolerance: int = 0
     """Per-channel tolerance when matching segmentation colours."""
+    bgr: bool = False
+    """Whether uncompressed images arrive as BGR (some AirSim builds) rather than RGB."""
 
     def __post_init__(self) -> None:
         _check(0 < self.port < 65536, "AirSimOptions.port", "a TCP port in 1..65535", self.port)

@@ -1,0 +1,273 @@
+"""A loopback AirSim RPC server (msgpack-rpc over TCP) that answers from the built-in simulator.
+
+Requests are msgpack arrays ``[0, msgid, method, params]`` and replies
+``[1, msgid, error, result]``, as AirSim's rpclib server sends them. It answers the Multirotor
+calls the ``airsim`` backend makes, in NED metres relative to ``origin_ned``, rendering
+``Scene`` and ``Segmentation`` images of the ``bottom_center`` camera with
+:func:`safeland.sim.camera.render`. Segmentation colours come from the client's colour map
+(``cosysairsim``'s ``colormap.npy``) or from ``colormap``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import socket
+import threading
+from typing import Any
+
+import msgpack
+import numpy as np
+
+from safeland.backends.loopback.faults import Fault, FaultPlan
+from safeland.backends.loopback.unrealcv_server import dithered_mask
+from safeland.config import CameraConfig, EnvConfig
+from safeland.sim.camera import render
+from safeland.sim.scene import Scene, make_scene
+
+__all__ = ["LoopbackAirSim", "MESHES"]
+
+MESHES = ("FloorGood_1", "FloorBad_1", "Walls")
+"""Mesh names of the loopback scene; ``FloorGood_1`` is the safe floor."""
+
+
+def _vec(x: float, y: float, z: float) -> dict[str, float]:
+    return {"x_val": float(x), "y_val": float(y), "z_val": float(z)}
+
+
+class LoopbackAirSim:
+    """An AirSim RPC server on ``host:port`` (0 picks a free port) with one vehicle ``""``.
+
+    Args mirror :class:`~safeland.backends.loopback.LoopbackUnrealCV`; ``origin_ned`` is the
+    NED position of safeland's origin, ``answer_ping=False`` never answers any call.
+    """
+
+    def __init__(
+        self,
+        config: EnvConfig | None = None,
+        *,
+        scene: Scene | None = None,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        resolution: tuple[int, int] | None = None,
+        mask_scale: int = 4,
+        origin_ned: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        colormap: np.ndarray | None = None,
+        faults: list[Fault] | None = None,
+        answer_ping: bool = True,
+        lifetime: float = 120.0,
+    ):
+        self.config = config or EnvConfig()
+        self.scene = scene or make_scene(self.config.scene)
+        w, h = resolution or (self.config.camera.width, self.config.camera.height)
+        self.camera = CameraConfig(fov_deg=self.config.camera.fov_deg, width=w, height=h)
+        self.mask_scale = int(mask_scale)
+        self.origin = np.asarray(origin_ned, dtype=np.float64)
+        if colormap is None:
+            from cosysairsim import VehicleClient
+
+            colormap = VehicleClient.simGetSegmentationColorMap()
+        self.colormap = np.asarray(colormap)
+        self.plan = FaultPlan(faults)
+        self.answer_ping = answer_ping
+        m = self.config.motion
+        # Walls in NED: north = world y, east = world x, down = -z (floor at d = origin).
+        self._lo = self.origin + np.array([m.y_range[0], m.x_range[0], -m.ceiling])
+        self._hi = self.origin + np.array([m.y_range[1], m.x_range[1], 0.0])
+        self.position = self.origin + np.array([0.0, 0.0, -m.z_range[1]])
+        self.orientation = np.array([1.0, 0.0, 0.0, 0.0])  # w, x, y, z
+        self.segmentation_ids = {name: 1 + k for k, name in enumerate(MESHES)}
+        self.collision = {"has_collided": False, "time_stamp": 0, "object_name": ""}
+        self.api_control = False
+        self.armed = False
+        self.calls: list[str] = []
+        """Every method called, in order."""
+        self.connections = 0
+        self._clock = 0
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._listener = socket.create_server((host, port))
+        self._listener.settimeout(0.1)
+        self.host, self.port = self._listener.getsockname()[:2]
+        self._conns: list[socket.socket] = []
+        self._timer = threading.Timer(lifetime, self.stop)
+        self._timer.daemon = True
+        self._timer.start()
+        threading.Thread(target=self._accept_loop, daemon=True).start()
+
+    def __enter__(self) -> LoopbackAirSim:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def stop(self) -> None:
+        """Close the listener and every connection; idempotent."""
+        self._stop.set()
+        self._timer.cancel()
+        try:
+            self._listener.close()
+        except OSError:
+            pass
+        for conn in list(self._conns):
+            try:
+                conn.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            conn.close()
+
+    # -- state -----------------------------------------------------------------------------
+    def world_pose(self) -> tuple[np.ndarray, float]:
+        """Position (x east, y north, z up) and yaw of the vehicle as safeland sees them.
+
+        The nose (NED yaw psi, clockwise from north) is the image top, body +y; image right
+        (body +x) is psi + 90 degrees, whose world angle from east is -psi.
+        """
+        n, e, d = self.position - self.origin
+        w, x, y, z = self.orientation
+        psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return np.array([e, n, -d]), (-psi) % (2.0 * math.pi)
+
+    def _images(self, requests: list[dict]) -> list[dict]:
+        position, yaw = self.world_pose()
+        image, safe = render(self.scene, position[None], np.array([yaw]), self.camera)
+        out = []
+        for req in requests:
+            kind = int(req.get("image_type", 0))
+            if kind == 0:
+                data = image[0].transpose(1, 2, 0)
+            elif kind == 5:
+                safe_ids = {
+                    i for name, i in self.segmentation_ids.items() if name.startswith("FloorGood")
+                }
+                safe_color = self.colormap[next(iter(safe_ids))] if safe_ids else (0, 0, 0)
+                other = self.colormap[self.segmentation_ids["FloorBad_1"]]
+                mask = dithered_mask(safe[0], self.mask_scale)
+                data = np.where(mask[..., None], safe_color, other)
+            else:
+                raise ValueError(f"loopback serves image types 0 and 5, got {kind}")
+            data = np.ascontiguousarray(data, dtype=np.uint8)
+            out.append({
+                "image_data_uint8": data.tobytes(), "image_data_float": [],
+                "camera_position": _vec(*self.position), "camera_orientation": dict(
+                    zip(("w_val", "x_val", "y_val", "z_val"), map(float, self.orientation))),
+                "time_stamp": self._clock, "message": "", "pixels_as_float": False,
+                "compress": False, "width": data.shape[1], "height": data.shape[0],
+                "image_type": kind, "annotation_name": "",
+            })  # fmt: skip
+        return out
+
+    def dispatch(self, method: str, params: list[Any]) -> Any:
+        """The result of one RPC call (raises for unknown methods)."""
+        with self._lock:
+            self._clock += 1
+            if method == "ping":
+                return True
+            if method in ("getServerVersion", "getMinRequiredClientVersion"):
+                return 4
+            if method == "enableApiControl":
+                self.api_control = bool(params[0])
+                return None
+            if method == "isApiControlEnabled":
+                return self.api_control
+            if method == "armDisarm":
+                self.armed = bool(params[0])
+                return True
+            if method == "simSetSegmentationObjectID":
+                pattern, object_id, regex = params[0], int(params[1]), bool(params[2])
+                hit = False
+                for name in MESHES:
+                    if (re.fullmatch(pattern, name) if regex else pattern == name):
+                        self.segmentation_ids[name] = object_id
+                        hit = True
+                return hit
+            if method == "simSetVehiclePose":
+                pose = params[0]
+                p, q = pose["position"], pose["orientation"]
+                self.position = np.array([p["x_val"], p["y_val"], p["z_val"]], dtype=np.float64)
+                self.orientation = np.array(
+                    [q["w_val"], q["x_val"], q["y_val"], q["z_val"]], dtype=np.float64
+                )
+                return None
+            if method == "simGetVehiclePose":
+                w, x, y, z = self.orientation
+                return {"position": _vec(*self.position), "orientation": {
+                    "w_val": float(w), "x_val": float(x), "y_val": float(y), "z_val": float(z)}}
+            if method == "moveToPosition":
+                target = np.array(params[:3], dtype=np.float64)
+                self.position = np.clip(target, self._lo, self._hi)
+                if not np.array_equal(self.position, target):
+                    self.collision = {"has_collided": True, "time_stamp": self._clock,
+                                      "object_name": "Walls"}  # fmt: skip
+                return True
+            if method == "simGetCollisionInfo":
+                c = self.collision
+                return {"has_collided": c["has_collided"], "normal": _vec(0, 0, 0),
+                        "impact_point": _vec(*self.position), "position": _vec(*self.position),
+                        "penetration_depth": 0.0, "time_stamp": c["time_stamp"],
+                        "object_name": c["object_name"], "object_id": -1}  # fmt: skip
+            if method == "simGetImages":
+                return self._images(params[0])
+        raise ValueError(f"'{method}' method not found")
+
+    # -- wire ------------------------------------------------------------------------------
+    def _accept_loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                conn, _ = self._listener.accept()
+            except (TimeoutError, socket.timeout):
+                continue
+            except OSError:
+                return
+            self.connections += 1
+            self._conns.append(conn)
+            threading.Thread(target=self._serve, args=(conn,), daemon=True).start()
+
+    def _serve(self, conn: socket.socket) -> None:
+        conn.settimeout(0.1)
+        unpacker = msgpack.Unpacker(raw=False)
+        packer = msgpack.Packer()
+        try:
+            while not self._stop.is_set():
+                try:
+                    data = conn.recv(65536)
+                except (TimeoutError, socket.timeout):
+                    continue
+                if not data:
+                    return
+                unpacker.feed(data)
+                for message in unpacker:
+                    if not self._handle(conn, packer, message):
+                        return
+        except OSError:
+            return
+        finally:
+            conn.close()
+            if conn in self._conns:
+                self._conns.remove(conn)
+
+    def _handle(self, conn: socket.socket, packer: msgpack.Packer, message: Any) -> bool:
+        if not (isinstance(message, list) and len(message) == 4 and message[0] == 0):
+            return True  # notifications and junk are ignored
+        _, msgid, method, params = message
+        self.calls.append(method)
+        if not self.answer_ping:
+            return True
+        fault = self.plan.pick(method)
+        if fault is not None and fault.kind == "close":
+            return False
+        try:
+            reply = [1, msgid, None, self.dispatch(method, list(params))]
+        except Exception as exc:
+            reply = [1, msgid, str(exc), None]
+        if fault is not None and fault.kind == "truncate" and method == "simGetImages":
+            for image in reply[3]:
+                image["image_data_uint8"] = image["image_data_uint8"][: -7]
+        payload = packer.pack(reply)
+        if fault is not None and fault.kind in ("garbage", "bad_magic"):
+            payload = b"\xc1\xc1\xc1 not msgpack"
+        if fault is not None and fault.kind == "delay":
+            if self._stop.wait(fault.delay):
+                return False
+        conn.sendall(payload)
+        return True
