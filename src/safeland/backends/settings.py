@@ -198,6 +198,7 @@ _TASK_KEYS = {
     "maxsteps": ("task__max_steps", "plain"),
     "ceiling": ("motion__ceiling", "length"),
     "fov": ("camera__fov_deg", "plain"),
+    "action_frame": ("motion__action_frame", "plain"),
 }
 _UNIT_SCALE = {"unrealcv": 0.01, "airsim": 1.0}  # engine length unit -> metres
 _DESCRIPTIVE_KEYS = {"backend", "env_name", "targets", "target_object", "test_xyz", "reset_area"}
@@ -243,7 +244,6 @@ def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
         )
     opt_cls = BACKEND_OPTIONS[backend]
     opt_fields = {f.name for f in dataclasses.fields(opt_cls)}
-    aliases = {"cam_id": "cam_id", "collision_th": "collision_tolerance"}
     scale = _UNIT_SCALE[backend]
     opts: dict[str, Any] = {}
     overrides: dict[str, Any] = {}
@@ -255,8 +255,8 @@ def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
             overrides[target] = float(value) * scale if kind == "length" else value
         elif key == "collision_th":
             opts["collision_tolerance"] = float(value) * scale
-        elif key in opt_fields or key in aliases:
-            opts[aliases.get(key, key)] = _tupled(value)
+        elif key in opt_fields:
+            opts[key] = _tupled(value)
         else:
             allowed = sorted(opt_fields | set(_TASK_KEYS) | _DESCRIPTIVE_KEYS | {"collision_th"})
             raise ConfigError(f"{source}: unknown settings key {key!r}; allowed keys: {allowed}")

@@ -1,0 +1,208 @@
+"""The unrealcv backend end to end over real sockets against the loopback UnrealCV server."""
+
+from __future__ import annotations
+
+import socket
+import time
+
+import numpy as np
+import pytest
+
+from safeland.backends.connection import BackendConnectionError
+from safeland.backends.loopback import Fault, LoopbackUnrealCV
+from safeland.backends.unrealcv import UnrealCVCommandError
+from safeland.config import EnvConfig
+from safeland.envs.landing import LandingEnv
+from safeland.sim.motion import DOWN_ACTION, action_index
+
+pytest.importorskip("unrealcv")
+
+TIMEOUT = 0.5
+ATTEMPTS = 3
+BACKOFF = 0.05
+# Worst case of one request: each try may wait for the dial's handshake and for the reply.
+BOUND = ATTEMPTS * 2 * TIMEOUT + BACKOFF * (2**ATTEMPTS)
+
+
+def options(server: LoopbackUnrealCV, **more) -> dict:
+    # The built-in walls report any move beyond them; 1e-5 m stands in for "any" here.
+    kw = dict(port=server.port, timeout=TIMEOUT, attempts=ATTEMPTS, backoff=BACKOFF,
+              collision_tolerance=1e-5)  # fmt: skip
+    kw.update(more)
+    return kw
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def server():
+    with LoopbackUnrealCV(lifetime=50) as srv:
+        yield srv
+
+
+def pair(server, config=None, **more):
+    config = config or EnvConfig()
+    env = LandingEnv(config, backend="unrealcv", backend_kwargs=options(server, **more))
+    return env, LandingEnv(config)
+
+
+# -- whole episodes equal the built-in backend ---------------------------------------------
+def test_episodes_equal_builtin_for_every_outcome(server, down_actions, compare_episode,
+                                                  random_actions):
+    env, ref = pair(server)
+    outcomes = compare_episode(env, ref, 3, random_actions(0))
+    # Straight down onto the safe corner cell (-15..-10, -15..-10) and onto its unsafe neighbour.
+    outcomes += compare_episode(env, ref, 0, down_actions, pose=(-12.5, -12.5, 3.07, 0.3))
+    outcomes += compare_episode(env, ref, 0, down_actions, pose=(-7.5, -12.5, 3.07, 1.0))
+    # Right in the image at yaw 0 is world +x: into the east wall.
+    outcomes += compare_episode(env, ref, 0, [action_index(1, 0, 0)] * 5, pose=(14.9, 0, 9, 0))
+    assert outcomes == ["timeout", "success", "unsafe-landing", "collision"]
+    assert server.connections == 1 and env.backend.connections[0].dials == 1
+    env.close()
+
+
+def test_world_frame_and_early_termination_equal_builtin(server, compare_episode,
+                                                        random_actions):
+    cfg = EnvConfig().replace(motion__action_frame="world", task__early_termination=True)
+    env, ref = pair(server, cfg)
+    outcomes = compare_episode(env, ref, 11, random_actions(5))
+    assert outcomes == ["early-stop"]
+    env.close()
+
+
+def test_commands_on_the_wire_are_the_thesis_commands(server):
+    env, _ = pair(server)
+    env.reset(seed=1)
+    server.requests.clear()
+    env.step(DOWN_ACTION)
+    kinds = [" ".join(r.split()[:2]) for r in server.requests]
+    assert kinds == ["vset /camera/0/moveto", "vget /camera/0/location",
+                     "vget /camera/0/lit", "vget /camera/0/object_mask"]  # fmt: skip
+    x, y, z = (float(v) for v in server.requests[0].split()[2:])
+    position = env.unwrapped.backend.poses()[0][0]
+    # Centimetres, Unreal's y = -north.
+    assert (x, y) == pytest.approx((position[0] * 100, -position[1] * 100), abs=1e-6)
+    env.close()
+
+
+def test_default_collision_tolerance_is_ten_centimetres(server):
+    env = LandingEnv(backend="unrealcv", backend_kwargs=options(server, collision_tolerance=0.1))
+    east = action_index(1, 0, 0)
+    env.reset(options={"pose": (14.95, 0.0, 9.0, 0.0)})  # target 15.15, stopped 15 cm short
+    assert env.step(east)[4]["outcome"] == "collision"
+    env.reset(options={"pose": (14.85, 0.0, 9.0, 0.0)})  # target 15.05, stopped 5 cm short
+    obs, reward, term, trunc, info = env.step(east)
+    assert info["outcome"] == "running" and info["position"][0] == pytest.approx(15.0)
+    env.close()
+
+
+def test_engine_resolution_is_resized_to_the_camera():
+    cfg = EnvConfig()
+    with LoopbackUnrealCV(cfg, resolution=(128, 128), mask_scale=1, lifetime=30) as srv:
+        env = LandingEnv(cfg, backend="unrealcv", backend_kwargs=options(srv))
+        ref = LandingEnv(cfg)
+        obs, info = env.reset(seed=2)
+        obs_ref, info_ref = ref.reset(seed=2)
+        assert obs["image"].shape == (3, 64, 64)
+        diff = np.abs(obs["image"].astype(int) - obs_ref["image"].astype(int))
+        assert diff.mean() < 3.0  # 2 x 2 area means of a finer render
+        assert abs(info["landable_fraction"] - info_ref["landable_fraction"]) < 0.02
+        env.close()
+
+
+# -- faults: each ends in a re-dial (same episode as the built-in) or a clear error ----------
+@pytest.mark.parametrize(
+    "fault",
+    [
+        Fault("close", match="lit png", skip=4),
+        Fault("delay", match="location", skip=3, delay=3 * TIMEOUT),
+        Fault("bad_magic", match="object_mask", skip=2),
+        Fault("truncate", match="lit png", skip=2),
+        Fault("garbage", match="location", skip=5),
+    ],
+    ids=lambda f: f.kind,
+)
+def test_fault_mid_episode_redials_and_never_uses_a_stale_answer(fault, down_actions,
+                                                                compare_episode):
+    with LoopbackUnrealCV(faults=[fault], lifetime=50) as srv:
+        env, ref = pair(srv)
+        outcomes = compare_episode(env, ref, 0, down_actions, pose=(-12.5, -12.5, 3.07, 0.3))
+        assert outcomes == ["success"]
+        assert srv.plan.fired and srv.plan.fired[0][0] == fault.kind
+        assert env.backend.connections[0].dials == 2
+        assert srv.connections == 2
+        env.close()
+
+
+@pytest.mark.filterwarnings("ignore:The connected UnrealCV server is too old")
+def test_the_plain_client_takes_a_late_reply_as_the_next_answer():
+    """Why the backend re-dials: unrealcv.Client returns the stale reply to the next request."""
+    import unrealcv
+
+    with LoopbackUnrealCV(faults=[Fault("delay", match="location", delay=0.6)]) as srv:
+        client = unrealcv.Client((srv.host, srv.port))
+        assert client.connect()
+        with pytest.raises(TimeoutError):
+            client.request("vget /camera/0/location", timeout=0.3)
+        time.sleep(0.5)
+        stale = client.request("vget /object/FloorGood/color", timeout=2)
+        assert stale == "0.0 0.0 2500.0"  # the location, not the colour
+        client.disconnect()
+
+
+def test_persistent_fault_raises_naming_backend_host_and_port():
+    with LoopbackUnrealCV(faults=[Fault("close", match="lit png", times=99)]) as srv:
+        t0 = time.monotonic()
+        with pytest.raises(BackendConnectionError) as err:
+            LandingEnv(backend="unrealcv", backend_kwargs=options(srv)).reset(seed=0)
+        assert time.monotonic() - t0 < BOUND + 0.5
+        assert f"unrealcv backend at 127.0.0.1:{srv.port}" in str(err.value)
+        assert "lit png" in str(err.value) and "3 time(s)" in str(err.value)
+
+
+def test_server_that_never_answers_the_handshake():
+    with LoopbackUnrealCV(handshake=False, lifetime=20) as srv:
+        t0 = time.monotonic()
+        with pytest.raises(BackendConnectionError, match=f"127.0.0.1:{srv.port}") as err:
+            LandingEnv(backend="unrealcv", backend_kwargs=options(srv))
+        elapsed = time.monotonic() - t0
+        assert ATTEMPTS * TIMEOUT <= elapsed < BOUND + 0.5
+        assert "no UnrealCV handshake within 0.5 s" in str(err.value)
+        assert srv.connections == ATTEMPTS
+
+
+def test_port_closed():
+    port = free_port()
+    t0 = time.monotonic()
+    with pytest.raises(BackendConnectionError, match=f"unrealcv backend at 127.0.0.1:{port}"):
+        LandingEnv(backend="unrealcv", backend_kwargs=dict(port=port, timeout=TIMEOUT,
+                                                          attempts=ATTEMPTS, backoff=BACKOFF))
+    assert time.monotonic() - t0 < BOUND
+
+
+def test_error_reply_is_raised_at_once_not_retried(server):
+    with pytest.raises(UnrealCVCommandError, match="Nope"):
+        LandingEnv(backend="unrealcv", backend_kwargs=options(server, safe_objects=["Nope"]))
+    assert server.connections == 1
+
+
+def test_one_port_per_env_in_the_vector_env():
+    from safeland.envs.vector import LandingVectorEnv
+
+    with LoopbackUnrealCV(lifetime=30) as a, LoopbackUnrealCV(lifetime=30) as b:
+        venv = LandingVectorEnv(2, backend="unrealcv",
+                                backend_kwargs=options(a, port=[a.port, b.port]))  # fmt: skip
+        ref = LandingVectorEnv(2)
+        obs, _ = venv.reset(seed=4)
+        obs_ref, _ = ref.reset(seed=4)
+        for _ in range(5):
+            obs, reward, *_ = venv.step(np.array([DOWN_ACTION, 0]))
+            obs_ref, reward_ref, *_ = ref.step(np.array([DOWN_ACTION, 0]))
+            assert np.array_equal(obs["image"], obs_ref["image"])
+            np.testing.assert_allclose(reward, reward_ref, atol=0.01)
+        assert a.connections == 1 and b.connections == 1
+        venv.close()
