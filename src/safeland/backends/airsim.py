@@ -7,7 +7,7 @@ the maintained fork with AirSim's API) or an importable ``airsim`` module. Per e
 * connect: ``ping`` (what ``confirmConnection`` checks), ``enableApiControl``, ``armDisarm``;
   the safe meshes get ``simSetSegmentationObjectID(regex, safe_id, True)``, all others id 0;
 * reset: ``simSetVehiclePose(pose, ignore_collision=True)``;
-* move: ``moveToPositionAsync(x, y, z, velocity).join()`` to the lattice target (NED), then
+* move: ``moveToPositionAsync(x, y, z, velocity).get()`` to the lattice target (NED), then
   ``simGetVehiclePose`` and ``simGetCollisionInfo``: a collision is a new collision event or an
   end more than ``collision_tolerance`` from the target;
 * sense: ``simGetImages`` from ``bottom_center``: uncompressed ``Scene`` and ``Segmentation``;
@@ -16,7 +16,8 @@ the maintained fork with AirSim's API) or an importable ``airsim`` module. Per e
 Positions are converted between safeland's frame (x east, y north, z up, metres) and NED at
 the boundary (:mod:`safeland.backends.conversions`). msgpack-rpc matches replies to requests by
 id, so a late reply is dropped by the client; a failed call (timeout, closed connection,
-refused dial, a malformed reply) drops the client, dials a fresh one and repeats the call (all
+refused dial, a malformed reply) drops the client (rpc-msgpack would otherwise re-dial by itself
+once its stream breaks, with the call in flight lost), dials a fresh one and repeats the call (all
 calls are absolute), up to ``attempts`` tries, then raises :class:`BackendConnectionError`.
 """
 
@@ -87,6 +88,8 @@ class _AirSimConnection:
         self.client: Any = None
         self.dials = 0
         """How many clients were opened (1 when nothing went wrong)."""
+        self.failures: list[str] = []
+        """Every failed try, ``"call: error"``, oldest first."""
 
     def _error(self, message: str) -> BackendConnectionError:
         return BackendConnectionError(BACKEND, self.options.host, self.options.port, message)
@@ -114,6 +117,11 @@ class _AirSimConnection:
         rpc = getattr(client, "client", None)
         if rpc is None:
             return
+        # rpc-msgpack's read loop fails when its stream closes and its transport then dials
+        # again, even after close(): forbid that reconnect first.
+        transport = getattr(rpc, "_transport", None)
+        if transport is not None and hasattr(transport, "_reconnect_limit"):
+            transport._reconnect_limit = 0
         try:
             rpc.close()
         finally:
@@ -142,6 +150,7 @@ class _AirSimConnection:
                 raise
             except Exception as exc:  # msgpackrpc errors, OSError, malformed replies
                 failures.append(f"{type(exc).__name__}: {exc}")
+                self.failures.append(f"{what}: {failures[-1]}")
                 self.drop()
         raise self._error(
             f"{what} failed {opts.attempts} time(s) (timeout {opts.timeout} s each); "
@@ -243,7 +252,7 @@ class AirSimBackend(Backend):
                 "moveToPositionAsync",
                 lambda c, v=self._vehicle(i): c.moveToPositionAsync(
                     n, e, d, opts.velocity, yaw_mode=yaw_mode, vehicle_name=v
-                ).join(),
+                ).get(),  # join() would swallow a timeout; get() raises it
             )
             self._position[i], _ = self._pose(i)
             hit, stamp = self._collision(i)

@@ -141,6 +141,8 @@ class UnrealCVConnection:
         self._client: Any = None
         self.dials = 0
         """How many connections were opened (1 when nothing went wrong)."""
+        self.failures: list[str] = []
+        """Every failed try, ``"command: error"``, oldest first."""
 
     def _error(self, message: str) -> BackendConnectionError:
         return BackendConnectionError(BACKEND, self.host, self.port, message)
@@ -185,6 +187,7 @@ class UnrealCVConnection:
             except (TimeoutError, OSError, _ReplyError, ImageDecodeError) as exc:
                 # OSError covers ConnectionError, refused dials and socket timeouts.
                 failures.append(f"{type(exc).__name__}: {exc}")
+                self.failures.append(f"{command}: {failures[-1]}")
                 self.drop()
         raise self._error(
             f"{command!r} failed {opts.attempts} time(s) (timeout {opts.timeout:g} s each); "
