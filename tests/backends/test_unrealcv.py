@@ -51,8 +51,9 @@ def pair(server, config=None, **more):
 
 
 # -- whole episodes equal the built-in backend ---------------------------------------------
-def test_episodes_equal_builtin_for_every_outcome(server, down_actions, compare_episode,
-                                                  random_actions):
+def test_episodes_equal_builtin_for_every_outcome(
+    server, down_actions, compare_episode, random_actions
+):
     env, ref = pair(server)
     outcomes = compare_episode(env, ref, 3, random_actions(0))
     # Straight down onto the safe corner cell (-15..-10, -15..-10) and onto its unsafe neighbour.
@@ -65,8 +66,7 @@ def test_episodes_equal_builtin_for_every_outcome(server, down_actions, compare_
     env.close()
 
 
-def test_world_frame_and_early_termination_equal_builtin(server, compare_episode,
-                                                        random_actions):
+def test_world_frame_and_early_termination_equal_builtin(server, compare_episode, random_actions):
     cfg = EnvConfig().replace(motion__action_frame="world", task__early_termination=True)
     env, ref = pair(server, cfg)
     outcomes = compare_episode(env, ref, 11, random_actions(5))
@@ -126,8 +126,9 @@ def test_engine_resolution_is_resized_to_the_camera():
     ],
     ids=lambda f: f.kind,
 )
-def test_fault_mid_episode_redials_and_never_uses_a_stale_answer(fault, down_actions,
-                                                                compare_episode):
+def test_fault_mid_episode_redials_and_never_uses_a_stale_answer(
+    fault, down_actions, compare_episode
+):
     with LoopbackUnrealCV(faults=[fault], lifetime=50) as srv:
         env, ref = pair(srv)
         outcomes = compare_episode(env, ref, 0, down_actions, pose=(-12.5, -12.5, 3.07, 0.3))
@@ -179,8 +180,10 @@ def test_port_closed():
     port = free_port()
     t0 = time.monotonic()
     with pytest.raises(BackendConnectionError, match=f"unrealcv backend at 127.0.0.1:{port}"):
-        LandingEnv(backend="unrealcv", backend_kwargs=dict(port=port, timeout=TIMEOUT,
-                                                          attempts=ATTEMPTS, backoff=BACKOFF))
+        LandingEnv(
+            backend="unrealcv",
+            backend_kwargs=dict(port=port, timeout=TIMEOUT, attempts=ATTEMPTS, backoff=BACKOFF),
+        )
     assert time.monotonic() - t0 < BOUND
 
 
@@ -206,3 +209,48 @@ def test_one_port_per_env_in_the_vector_env():
             np.testing.assert_allclose(reward, reward_ref, atol=0.01)
         assert a.connections == 1 and b.connections == 1
         venv.close()
+
+
+def test_launches_the_binary_with_port_map_and_resolution(tmp_path):
+    """A stand-in "binary" that reads the unrealcv.ini written beside it and serves that port."""
+    import sys
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[2] / "src"
+    binary = tmp_path / "Binaries" / "Linux" / "cpptest"
+    binary.parent.mkdir(parents=True)
+    binary.write_text(
+        f"#!{sys.executable}\n"
+        "import configparser, pathlib, sys, time\n"
+        f"sys.path.insert(0, {str(src)!r})\n"
+        "here = pathlib.Path(__file__).parent\n"
+        "(here / 'argv.txt').write_text(' '.join(sys.argv[1:]))\n"
+        "ini = configparser.ConfigParser(); ini.read(here / 'unrealcv.ini')\n"
+        "from safeland.backends.loopback import LoopbackUnrealCV\n"
+        "srv = LoopbackUnrealCV(port=int(ini['UnrealCV.Core']['Port']), lifetime=30)\n"
+        "srv._stop.wait(30)\n"
+    )
+    binary.chmod(0o755)
+    port = free_port()
+    env = LandingEnv(backend="unrealcv", backend_kwargs=dict(
+        port=port, timeout=2.0, env_bin=str(binary), env_map="/Game/Maps/cpptest",
+        resolution=[160, 120], launch_wait=20.0))  # fmt: skip
+    try:
+        process = env.backend._process
+        assert process is not None and process.poll() is None
+        ini = (binary.parent / "unrealcv.ini").read_text()
+        assert f"Port={port}" in ini and "Width=160" in ini and "Height=120" in ini
+        argv = (binary.parent / "argv.txt").read_text()
+        assert argv == "/Game/Maps/cpptest -ResX=160 -ResY=120 -windowed"
+        obs, _ = env.reset(seed=0)
+        assert obs["image"].shape == (3, 64, 64)
+    finally:
+        env.close()
+    assert process.poll() is not None  # close() ended the engine
+
+
+def test_missing_binary_is_a_config_error():
+    from safeland.config import ConfigError
+
+    with pytest.raises(ConfigError, match="env_bin '/no/such/engine' does not exist"):
+        LandingEnv(backend="unrealcv", backend_kwargs=dict(env_bin="/no/such/engine"))

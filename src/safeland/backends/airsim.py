@@ -26,7 +26,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from functools import partial
+from typing import Any
 
 import numpy as np
 
@@ -78,6 +80,23 @@ def decode_uncompressed(response: Any, bgr: bool = False) -> np.ndarray:
         )
     rgb = np.frombuffer(bytes(data), dtype=np.uint8).reshape(h, w, 3)
     return rgb[..., ::-1].copy() if bgr else rgb.copy()
+
+
+def _set_pose(client: Any, pose: Any, vehicle: str) -> None:
+    client.simSetVehiclePose(pose, True, vehicle)
+
+
+def _move_to(client: Any, ned: tuple, velocity: float, yaw_mode: Any, vehicle: str) -> None:
+    n, e, d = ned
+    future = client.moveToPositionAsync(n, e, d, velocity, yaw_mode=yaw_mode, vehicle_name=vehicle)
+    future.get()  # join() would swallow a timeout; get() raises it
+
+
+def _fetch_images(client: Any, requests: list, vehicle: str, bgr: bool) -> tuple:
+    responses = client.simGetImages(requests, vehicle)
+    if len(responses) != 2:
+        raise ImageDecodeError(f"expected 2 images, got {len(responses)}")
+    return decode_uncompressed(responses[0], bgr), decode_uncompressed(responses[1], bgr)
 
 
 class _AirSimConnection:
@@ -234,8 +253,7 @@ class AirSimBackend(Backend):
             w, x, y, z = yaw_to_quaternion_wxyz(world_yaw_to_ned_yaw(float(yaw[j])))
             pose = m.Pose(m.Vector3r(float(n), float(e), float(d)), m.Quaternionr(x, y, z, w))
             self.connection.call(
-                "simSetVehiclePose",
-                lambda c, p=pose, v=self._vehicle(i): c.simSetVehiclePose(p, True, v),
+                "simSetVehiclePose", partial(_set_pose, pose=pose, vehicle=self._vehicle(i))
             )
             self._position[i], self._yaw[i] = self._pose(i)
             self._stamp[i] = self._collision(i)[1]
@@ -250,10 +268,9 @@ class AirSimBackend(Backend):
             yaw_mode = self.module.YawMode(is_rate=False, yaw_or_rate=yaw_deg)
             self.connection.call(
                 "moveToPositionAsync",
-                lambda c, v=self._vehicle(i): c.moveToPositionAsync(
-                    n, e, d, opts.velocity, yaw_mode=yaw_mode, vehicle_name=v
-                ).get(),  # join() would swallow a timeout; get() raises it
-            )
+                partial(_move_to, ned=(n, e, d), velocity=opts.velocity, yaw_mode=yaw_mode,
+                        vehicle=self._vehicle(i)),
+            )  # fmt: skip
             self._position[i], _ = self._pose(i)
             hit, stamp = self._collision(i)
             new_hit = hit and stamp > self._stamp[i]
@@ -276,18 +293,10 @@ class AirSimBackend(Backend):
             m.ImageRequest(opts.camera, m.ImageType.Segmentation, False, False),
         ]
 
-        def fetch(client: Any, vehicle: str) -> tuple[np.ndarray, np.ndarray]:
-            responses = client.simGetImages(requests, vehicle)
-            if len(responses) != 2:
-                raise ImageDecodeError(f"expected 2 images, got {len(responses)}")
-            return (
-                decode_uncompressed(responses[0], opts.bgr),
-                decode_uncompressed(responses[1], opts.bgr),
-            )
-
         for j, i in enumerate(envs):
             scene, seg = self.connection.call(
-                "simGetImages", lambda c, v=self._vehicle(i): fetch(c, v)
+                "simGetImages",
+                partial(_fetch_images, requests=requests, vehicle=self._vehicle(i), bgr=opts.bgr),
             )
             rgb = fit_to_camera(scene, w, h)
             images[j] = np.clip(np.rint(rgb), 0, 255).astype(np.uint8).transpose(2, 0, 1)

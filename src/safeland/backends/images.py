@@ -25,6 +25,9 @@ __all__ = [
 ]
 
 
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"  # the empty IEND chunk that ends every PNG
+
+
 class ImageDecodeError(ValueError):
     """An engine sent bytes that are not a complete image of the expected kind."""
 
@@ -37,6 +40,8 @@ def decode_png(data: bytes) -> np.ndarray:
     if not isinstance(data, (bytes, bytearray)) or not data.startswith(b"\x89PNG\r\n\x1a\n"):
         head = data[:40] if isinstance(data, (bytes, bytearray, str)) else type(data).__name__
         raise ImageDecodeError(f"expected PNG bytes, got {head!r}")
+    if not data.endswith(_PNG_END):
+        raise ImageDecodeError(f"truncated PNG ({len(data)} bytes, no IEND chunk at the end)")
     from PIL import Image
 
     try:

@@ -29,7 +29,8 @@ import socket
 import subprocess
 import threading
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -241,7 +242,7 @@ class UnrealCVBackend(Backend):
 
     Args:
         camera: the observation's resolution; engine images are centre-cropped to its aspect
-            ratio and area-averaged to its size (see :func:`~safeland.backends.images.fit_to_camera`).
+            ratio and area-averaged to its size (:func:`~safeland.backends.images.fit_to_camera`).
         num_envs: number of MAVs; ``options.port`` must list one port per env when above 1.
         options: connection, camera id, safe objects, tolerances, optional launch.
     """

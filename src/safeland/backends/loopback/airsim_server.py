@@ -150,7 +150,8 @@ class LoopbackAirSim:
             out.append({
                 "image_data_uint8": data.tobytes(), "image_data_float": [],
                 "camera_position": _vec(*self.position), "camera_orientation": dict(
-                    zip(("w_val", "x_val", "y_val", "z_val"), map(float, self.orientation))),
+                    zip(("w_val", "x_val", "y_val", "z_val"), map(float, self.orientation),
+                        strict=True)),
                 "time_stamp": self._clock, "message": "", "pixels_as_float": False,
                 "compress": False, "width": data.shape[1], "height": data.shape[0],
                 "image_type": kind, "annotation_name": "",
@@ -177,7 +178,7 @@ class LoopbackAirSim:
                 pattern, object_id, regex = params[0], int(params[1]), bool(params[2])
                 hit = False
                 for name in MESHES:
-                    if (re.fullmatch(pattern, name) if regex else pattern == name):
+                    if re.fullmatch(pattern, name) if regex else pattern == name:
                         self.segmentation_ids[name] = object_id
                         hit = True
                 return hit
@@ -191,8 +192,15 @@ class LoopbackAirSim:
                 return None
             if method == "simGetVehiclePose":
                 w, x, y, z = self.orientation
-                return {"position": _vec(*self.position), "orientation": {
-                    "w_val": float(w), "x_val": float(x), "y_val": float(y), "z_val": float(z)}}
+                return {
+                    "position": _vec(*self.position),
+                    "orientation": {
+                        "w_val": float(w),
+                        "x_val": float(x),
+                        "y_val": float(y),
+                        "z_val": float(z),
+                    },
+                }
             if method == "moveToPosition":
                 target = np.array(params[:3], dtype=np.float64)
                 self.position = np.clip(target, self._lo, self._hi)
@@ -215,7 +223,7 @@ class LoopbackAirSim:
         while not self._stop.is_set():
             try:
                 conn, _ = self._listener.accept()
-            except (TimeoutError, socket.timeout):
+            except TimeoutError:
                 continue
             except OSError:
                 return
@@ -231,7 +239,7 @@ class LoopbackAirSim:
             while not self._stop.is_set():
                 try:
                     data = conn.recv(65536)
-                except (TimeoutError, socket.timeout):
+                except TimeoutError:
                     continue
                 if not data:
                     return
@@ -262,7 +270,7 @@ class LoopbackAirSim:
             reply = [1, msgid, str(exc), None]
         if fault is not None and fault.kind == "truncate" and method == "simGetImages":
             for image in reply[3]:
-                image["image_data_uint8"] = image["image_data_uint8"][: -7]
+                image["image_data_uint8"] = image["image_data_uint8"][:-7]
         payload = packer.pack(reply)
         if fault is not None and fault.kind in ("garbage", "bad_magic"):
             payload = b"\xc1\xc1\xc1 not msgpack"

@@ -23,7 +23,6 @@ import re
 import socket
 import struct
 import threading
-import time
 
 import numpy as np
 
@@ -170,7 +169,7 @@ class LoopbackUnrealCV:
             color = OBJECT_COLORS.get(obj.group(1))
             if color is None:
                 return b"error Can not find object " + obj.group(1).encode()
-            return ("(R=%d,G=%d,B=%d,A=255)" % color).encode()
+            return "(R={},G={},B={},A=255)".format(*color).encode()
         cam = _CAMERA_RE.match(command)
         if not cam or cam.group(2) != "0":
             return b"error Can not find a handler for this request"
@@ -213,7 +212,7 @@ class LoopbackUnrealCV:
         while not self._stop.is_set():
             try:
                 conn, _ = self._listener.accept()
-            except (TimeoutError, socket.timeout):
+            except TimeoutError:
                 continue
             except OSError:
                 return
@@ -230,7 +229,7 @@ class LoopbackUnrealCV:
                 return None
             try:
                 chunk = conn.recv(n - len(data))
-            except (TimeoutError, socket.timeout):
+            except TimeoutError:
                 continue
             except OSError:
                 return None

@@ -1,0 +1,85 @@
+"""Settings files: the shipped examples, the mapping onto EnvConfig, and bad input."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from safeland.backends.settings import (
+    AirSimOptions,
+    UnrealCVOptions,
+    load_settings,
+    settings_from_dict,
+)
+from safeland.config import ConfigError, EnvConfig
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+
+
+def test_cpptest_example_is_the_thesis_task_in_metres():
+    s = load_settings(CONFIGS / "unrealcv" / "cpptest.yaml")
+    assert s.backend == "unrealcv"
+    assert s.options == UnrealCVOptions(port=9000, cam_id=0, safe_objects=("FloorGood",),
+                                        timeout=10.0, attempts=3, backoff=0.25)  # fmt: skip
+    cfg = s.env_config()
+    assert cfg.motion.x_range == (-15.0, 15.0) and cfg.motion.y_range == (-15.0, 15.0)
+    assert cfg.motion.z_range == (5.0, 25.0) and cfg.motion.ceiling == 25.0
+    assert cfg.motion.step == pytest.approx(0.2)
+    assert cfg.task.touchdown_height == pytest.approx(0.6)
+    assert (cfg.task.success_threshold, cfg.task.max_steps) == (0.8, 300)
+    assert s.options.collision_tolerance == pytest.approx(0.1)
+    # The thesis's sizes are the defaults: the file changes nothing of the task.
+    assert cfg == EnvConfig()
+
+
+def test_airsim_example():
+    s = load_settings(CONFIGS / "airsim" / "multirotor.yaml")
+    assert s.backend == "airsim" and isinstance(s.options, AirSimOptions)
+    assert s.options.safe_meshes == ("FloorGood.*",) and s.options.camera == "bottom_center"
+    assert s.env_config() == EnvConfig()
+
+
+def test_json_file_relative_binary_and_overrides(tmp_path):
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps({
+        "env_bin": "Build/Linux/scene", "port": 9001, "reset_area": [0, 1000, 0, 1000, 200, 800],
+        "stepscale": 50, "maxsteps": 100, "targets": {"Safe": ["Grass", "Roof"]},
+        "target_object": "Safe", "action_frame": "world",
+    }))  # fmt: skip
+    s = load_settings(path)
+    assert s.options.env_bin == str(tmp_path / "Build/Linux/scene")
+    assert s.options.safe_objects == ("Grass", "Roof")
+    cfg = s.env_config()
+    assert cfg.motion.x_range == (0.0, 10.0) and cfg.motion.z_range == (2.0, 8.0)
+    assert cfg.motion.ceiling == 8.0 and cfg.motion.step == 0.5
+    assert cfg.task.max_steps == 100 and cfg.motion.action_frame == "world"
+    assert s.backend_kwargs() == {"options": s.options}
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"backend": "gazebo"}, "backend must be one of"),
+        ({"prot": 9000}, "unknown settings key 'prot'"),
+        ({"port": 70000}, "UnrealCVOptions.port must be a TCP port"),
+        ({"timeout": 0}, "UnrealCVOptions.timeout must be > 0"),
+        ({"reset_area": [0, 1, 2]}, "reset_area must be"),
+        ({"success_th": 1.5}, "TaskConfig.success_threshold"),
+        ({"backend": "airsim", "timeout": 0.5}, "AirSimOptions.timeout"),
+    ],
+)
+def test_bad_settings_name_the_key(data, message):
+    with pytest.raises(ConfigError, match=message) as err:
+        settings_from_dict(data, source="my.yaml")
+    assert str(err.value).startswith("my.yaml")
+
+
+def test_bad_files(tmp_path):
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_settings(tmp_path / "missing.yaml")
+    (tmp_path / "s.toml").write_text("x = 1")
+    with pytest.raises(ConfigError, match="must end in .yaml, .yml or .json"):
+        load_settings(tmp_path / "s.toml")
+    (tmp_path / "s.yaml").write_text("port: [1, 2\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_settings(tmp_path / "s.yaml")
