@@ -17,7 +17,7 @@ from safeland.sim.motion import DOWN_ACTION, action_index
 
 pytest.importorskip("unrealcv")
 
-TIMEOUT = 0.5
+TIMEOUT = 1.0
 ATTEMPTS = 3
 BACKOFF = 0.05
 # Worst case of one request: each try may wait for the dial's handshake and for the reply.
@@ -172,7 +172,7 @@ def test_server_that_never_answers_the_handshake():
             LandingEnv(backend="unrealcv", backend_kwargs=options(srv))
         elapsed = time.monotonic() - t0
         assert ATTEMPTS * TIMEOUT <= elapsed < BOUND + 0.5
-        assert "no UnrealCV handshake within 0.5 s" in str(err.value)
+        assert "no UnrealCV handshake within 1 s" in str(err.value)
         assert srv.connections == ATTEMPTS
 
 

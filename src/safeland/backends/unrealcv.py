@@ -121,6 +121,8 @@ def _bounded_client_class() -> type:
                 return ConnectionError(str(exc))
 
         def drop(self) -> None:
+            # An idle receive thread waits on recv_num_q: None ends it before the socket goes.
+            self.recv_num_q.put(None)
             sock, self.sock = self.sock, None
             if sock is not None:
                 try:
@@ -128,7 +130,6 @@ def _bounded_client_class() -> type:
                 except OSError:
                     pass
                 sock.close()
-            self.recv_num_q.put(None)
 
     return BoundedClient
 
