@@ -101,8 +101,7 @@ def _bilinear(data, off, w, h, row, col):
     return s0, s1, s2, s3
 
 
-@numba.njit(cache=True, fastmath=True, parallel=True)
-def _render_kernel(
+def _render_rows(
     data, offsets, widths, heights, texel_x, texel_y, x_min, y_max,
     position, yaw, index, half_tan, out_image, out_safe,
 ):  # fmt: skip
@@ -140,6 +139,12 @@ def _render_kernel(
             out_image[j, 1, v, u] = np.int32(a1 + half)
             out_image[j, 2, v, u] = np.int32(a2 + half)
             out_safe[j, v, u] = min(a3 * inv255, one)
+
+
+_render_parallel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_rows)
+_render_serial = numba.njit(cache=True, fastmath=True)(_render_rows)
+PARALLEL_MIN_FRAMES = 8
+"""Batches smaller than this render on one thread: thread start-up would cost more."""
 
 
 def render(
@@ -184,7 +189,8 @@ def render(
         )
     tx, ty = scene.texel_size
     mip = scene.mip
-    _render_kernel(
+    kernel = _render_parallel if k >= PARALLEL_MIN_FRAMES else _render_serial
+    kernel(
         mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
         scene.extent[0], scene.extent[3], position, yaw, index, camera.half_tan,
         out_image, out_safe,

@@ -1,0 +1,168 @@
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import safeland  # noqa: F401 - registers the ids
+from safeland.envs import LandingEnv
+from safeland.envs.core import STEP_INFO_KEYS
+from safeland.sim.motion import DOWN_ACTION, STATIONARY_ACTION, action_index
+
+
+def test_gymnasium_check_env():
+    check_env(gym.make("safeland/Checkerboard-v0").unwrapped)
+    check_env(LandingEnv(observe_safe_mask=True))
+
+
+def test_sb3_check_env():
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    sb3_checker.check_env(LandingEnv(), warn=True)
+
+
+def test_spaces():
+    env = LandingEnv(camera__width=32, camera__height=24)
+    assert env.observation_space["image"].shape == (3, 24, 32)
+    assert env.observation_space["image"].dtype == np.uint8
+    assert env.observation_space["altitude"].shape == (1,)
+    assert env.observation_space["altitude"].dtype == np.float32
+    assert env.action_space == gym.spaces.Discrete(27)
+    obs, _ = env.reset(seed=0)
+    assert obs in env.observation_space
+
+
+def _rollout(env, seed, actions):
+    obs, info = env.reset(seed=seed)
+    traj = [(obs["image"].copy(), float(obs["altitude"][0]), tuple(info["position"]))]
+    for a in actions:
+        obs, r, te, tr, info = env.step(int(a))
+        traj.append((obs["image"].copy(), r, te, tr, info["outcome"], tuple(info["position"])))
+        if te or tr:
+            break
+    return traj
+
+
+def _same(t1, t2):
+    assert len(t1) == len(t2)
+    for a, b in zip(t1, t2, strict=True):
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:] == b[1:]
+
+
+def test_one_seed_one_trajectory():
+    actions = np.random.default_rng(0).integers(0, 27, 300)
+    _same(_rollout(LandingEnv(), 42, actions), _rollout(LandingEnv(), 42, actions))
+    t3 = _rollout(LandingEnv(), 43, actions)
+    assert t3[0][2] != _rollout(LandingEnv(), 42, actions)[0][2]
+
+
+def test_info_carries_every_term():
+    env = LandingEnv()
+    env.reset(seed=1)
+    _, reward, _, _, info = env.step(DOWN_ACTION)
+    assert set(STEP_INFO_KEYS) <= set(info)
+    total = info["reward_fov"] + info["reward_height"] + info["reward_step"]
+    assert reward == pytest.approx(total + info["reward_landed"])
+    assert info["outcome"] == "running" and info["steps"] == 1
+    assert 0.0 <= info["landable_fraction"] <= 1.0
+    assert info["position"].shape == (3,)
+
+
+def test_touchdown_success_and_unsafe():
+    env = LandingEnv()
+    # Centre of the safe lower-left cell (-12.5, -12.5), 1.1 m up: touchdown after 3 steps.
+    env.reset(options={"pose": (-12.5, -12.5, 1.1, 0.0)})
+    for _ in range(2):
+        assert not env.step(DOWN_ACTION)[2]
+    _, reward, terminated, truncated, info = env.step(DOWN_ACTION)
+    assert terminated and not truncated and info["outcome"] == "success"
+    assert info["reward_landed"] == 500 and info["is_success"]
+    assert info["position"][2] == pytest.approx(0.5)
+    env.reset(options={"pose": (-7.5, -12.5, 0.7, 0.3)})  # red cell
+    _, _, terminated, _, info = env.step(DOWN_ACTION)
+    assert terminated and info["outcome"] == "unsafe-landing" and info["reward_landed"] == -500
+
+
+def test_collision_with_wall_and_ceiling():
+    env = LandingEnv()
+    env.reset(options={"pose": (14.9, 0.0, 10.0, 0.0)})
+    _, _, terminated, _, info = env.step(action_index(1, 0, 0))  # body +x = east at yaw 0
+    assert terminated and info["outcome"] == "collision" and info["reward_landed"] == -500
+    env.reset(options={"pose": (0.0, 0.0, 24.9, 1.0)})
+    _, _, terminated, _, info = env.step(action_index(0, 0, 1))
+    assert terminated and info["outcome"] == "collision"
+
+
+def test_body_frame_and_world_frame_moves():
+    body = LandingEnv()
+    body.reset(options={"pose": (0.0, 0.0, 10.0, math.pi / 2)})
+    info = body.step(action_index(1, 0, 0))[4]
+    np.testing.assert_allclose(info["position"], [0.0, 0.2, 10.0], atol=1e-12)
+    world = LandingEnv(motion__action_frame="world")
+    world.reset(options={"pose": (0.0, 0.0, 10.0, math.pi / 2)})
+    info = world.step(action_index(1, 0, 0))[4]
+    np.testing.assert_allclose(info["position"], [0.2, 0.0, 10.0], atol=1e-12)
+
+
+def test_time_limit_truncates():
+    env = LandingEnv(task__max_steps=20)
+    env.reset(seed=0)
+    for k in range(20):
+        _, reward, terminated, truncated, info = env.step(STATIONARY_ACTION)
+        assert not terminated
+        if k < 19:
+            assert not truncated
+    assert truncated and info["outcome"] == "timeout" and info["reward_landed"] == -500
+
+
+def test_early_termination_on_third_trigger():
+    env = LandingEnv(task__early_termination=True)
+    env.reset(seed=0)
+    outcomes = []
+    for a in (STATIONARY_ACTION, DOWN_ACTION, STATIONARY_ACTION, STATIONARY_ACTION):
+        _, _, terminated, _, info = env.step(a)
+        outcomes.append((terminated, info["outcome"]))
+    assert outcomes[:3] == [(False, "running")] * 3
+    assert outcomes[3] == (True, "early-stop") and info["reward_landed"] == -500
+    off = LandingEnv()
+    off.reset(seed=0)
+    for _ in range(3):
+        assert not off.step(STATIONARY_ACTION)[2]
+
+
+def test_step_penalty_counts_steps():
+    env = LandingEnv(reward="fov-height-step")
+    env.reset(seed=0)
+    for s in range(1, 4):
+        info = env.step(STATIONARY_ACTION)[4]
+        assert info["reward_step"] == -10 * s
+
+
+@pytest.mark.parametrize("bad", [27, -1, 3.5, "up", [1, 2]])
+def test_action_outside_space_is_rejected(bad):
+    env = LandingEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action must .*\[0, 27\)"):
+        env.step(bad)
+
+
+def test_bad_pose_and_render_mode():
+    env = LandingEnv()
+    with pytest.raises(ValueError, match=r"options\['pose'\] must lie in the flyable volume"):
+        env.reset(options={"pose": (30.0, 0.0, 5.0, 0.0)})
+    with pytest.raises(ValueError, match="render_mode must be None or one of"):
+        LandingEnv(render_mode="human")
+
+
+def test_render_top_down():
+    env = gym.make("safeland/Checkerboard-v0", render_mode="rgb_array")
+    env.reset(options={"pose": (0.0, 0.0, 10.0, 0.0)})
+    for _ in range(30):
+        env.step(action_index(1, 0, -1))  # 6 m east while descending
+    frame = env.render()
+    assert frame.shape == (256, 256, 3) and frame.dtype == np.uint8
+    assert (np.all(frame == (30, 144, 255), axis=2)).sum() > 10  # the MAV is drawn
+    track = np.nonzero(np.all(frame == (255, 255, 0), axis=2))
+    assert len(track[1]) > 10  # its track, a horizontal line west of the MAV
+    assert track[1].max() - track[1].min() > 20 and track[0].max() - track[0].min() <= 1

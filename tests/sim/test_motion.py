@@ -1,0 +1,66 @@
+import math
+
+import numpy as np
+import pytest
+
+from safeland.config import MotionConfig
+from safeland.sim.motion import (
+    DOWN_ACTION,
+    LATTICE,
+    STATIONARY_ACTION,
+    action_index,
+    apply_move,
+    lattice_delta,
+    sample_reset_pose,
+)
+
+
+def test_lattice_is_the_27_vertices():
+    assert LATTICE.shape == (27, 3)
+    assert len({tuple(v) for v in LATTICE}) == 27
+    assert set(LATTICE.ravel()) == {-1, 0, 1}
+    assert tuple(LATTICE[STATIONARY_ACTION]) == (0, 0, 0) and STATIONARY_ACTION == 13
+    assert tuple(LATTICE[DOWN_ACTION]) == (0, 0, -1) and DOWN_ACTION == 12
+    for a in range(27):
+        assert action_index(*LATTICE[a]) == a
+    with pytest.raises(ValueError, match="dz must be one of -1, 0, 1"):
+        action_index(0, 0, 2)
+
+
+def test_body_frame_rotates_with_yaw_world_frame_does_not():
+    right = action_index(1, 0, 0)
+    up = action_index(0, 1, 1)
+    yaw = np.array([0.0, math.pi / 2, math.pi])
+    body = lattice_delta(np.array([right, right, up]), yaw, 0.2, "body")
+    np.testing.assert_allclose(body, [[0.2, 0, 0], [0, 0.2, 0], [0, -0.2, 0.2]], atol=1e-12)
+    world = lattice_delta(np.array([right, right, up]), yaw, 0.2, "world")
+    np.testing.assert_allclose(world, [[0.2, 0, 0], [0.2, 0, 0], [0, 0.2, 0.2]], atol=1e-12)
+
+
+def test_walls_and_ceiling_collide_and_stop():
+    m = MotionConfig()
+    pos = np.array([[14.9, 0, 10], [0, -14.95, 10], [0, 0, 24.9], [0, 0, 10], [0, 0, 0.1]])
+    delta = np.array([[0.2, 0, 0], [0, -0.2, 0], [0, 0, 0.2], [0.2, 0.2, -0.2], [0, 0, -0.2]])
+    new, collided = apply_move(pos, delta, m)
+    np.testing.assert_array_equal(collided, [True, True, True, False, False])
+    np.testing.assert_allclose(new[0], [15, 0, 10])
+    np.testing.assert_allclose(new[2], [0, 0, 25])
+    np.testing.assert_allclose(new[3], [0.2, 0.2, 9.8])
+    assert new[4, 2] == 0.0  # the floor is not a wall
+
+
+def test_reset_pose_distribution():
+    m = MotionConfig()
+    rng = np.random.default_rng(0)
+    poses = [sample_reset_pose(rng, m) for _ in range(2000)]
+    p = np.array([q[0] for q in poses])
+    yaw_deg = np.degrees([q[1] for q in poses])
+    assert p[:, 0].min() >= -15 and p[:, 0].max() <= 15
+    assert p[:, 2].min() >= 5 and p[:, 2].max() <= 25
+    assert abs(p[:, 2].mean() - 15) < 0.5
+    np.testing.assert_allclose(yaw_deg, np.round(yaw_deg), atol=1e-9)  # integer degrees
+    assert yaw_deg.min() >= 0 and yaw_deg.max() < 360
+    a = sample_reset_pose(np.random.default_rng(5), m)
+    b = sample_reset_pose(np.random.default_rng(5), m)
+    np.testing.assert_array_equal(a[0], b[0])
+    assert a[1] == b[1]

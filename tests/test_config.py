@@ -1,0 +1,101 @@
+import pytest
+
+from safeland.config import (
+    REWARD_PRESETS,
+    CameraConfig,
+    ConfigError,
+    EnvConfig,
+    MotionConfig,
+    TaskConfig,
+    reward_preset,
+)
+
+
+def test_defaults_are_the_thesis_code_values():
+    cfg = EnvConfig()
+    assert cfg.motion.step == 0.2
+    assert cfg.motion.x_range == (-15.0, 15.0) and cfg.motion.y_range == (-15.0, 15.0)
+    assert cfg.motion.z_range == (5.0, 25.0)
+    assert cfg.task.touchdown_height == 0.6
+    assert cfg.task.success_threshold == 0.8
+    assert cfg.task.max_steps == 300
+    assert cfg.task.trigger_limit == 3
+    assert cfg.camera.fov_deg == 90.0
+    assert (cfg.camera.width, cfg.camera.height) == (64, 64)
+    assert cfg.reward.height_scale == 30.0
+    assert cfg.motion.action_frame == "body"
+
+
+@pytest.mark.parametrize(
+    ("name", "c_fov", "c_height", "c_step", "early"),
+    [
+        ("fov-height-100-100", 100, 100, 0, False),
+        ("fov-height-100-300", 100, 300, 0, False),
+        ("fov-height-step", 100, 300, 10, True),
+        ("early-termination", 100, 300, 0, True),
+    ],
+)
+def test_reward_presets_match_spec_table(name, c_fov, c_height, c_step, early):
+    r = reward_preset(name)
+    assert (r.c_fov, r.c_height, r.c_step, r.train_with_early_termination) == (
+        c_fov,
+        c_height,
+        c_step,
+        early,
+    )
+    assert r.landed_reward == 500 and r.collision_penalty == 500
+
+
+def test_thesis_presets_present():
+    assert {
+        "fov-height-100-100",
+        "fov-height-100-300",
+        "fov-height-step",
+        "early-termination",
+    } <= set(REWARD_PRESETS)
+
+
+def test_negative_step_names_field():
+    with pytest.raises(ConfigError, match=r"MotionConfig\.step must be > 0"):
+        MotionConfig(step=-0.2)
+
+
+@pytest.mark.parametrize("fov", [0.0, 180.0, -10.0, 200.0])
+def test_fov_outside_open_interval(fov):
+    with pytest.raises(ConfigError, match=r"CameraConfig\.fov_deg .*\(0, 180\)"):
+        CameraConfig(fov_deg=fov)
+
+
+def test_unknown_preset_lists_allowed():
+    with pytest.raises(ConfigError, match="early-termination") as err:
+        reward_preset("nope")
+    assert "'nope'" in str(err.value)
+
+
+def test_unknown_action_frame():
+    with pytest.raises(ConfigError, match=r"action_frame must be one of \('body', 'world'\)"):
+        MotionConfig(action_frame="camera")
+
+
+def test_bad_task_values():
+    with pytest.raises(ConfigError, match="TaskConfig.success_threshold"):
+        TaskConfig(success_threshold=1.5)
+    with pytest.raises(ConfigError, match="TaskConfig.max_steps"):
+        TaskConfig(max_steps=0)
+
+
+def test_replace_nested_and_reward_by_name():
+    cfg = EnvConfig().replace(camera__width=32, reward="fov-height-100-100")
+    assert cfg.camera.width == 32 and cfg.camera.height == 64
+    assert cfg.reward.c_height == 100
+    with pytest.raises(ConfigError, match="CameraConfig has no field 'widht'"):
+        EnvConfig().replace(camera__widht=3)
+    with pytest.raises(ConfigError, match="section must be one of"):
+        EnvConfig().replace(cam__width=3)
+
+
+def test_dict_round_trip():
+    cfg = EnvConfig().replace(motion__action_frame="world", task__max_steps=50)
+    assert EnvConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ConfigError, match="fields are"):
+        EnvConfig.from_dict({"camera": {"fov": 3}})
