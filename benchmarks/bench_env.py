@@ -59,7 +59,11 @@ def bench_renderer(seconds: float) -> dict[int, float]:
         pos, yaw = reset_poses(n)
         image = np.empty((n, 3, cam.height, cam.width), np.uint8)
         safe = np.empty((n, cam.height, cam.width), np.float32)
-        rate = timed(lambda: render(scene, pos, yaw, cam, out_image=image, out_safe=safe), seconds)
+
+        def frame(pos=pos, yaw=yaw, image=image, safe=safe):
+            render(scene, pos, yaw, cam, out_image=image, out_safe=safe)
+
+        rate = timed(frame, seconds)
         out[n] = rate * n
     return out
 
@@ -85,7 +89,8 @@ def first_call_seconds(cache_dir: str) -> float:
     code = (
         "import time; t = time.perf_counter();"
         "import numpy as np; from safeland.sim.camera import render;"
-        "from safeland.sim.scene import checkerboard_scene; from safeland.config import CameraConfig;"
+        "from safeland.sim.scene import checkerboard_scene;"
+        "from safeland.config import CameraConfig;"
         "s = checkerboard_scene(); c = CameraConfig();"
         "render(s, np.zeros((1, 3)) + [0, 0, 5], np.zeros(1), c);"
         "render(s, np.zeros((16, 3)) + [0, 0, 5], np.zeros(16), c);"
