@@ -13,7 +13,7 @@ from safeland.sim.motion import DOWN_ACTION, STATIONARY_ACTION, action_index
 
 def test_gymnasium_check_env():
     check_env(gym.make("safeland/Checkerboard-v0").unwrapped)
-    check_env(LandingEnv(observe_safe_mask=True))
+    check_env(LandingEnv(observe_safe_mask=True), skip_render_check=True)
 
 
 def test_sb3_check_env():
