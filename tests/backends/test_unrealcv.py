@@ -123,6 +123,7 @@ def test_engine_resolution_is_resized_to_the_camera():
         Fault("bad_magic", match="object_mask", skip=2),
         Fault("truncate", match="lit png", skip=2),
         Fault("garbage", match="location", skip=5),
+        Fault("duplicate", match="location", skip=4),
     ],
     ids=lambda f: f.kind,
 )

@@ -7,10 +7,11 @@ from dataclasses import dataclass
 
 __all__ = ["Fault", "FaultPlan", "FAULT_KINDS"]
 
-FAULT_KINDS = ("close", "delay", "bad_magic", "truncate", "garbage")
+FAULT_KINDS = ("close", "delay", "bad_magic", "truncate", "garbage", "duplicate")
 """``close``: drop the connection instead of replying; ``delay``: do the command, then reply
 after ``delay`` seconds; ``bad_magic``: a frame with a wrong magic number (UnrealCV);
-``truncate``: an image cut to half its bytes; ``garbage``: bytes that are no valid message."""
+``truncate``: an image cut to half its bytes; ``garbage``: bytes that are no valid message;
+``duplicate``: the reply sent twice, so a stale copy waits in the socket (UnrealCV)."""
 
 
 @dataclass

@@ -275,7 +275,7 @@ class LoopbackUnrealCV:
                 if fault is not None and fault.kind == "delay":
                     if self._stop.wait(fault.delay):
                         return
-                conn.sendall(reply)
+                conn.sendall(reply * (2 if fault is not None and fault.kind == "duplicate" else 1))
         except OSError:
             return
         finally:
