@@ -1,5 +1,8 @@
 """Backends by name, through LandingEnv's one switch."""
 
+import os
+from pathlib import Path
+
 import pytest
 
 from safeland.backends.loopback import LoopbackUnrealCV
@@ -32,3 +35,32 @@ def test_settings_file_switches_the_backend(tmp_path):
             LandingEnv(backend="unrealcv", backend_kwargs={"settings": str(path)})
         with pytest.raises(ConfigError, match="for backend 'unrealcv', not 'airsim'"):
             LandingEnv(backend="airsim", backend_kwargs={"settings": str(path)})
+
+
+def test_missing_clients_name_the_extra(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "unrealcv", None)
+    with pytest.raises(ImportError, match=r"pip install 'safeland\[unrealcv\]'"):
+        LandingEnv(backend="unrealcv")
+    monkeypatch.setitem(sys.modules, "cosysairsim", None)
+    monkeypatch.setitem(sys.modules, "airsim", None)
+    with pytest.raises(ImportError, match=r"pip install 'safeland\[airsim\]'"):
+        LandingEnv(backend="airsim")
+
+
+def test_import_safeland_loads_no_engine_client():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, safeland, safeland.envs; "
+        "print(sorted(m for m in ('unrealcv', 'cosysairsim', 'msgpack', 'PIL', 'cv2') "
+        "if m in sys.modules))"
+    )
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    env = {**os.environ, "PYTHONPATH": src}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert out.stdout.strip() == "[]"
