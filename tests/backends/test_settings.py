@@ -56,6 +56,26 @@ def test_json_file_relative_binary_and_overrides(tmp_path):
     assert s.backend_kwargs() == {"options": s.options}
 
 
+def test_a_gym_unrealcv_style_file_loads(tmp_path):
+    # The keys of real_lsd's landing settings, some of them read past (see the module).
+    data = {
+        "env_name": "cpptest", "env_bin": "cpptest/cpptest/Binaries/Linux/cpptest", "cam_id": 0,
+        "pitch": 0, "maxsteps": 100, "trigger_th": 0.6, "done_th": 40, "reward_th": 0.1,
+        "reward_factor": 10, "collision_th": 50, "waypoint_th": 200,
+        "target_object": "FloorGood",
+        "targets": {"FloorGood": ["FloorGood"], "FloorBad": ["FloorBad"]},
+        "reset_area": [-1600, 1600, -1600, 1600, 500, 4000], "test_xyz": [[0, 0, 150]],
+        "discrete_actions": [[0, 0, 0, 1]], "continous_actions": {"high": [1], "low": [0]},
+    }  # fmt: skip
+    (tmp_path / "cpptest.json").write_text(json.dumps(data))
+    s = load_settings(tmp_path / "cpptest.json")
+    cfg = s.env_config()
+    assert cfg.task.max_steps == 100 and cfg.task.touchdown_height == pytest.approx(0.4)
+    assert cfg.motion.x_range == (-16.0, 16.0) and cfg.motion.ceiling == 40.0
+    assert s.options.collision_tolerance == pytest.approx(0.5)
+    assert s.options.safe_objects == ("FloorGood",)
+
+
 @pytest.mark.parametrize(
     ("data", "message"),
     [

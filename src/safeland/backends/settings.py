@@ -28,6 +28,7 @@ __all__ = [
     "EngineSettings",
     "load_settings",
     "BACKEND_OPTIONS",
+    "GYM_UNREALCV_IGNORED_KEYS",
 ]
 
 
@@ -201,7 +202,14 @@ _TASK_KEYS = {
     "action_frame": ("motion__action_frame", "plain"),
 }
 _UNIT_SCALE = {"unrealcv": 0.01, "airsim": 1.0}  # engine length unit -> metres
-_DESCRIPTIVE_KEYS = {"backend", "env_name", "targets", "target_object", "test_xyz", "reset_area"}
+_DESCRIPTIVE_KEYS = {"backend", "env_name", "targets", "target_object", "reset_area"}
+GYM_UNREALCV_IGNORED_KEYS = frozenset({
+    "pitch", "trigger_th", "reward_th", "reward_factor", "waypoint_th", "test_xyz",
+    "discrete_actions", "continous_actions", "continuous_actions",
+})  # fmt: skip
+"""Keys of gym-unrealcv / real_lsd settings files that safeland reads past: the camera always
+looks straight down, the 27-action lattice and early termination are safeland's own, and the
+reward comes from :class:`~safeland.config.RewardConfig`."""
 
 
 @dataclass(frozen=True)
@@ -248,7 +256,7 @@ def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
     opts: dict[str, Any] = {}
     overrides: dict[str, Any] = {}
     for key, value in data.items():
-        if key in _DESCRIPTIVE_KEYS:
+        if key in _DESCRIPTIVE_KEYS or key in GYM_UNREALCV_IGNORED_KEYS:
             continue
         if key in _TASK_KEYS:
             target, kind = _TASK_KEYS[key]
