@@ -27,6 +27,8 @@ __all__ = [
     "REWARD_PRESETS",
     "reward_preset",
     "ACTION_FRAMES",
+    "EVALUATION_SEED_OFFSET",
+    "EvaluationConfig",
 ]
 
 
@@ -40,6 +42,13 @@ def _require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
 
 
 ACTION_FRAMES = ("body", "world")
+
+EVALUATION_SEED_OFFSET = 1_000_000_000
+"""Evaluation episodes are seeded at or above this number, training envs strictly below it.
+
+Episode ``k`` of an evaluation with seed ``S`` starts from the pose drawn by a generator
+seeded with ``EVALUATION_SEED_OFFSET + S + k`` (``LandingEnv.reset(seed=...)`` with that seed
+gives the same start), so evaluation starts never share a seed with training's sub-envs."""
 
 
 @dataclass(frozen=True)
@@ -357,3 +366,38 @@ class EnvConfig:
             value = {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
             kwargs[key] = sub_cls(**value)
         return cls(**kwargs)
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    """How ``safeland evaluate`` judges an agent (thesis 5.4: 50 episodes per agent)."""
+
+    episodes: int = 50
+    """Episodes per agent."""
+    seed: int = 0
+    """Evaluation seed S; episode k is seeded ``EVALUATION_SEED_OFFSET + S + k``."""
+    num_envs: int = 50
+    """Episodes flown side by side in one batched env. Episode k plays the same for any value
+    (per-episode seeds for env and heuristic agents), except a stochastic trained policy."""
+    deterministic: bool = True
+    """Passed to ``predict``: trained policies act greedily, as SB3's ``evaluate_policy``."""
+
+    def __post_init__(self) -> None:
+        _require(
+            isinstance(self.episodes, int) and self.episodes >= 1,
+            "EvaluationConfig.episodes",
+            "an integer >= 1",
+            self.episodes,
+        )
+        _require(
+            isinstance(self.seed, int) and 0 <= self.seed < EVALUATION_SEED_OFFSET,
+            "EvaluationConfig.seed",
+            f"an integer in [0, {EVALUATION_SEED_OFFSET})",
+            self.seed,
+        )
+        _require(
+            isinstance(self.num_envs, int) and self.num_envs >= 1,
+            "EvaluationConfig.num_envs",
+            "an integer >= 1",
+            self.num_envs,
+        )

@@ -1,0 +1,97 @@
+"""``explicit-lsd``: the classical landing-site detection pipeline the thesis compares to.
+
+Forster et al. (thesis 1.2) land at the safe point farthest from unsafe ground, found by a
+distance transform of a map of safe ground. This agent applies that rule to what its camera
+sees now, re-planning every step: it is given the ground-truth safe mask of the current view
+(``observe_safe_mask=True``; never the scene's map), so it is an upper reference for a policy
+that must detect safe ground from pixels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from safeland.agents.base import Agent
+from safeland.config import CameraConfig, EnvConfig, MotionConfig
+from safeland.sim.distance import distance_to_unsafe
+
+__all__ = ["ExplicitLSDAgent", "landing_target"]
+
+
+def landing_target(safe: np.ndarray, tie_pixels: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel ``(row, col)`` per frame of the safe point farthest from unsafe ground.
+
+    ``safe`` is ``(N, H, W)`` bool. Ground outside the view is unknown and counts as unsafe.
+    Points within ``tie_pixels`` of the largest distance tie (the transform is quantised to
+    pixels); among them the one nearest the image centre wins, so the target does not jump
+    between equally good sites from one step to the next. Returns ``(N,)`` int arrays, or -1
+    where a frame shows no safe pixel at all.
+    """
+    n, h, w = safe.shape
+    dist = distance_to_unsafe(safe, border_unsafe=True)
+    best = dist.reshape(n, -1).max(axis=1)
+    rr, cc = np.mgrid[0:h, 0:w]
+    centre_d2 = (rr + 0.5 - h / 2.0) ** 2 + (cc + 0.5 - w / 2.0) ** 2
+    tied = (dist >= (best - tie_pixels)[:, None, None]) & (dist > 0)
+    score = np.where(tied, centre_d2[None], np.inf).reshape(n, -1)
+    flat = np.argmin(score, axis=1)
+    row, col = np.divmod(flat, w)
+    none = best <= 0
+    row[none] = -1
+    col[none] = -1
+    return row, col
+
+
+class ExplicitLSDAgent(Agent):
+    """Fly toward the safest visible point while descending; climb when no safe ground shows.
+
+    Each step: threshold the view's safe mask (a pixel is safe when at least ``safe_level``
+    of it is), pick :func:`landing_target`, convert its pixel offset from the image centre to
+    metres at the current altitude, and move one lattice step toward it along each body axis
+    whose offset exceeds half a step. It descends while the target lies in the central half of
+    the view (so the target stays in sight) and otherwise holds altitude. A view with no safe
+    pixel makes it climb to see more ground, up to the ceiling.
+    """
+
+    name = "explicit-lsd"
+    needs_safe_mask = True
+
+    def __init__(
+        self,
+        camera: CameraConfig | None = None,
+        motion: MotionConfig | None = None,
+        safe_level: float = 0.5,
+        seed: int | None = None,
+    ):
+        super().__init__(seed)
+        self.camera = camera or CameraConfig()
+        self.motion = motion or MotionConfig()
+        if not 0.0 < safe_level <= 1.0:
+            raise ValueError(f"safe_level must be in (0, 1], got {safe_level!r}")
+        self.safe_level = float(safe_level)
+
+    @classmethod
+    def from_config(cls, config: EnvConfig, seed: int | None = None) -> ExplicitLSDAgent:
+        return cls(camera=config.camera, motion=config.motion, seed=seed)
+
+    def act(self, observation, n):
+        if "safe_mask" not in observation:
+            raise ValueError(
+                "explicit-lsd needs observation['safe_mask']: build the env with "
+                "observe_safe_mask=True"
+            )
+        mask = np.asarray(observation["safe_mask"])
+        h, w = mask.shape[-2:]
+        z = np.asarray(observation["altitude"], dtype=np.float64).reshape(n)
+        row, col = landing_target(mask >= self.safe_level)
+        seen = row >= 0
+        pixel = 2.0 * z * self.camera.half_tan / w  # metres per pixel at altitude z
+        bx = np.where(seen, (col + 0.5 - w / 2.0) * pixel, 0.0)  # body x: image right
+        by = np.where(seen, (h / 2.0 - (row + 0.5)) * pixel, 0.0)  # body y: image up
+        half_step = self.motion.step / 2.0
+        dx = np.where(np.abs(bx) > half_step, np.sign(bx), 0).astype(np.int64)
+        dy = np.where(np.abs(by) > half_step, np.sign(by), 0).astype(np.int64)
+        central = np.hypot(bx, by) <= 0.5 * z * self.camera.half_tan
+        can_climb = z + self.motion.step < self.motion.ceiling
+        dz = np.where(seen, np.where(central, -1, 0), np.where(can_climb, 1, 0)).astype(np.int64)
+        return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)
