@@ -17,6 +17,9 @@ __all__ = ["main", "COMMANDS"]
 COMMANDS: dict[str, str] = {
     # name: one-line help. Module safeland.cli.<name with - as _> implements it.
     "info": "print the version, the reward presets and the default configuration",
+    "evaluate": "evaluate one agent on the fixed evaluation episodes; write result files",
+    "compare": "evaluate several agents on the same episodes; write one comparison table",
+    "plot": "draw the figures of an evaluation or comparison directory from its files",
 }
 
 

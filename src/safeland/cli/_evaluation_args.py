@@ -1,0 +1,107 @@
+"""Arguments shared by ``safeland evaluate`` and ``safeland compare``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from safeland.config import EVALUATION_SEED_OFFSET, REWARD_PRESETS, EnvConfig, EvaluationConfig
+
+DEFAULTS = EvaluationConfig()
+
+
+def _int_at_least(low: int, flag: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be an integer, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{flag} must be an integer >= {low}, got {value}")
+        return value
+
+    return parse
+
+
+def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--episodes",
+        type=_int_at_least(1, "--episodes"),
+        default=DEFAULTS.episodes,
+        help=f"episodes per agent (default {DEFAULTS.episodes})",
+    )
+    parser.add_argument(
+        "--seed",
+        type=_int_at_least(0, "--seed"),
+        default=DEFAULTS.seed,
+        help=f"evaluation seed S: episode k is seeded {EVALUATION_SEED_OFFSET} + S + k, "
+        f"disjoint from training seeds, which stay below {EVALUATION_SEED_OFFSET} "
+        f"(default {DEFAULTS.seed})",
+    )
+    parser.add_argument("--out", type=Path, required=True, help="output directory (new or empty)")
+    parser.add_argument("--scene", default=None, help="scene name (default: the configured one)")
+    parser.add_argument(
+        "--reward",
+        default=None,
+        choices=sorted(REWARD_PRESETS),
+        help="reward preset for the recorded rewards (default: the configured one)",
+    )
+    parser.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="JSON file of an EnvConfig (EnvConfig.to_dict()), or an evaluation directory's "
+        "config.json, to evaluate in the configuration an agent was trained with",
+    )
+    parser.add_argument(
+        "--num-envs",
+        type=_int_at_least(1, "--num-envs"),
+        default=DEFAULTS.num_envs,
+        help=f"episodes flown at once in the batched env (default {DEFAULTS.num_envs})",
+    )
+    parser.add_argument(
+        "--stochastic",
+        action="store_true",
+        help="sample trained policies' actions instead of taking the most likely one",
+    )
+    parser.add_argument(
+        "--algo", default=None, help="SB3 algorithm of a .zip agent (default: try PPO, A2C, DQN)"
+    )
+    parser.add_argument(
+        "--overwrite", action="store_true", help="replace the results in an existing --out"
+    )
+    parser.add_argument("--plot", action="store_true", help="also draw the figures")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def env_config(args: argparse.Namespace) -> EnvConfig:
+    """The EnvConfig from ``--config``, ``--scene`` and ``--reward``; the scene is checked."""
+    from safeland.sim.scene import make_scene
+
+    cfg = EnvConfig()
+    if args.config is not None:
+        if not args.config.is_file():
+            raise FileNotFoundError(f"--config file {str(args.config)!r} does not exist")
+        try:
+            data = json.loads(args.config.read_text())
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"--config file {str(args.config)!r} is not JSON: {exc}") from None
+        cfg = EnvConfig.from_dict(data.get("env", data))
+    changes = {}
+    if args.scene is not None:
+        changes["scene__name"] = args.scene
+    if args.reward is not None:
+        changes["reward"] = args.reward
+    cfg = cfg.replace(**changes) if changes else cfg
+    make_scene(cfg.scene)  # raises ConfigError naming the known scenes
+    return cfg
+
+
+def evaluation_config(args: argparse.Namespace) -> EvaluationConfig:
+    return EvaluationConfig(
+        episodes=args.episodes,
+        seed=args.seed,
+        num_envs=args.num_envs,
+        deterministic=not args.stochastic,
+    )

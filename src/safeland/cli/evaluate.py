@@ -1,0 +1,37 @@
+"""``safeland evaluate``: fly one agent through the fixed evaluation episodes."""
+
+from __future__ import annotations
+
+import argparse
+
+from safeland.cli._evaluation_args import add_episode_arguments, env_config, evaluation_config
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--agent",
+        required=True,
+        help="random, random-down, just-land, explicit-lsd, or PATH.zip of a saved SB3 model",
+    )
+    add_episode_arguments(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    from safeland.agents import make_agent
+    from safeland.evaluation import evaluate, write_result
+    from safeland.evaluation.results import markdown_table, prepare_output_dir
+
+    cfg = env_config(args)
+    ev = evaluation_config(args)
+    prepare_output_dir(args.out, args.overwrite)
+    agent = make_agent(args.agent, cfg, algorithm=args.algo)
+    result = evaluate(agent, cfg, ev, progress=not args.no_progress)
+    out = write_result(result, args.out, overwrite=args.overwrite)
+    print(markdown_table([result.summary()]), end="")
+    print(f"{ev.episodes} episodes in {result.elapsed_s:.1f} s; results in {out}")
+    if args.plot:
+        from safeland.plots import plot_directory
+
+        for path in plot_directory(out):
+            print(f"figure: {path}")
+    return 0
