@@ -48,7 +48,7 @@ class ExplicitLSDAgent(Agent):
     Each step: threshold the view's safe mask (a pixel is safe when at least ``safe_level``
     of it is), pick :func:`landing_target`, convert its pixel offset from the image centre to
     metres at the current altitude, and move one lattice step toward it along each body axis
-    whose offset exceeds half a step. It descends while the target lies in the central half of
+    whose offset exceeds half a step and one pixel. It descends while the target lies in the central half of
     the view (so the target stays in sight) and otherwise holds altitude. A view with no safe
     pixel makes it climb to see more ground, up to the ceiling.
     """
@@ -88,9 +88,10 @@ class ExplicitLSDAgent(Agent):
         pixel = 2.0 * z * self.camera.half_tan / w  # metres per pixel at altitude z
         bx = np.where(seen, (col + 0.5 - w / 2.0) * pixel, 0.0)  # body x: image right
         by = np.where(seen, (h / 2.0 - (row + 0.5)) * pixel, 0.0)  # body y: image up
-        half_step = self.motion.step / 2.0
-        dx = np.where(np.abs(bx) > half_step, np.sign(bx), 0).astype(np.int64)
-        dy = np.where(np.abs(by) > half_step, np.sign(by), 0).astype(np.int64)
+        # Offsets under half a step, or under one pixel (the target's resolution), are reached.
+        dead = np.maximum(self.motion.step / 2.0, pixel)
+        dx = np.where(np.abs(bx) > dead, np.sign(bx), 0).astype(np.int64)
+        dy = np.where(np.abs(by) > dead, np.sign(by), 0).astype(np.int64)
         central = np.hypot(bx, by) <= 0.5 * z * self.camera.half_tan
         can_climb = z + self.motion.step < self.motion.ceiling
         dz = np.where(seen, np.where(central, -1, 0), np.where(can_climb, 1, 0)).astype(np.int64)

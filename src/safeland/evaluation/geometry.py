@@ -29,7 +29,8 @@ class ClearanceMap:
         self.distance = distance_to_unsafe(scene.safe, spacing=tx)
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Clearance at world points (nearest texel; 0 on unsafe ground)."""
+        """Clearance at world points, texel centre to texel centre (so to within one texel);
+        0 on unsafe ground."""
         row, col = self.scene.world_to_texel(x, y)
         h, w = self.distance.shape
         r = np.clip(np.floor(row).astype(np.int64), 0, h - 1)
