@@ -17,6 +17,9 @@ from safeland.evaluation.runner import EvaluationResult
 from safeland.sim.rewards import fov_reward, height_penalty
 
 __all__ = [
+    "draw_reward_per_step",
+    "draw_reward_surface",
+    "draw_success_bars",
     "reward_surface",
     "reward_surface_figure",
     "reward_per_step_figure",
@@ -64,6 +67,11 @@ def _floor(config: EnvConfig, cells: int = 60):
 
 
 def reward_surface_figure(result: EvaluationResult, episode: int, path: str | Path) -> Path:
+    """:func:`draw_reward_surface` saved to ``path``."""
+    return _save(draw_reward_surface(result, episode), path)
+
+
+def draw_reward_surface(result: EvaluationResult, episode: int):
     """Reward surface over (l, h) with the episode's rewards as red points, beside the
     episode's 3D trajectory above the scene's floor (thesis figs 5.1, 5.3, 5.5, 5.7).
 
@@ -109,12 +117,17 @@ def reward_surface_figure(result: EvaluationResult, episode: int, path: str | Pa
     ax3.set_zlabel("z [m]")
     ax3.set_title(f"{result.agent}, episode {episode}: {outcome} after {len(traj['z'])} steps")
     ax3.legend(loc="upper left")
-    return _save(fig, path)
+    return fig
 
 
 def reward_per_step_figure(
     result: EvaluationResult, path: str | Path, episodes: Sequence[int] | None = None
 ) -> Path:
+    """:func:`draw_reward_per_step` saved to ``path``."""
+    return _save(draw_reward_per_step(result, episodes), path)
+
+
+def draw_reward_per_step(result: EvaluationResult, episodes: Sequence[int] | None = None):
     """Reward per step of ten episodes (thesis figs 5.2, 5.4, 5.6, 5.8); one line each."""
     episodes = list(range(min(10, result.num_episodes))) if episodes is None else list(episodes)
     fig = _figure(figsize=(8, 4.5))
@@ -127,10 +140,15 @@ def reward_per_step_figure(
     ax.set_ylabel("reward")
     ax.set_title(f"reward per step, {result.agent} ({result.config.reward.name})")
     ax.legend(fontsize=7, ncol=2)
-    return _save(fig, path)
+    return fig
 
 
 def success_bars_figure(summaries: Sequence[dict[str, Any]], path: str | Path) -> Path:
+    """:func:`draw_success_bars` saved to ``path``."""
+    return _save(draw_success_bars(summaries), path)
+
+
+def draw_success_bars(summaries: Sequence[dict[str, Any]]):
     """Successful landings out of N per agent, with Wilson 95 % intervals as error bars
     (thesis fig 5.10, which had none)."""
     names = [s["agent"] for s in summaries]
@@ -148,7 +166,7 @@ def success_bars_figure(summaries: Sequence[dict[str, Any]], path: str | Path) -
     ax.set_ylim(0, float(n.max()) * 1.12)
     ax.set_ylabel("successful landings")
     ax.set_title("successful landings, 95 % Wilson intervals")
-    return _save(fig, path)
+    return fig
 
 
 def _save(fig, path: str | Path) -> Path:

@@ -1,0 +1,65 @@
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from safeland.agents import RandomDownAgent
+from safeland.config import EnvConfig, EvaluationConfig
+from safeland.evaluation import evaluate, read_result, read_summary, write_result
+from safeland.evaluation.results import RESULT_FILES, markdown_table, prepare_output_dir
+from safeland.evaluation.runner import EPISODE_FIELDS, STEP_FIELDS
+
+
+@pytest.fixture(scope="module")
+def result():
+    cfg = EnvConfig().replace(task__max_steps=30, reward="fov-height-100-300")
+    return evaluate(RandomDownAgent(), cfg, EvaluationConfig(episodes=6, seed=2), progress=False)
+
+
+def test_files_round_trip_exactly(result, tmp_path):
+    out = write_result(result, tmp_path / "run")
+    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
+    back = read_result(out)
+    assert back.agent == result.agent and back.config == result.config
+    assert back.evaluation == result.evaluation
+    for f in STEP_FIELDS:
+        assert back.steps[f].tobytes() == result.steps[f].tobytes()
+    for f in EPISODE_FIELDS:
+        np.testing.assert_array_equal(back.episodes[f], result.episodes[f])
+    assert back.summary() == json.loads((out / "summary.json").read_text()) == read_summary(out)
+
+
+def test_csv_and_markdown(result, tmp_path):
+    out = write_result(result, tmp_path / "run")
+    rows = list(csv.DictReader(open(out / "episodes.csv")))
+    assert len(rows) == 6 and list(rows[0]) == list(EPISODE_FIELDS)
+    assert [r["outcome"] for r in rows] == result.episodes["outcome"].tolist()
+    assert [float(r["return"]) for r in rows] == result.episodes["return"].tolist()
+    s = result.summary()
+    md = (out / "summary.md").read_text().splitlines()
+    assert md[0].startswith("| agent | episodes | successes | success rate | 95 % CI")
+    lo, hi = s["ci95"]
+    assert md[2] == markdown_table([s]).splitlines()[2]
+    assert f"| random-down | 6 | {s['successes']} | {s['success_rate']:.2f} | " \
+           f"[{lo:.2f}, {hi:.2f}] |" in md[2]  # fmt: skip
+
+
+def test_existing_directory_is_never_overwritten_silently(result, tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    with pytest.raises(FileExistsError, match=f"{out}.*--overwrite"):
+        write_result(result, out)
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+    write_result(result, out, overwrite=True)
+    assert (out / "notes.txt").read_text() == "keep me" and (out / "summary.json").is_file()
+    prepare_output_dir(tmp_path / "empty")  # missing is fine
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(FileExistsError, match="not a directory"):
+        prepare_output_dir(tmp_path / "file")
+
+
+def test_reading_a_non_result_directory_names_the_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="summary.json.*not an evaluation directory"):
+        read_result(tmp_path)

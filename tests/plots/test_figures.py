@@ -1,0 +1,81 @@
+import numpy as np
+import pytest
+
+from safeland.agents import JustLandAgent, RandomDownAgent
+from safeland.config import EnvConfig, EvaluationConfig
+from safeland.envs import LandingEnv
+from safeland.evaluation import evaluate, evaluation_seeds
+from safeland.plots import figures
+
+pytest.importorskip("matplotlib")
+
+
+@pytest.fixture(scope="module")
+def result():
+    cfg = EnvConfig().replace(task__max_steps=40)
+    return evaluate(RandomDownAgent(), cfg, EvaluationConfig(episodes=12, seed=3), progress=False)
+
+
+def _summary(agent, k, n):
+    from safeland.evaluation.stats import wilson_interval
+
+    return {"agent": agent, "successes": k, "episodes": n, "ci95": list(wilson_interval(k, n))}
+
+
+def test_success_bars_are_the_counts_with_wilson_error_bars(tmp_path):
+    summaries = [_summary("a", 0, 50), _summary("b", 13, 50), _summary("c", 50, 50)]
+    fig = figures.draw_success_bars(summaries)
+    ax = fig.axes[0]
+    heights = [p.get_height() for p in ax.patches]
+    assert heights == [0, 13, 50]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["a", "b", "c"]
+    from matplotlib.container import ErrorbarContainer
+
+    (bars,) = [c for c in ax.containers if isinstance(c, ErrorbarContainer)]
+    segments = bars.lines[2][0].get_segments()  # one vertical error bar per agent
+    for seg, s in zip(segments, summaries, strict=True):
+        lo, hi = sorted(seg[:, 1])
+        assert lo == pytest.approx(s["ci95"][0] * 50) and hi == pytest.approx(s["ci95"][1] * 50)
+    path = figures.success_bars_figure(summaries, tmp_path / "s.png")
+    assert path.stat().st_size > 1000 and path.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_reward_per_step_draws_ten_episodes_from_the_data(result, tmp_path):
+    fig = figures.draw_reward_per_step(result)
+    lines = fig.axes[0].get_lines()
+    assert len(lines) == 10
+    for k, line in enumerate(lines):
+        np.testing.assert_array_equal(line.get_ydata(), result.trajectory(k)["reward"])
+    assert figures.reward_per_step_figure(result, tmp_path / "r.png").stat().st_size > 1000
+
+
+def test_reward_surface_points_and_trajectory_are_the_episode(result, tmp_path):
+    k = 2
+    fig = figures.draw_reward_surface(result, k)
+    t = result.trajectory(k)
+    xs, ys, zs = fig.axes[0].collections[1]._offsets3d  # the red points
+    np.testing.assert_allclose(xs, t["landable_fraction"])
+    np.testing.assert_allclose(ys, t["z"] / result.config.reward.height_scale)
+    np.testing.assert_allclose(zs, t["reward_fov"] + t["reward_height"])
+    x, y, z = fig.axes[1].get_lines()[0].get_data_3d()
+    np.testing.assert_allclose(np.stack([x, y, z], 1), result.path(k))
+    rw = result.config.reward
+    assert figures.reward_surface(rw, 1.0, 0.0) == pytest.approx(
+        rw.c_fov * (np.tanh(np.pi / 9) + np.tanh(np.pi / 4)))
+    assert figures.reward_surface_figure(result, k, tmp_path / "f.png").stat().st_size > 1000
+
+
+def test_video_frames_rerender_the_recorded_poses(tmp_path):
+    import imageio.v2 as imageio
+
+    r = evaluate(JustLandAgent(), EnvConfig(), EvaluationConfig(episodes=1, seed=11),
+                 progress=False)  # fmt: skip
+    path = figures.episode_video(r, 0, tmp_path / "e.gif")
+    frames = imageio.mimread(path)
+    assert len(frames) == r.episodes["steps"][0] + 1
+    env = LandingEnv(render_mode="rgb_array")
+    obs, _ = env.reset(seed=int(evaluation_seeds(11, 1)[0]))
+    first = figures.episode_frames(r, 0)[0]
+    cam = np.repeat(np.repeat(np.transpose(obs["image"], (1, 2, 0)), 4, 0), 4, 1)
+    np.testing.assert_array_equal(first[:, :256], cam)
+    np.testing.assert_array_equal(first[:, 256:], env.render())

@@ -1,0 +1,32 @@
+import pytest
+
+from safeland.agents import JustLandAgent, RandomAgent
+from safeland.config import EnvConfig, EvaluationConfig
+from safeland.evaluation import compare, evaluate, write_result
+from safeland.plots import FIGURE_FILES, plot_directory
+
+pytest.importorskip("matplotlib")
+
+CFG = EnvConfig().replace(task__max_steps=20)
+EV = EvaluationConfig(episodes=3, seed=1)
+
+
+def test_every_figure_of_an_evaluation_directory(tmp_path):
+    out = write_result(evaluate(JustLandAgent(), CFG, EV, progress=False), tmp_path / "run")
+    paths = plot_directory(out)
+    assert sorted(p.name for p in paths) == sorted(FIGURE_FILES.values())
+    for p in paths:
+        assert p.parent == out / "figures" and p.stat().st_size > 1000
+
+
+def test_comparison_directory_gets_one_bar_chart_and_per_agent_figures(tmp_path):
+    compare([RandomAgent(), JustLandAgent()], tmp_path / "cmp", CFG, EV, progress=False)
+    paths = plot_directory(tmp_path / "cmp", episode=1, video=False)
+    names = sorted(str(p.relative_to(tmp_path / "cmp")) for p in paths)
+    assert names == sorted(
+        ["figures/success.png"]
+        + [f"{a}/figures/{f}" for a in ("random", "just-land")
+           for f in ("reward_surface.png", "reward_per_step.png", "success.png")]
+    )  # fmt: skip
+    with pytest.raises(ValueError, match="episode must be in \\[0, 3\\)"):
+        plot_directory(tmp_path / "cmp", episode=3)
