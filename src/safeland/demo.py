@@ -1,7 +1,9 @@
 """``make demo``: fly the built-in checkerboard task and show where the results are.
 
 Runs one JustLand episode with a camera-and-map image strip and an animated GIF, so a fresh
-checkout shows the simulator working in seconds.
+checkout shows the simulator working in seconds; then evaluates the four baselines on the same
+50 evaluation episodes of the checkerboard (batched), writes their comparison table and
+figures, and checks JustLand's measured success rate against the scene's geometry.
 """
 
 from __future__ import annotations
@@ -46,6 +48,43 @@ def run_episode_strip(out: Path, seed: int = 3, frames: int = 6) -> dict:
     }
 
 
+def run_baselines(out: Path, episodes: int = 50, seed: int = 0) -> list[Path]:
+    """The four baselines on the same evaluation episodes; the table, figures and a GIF."""
+    from safeland.agents import make_agent
+    from safeland.config import EnvConfig, EvaluationConfig
+    from safeland.evaluation import compare
+    from safeland.evaluation.geometry import just_land_success_rate
+    from safeland.evaluation.results import markdown_table, read_result
+    from safeland.plots import episode_video, plot_directory
+    from safeland.sim.scene import make_scene
+
+    cfg = EnvConfig()
+    names = ("random", "random-down", "just-land", "explicit-lsd")
+    results, tables = compare(
+        [make_agent(n, cfg) for n in names],
+        out,
+        cfg,
+        EvaluationConfig(episodes=episodes, seed=seed),
+        overwrite=True,
+    )
+    print(markdown_table([r.summary() for r in results]), end="")
+    seconds = sum(r.elapsed_s for r in results)
+    print(f"{len(names)} agents x {episodes} episodes in {seconds:.1f} s")
+    rate, se = just_land_success_rate(cfg, make_scene(cfg.scene))
+    just = results[names.index("just-land")].summary()
+    lo, hi = just["ci95"]
+    inside = "inside" if lo <= rate <= hi else "OUTSIDE"
+    print(
+        f"just-land from scene geometry: {rate:.3f} +- {se:.3f}; measured "
+        f"{just['success_rate']:.2f} [{lo:.2f}, {hi:.2f}]: {inside} the interval"
+    )
+    plot_directory(out, video=False)
+    video = episode_video(
+        read_result(out / "explicit-lsd"), 0, out / "explicit-lsd" / "figures" / "episode.gif"
+    )
+    return [tables[0], out / "figures" / "success.png", out / "<agent>" / "figures", video]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
@@ -53,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
         type=Path,
         default=Path("runs/demo"),
         help="directory for the demo's files (created if missing)",
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=50, help="evaluation episodes per baseline (default 50)"
     )
     args = parser.parse_args(argv)
     result = run_episode_strip(args.out)
@@ -62,6 +104,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"episode strip: {args.out / 'episode_strip.png'}")
     print(f"episode video: {args.out / 'episode.gif'}")
+    table, bars, per_agent, video = run_baselines(args.out / "baselines", episodes=args.episodes)
+    print(f"baseline table: {table}")
+    print(f"success bars with 95 % intervals: {bars}")
+    print(f"reward surfaces, rewards per step: {per_agent}")
+    print(f"explicit-lsd episode video: {video}")
     return 0
 
 

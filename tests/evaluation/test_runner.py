@@ -79,9 +79,11 @@ def test_records_and_summary():
 
 def test_early_termination_is_off_in_evaluation():
     cfg = EnvConfig().replace(task__early_termination=True, task__trigger_limit=1)
+
     class Hover(JustLandAgent):
         def act(self, observation, n):
             return np.full(n, 13)
+
     r = evaluate(Hover(), cfg.replace(task__max_steps=5), EvaluationConfig(episodes=2),
                  progress=False)  # fmt: skip
     assert r.summary()["outcomes"]["timeout"] == 2 and not r.config.task.early_termination

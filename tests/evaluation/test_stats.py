@@ -34,8 +34,15 @@ def test_closed_forms_and_symmetry():
     assert wilson_interval(5, 10, 0.99)[0] < wilson_interval(5, 10)[0]
 
 
-@pytest.mark.parametrize(("k", "n", "msg"), [(1, 0, "n must"), (11, 10, "successes must"),
-                                             (-1, 10, "successes must"), (1.5, 10, "successes")])
+@pytest.mark.parametrize(
+    ("k", "n", "msg"),
+    [
+        (1, 0, "n must"),
+        (11, 10, "successes must"),
+        (-1, 10, "successes must"),
+        (1.5, 10, "successes"),
+    ],
+)
 def test_rejects_bad_counts(k, n, msg):
     with pytest.raises(ValueError, match=msg):
         wilson_interval(k, n)

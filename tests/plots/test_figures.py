@@ -61,7 +61,8 @@ def test_reward_surface_points_and_trajectory_are_the_episode(result, tmp_path):
     np.testing.assert_allclose(np.stack([x, y, z], 1), result.path(k))
     rw = result.config.reward
     assert figures.reward_surface(rw, 1.0, 0.0) == pytest.approx(
-        rw.c_fov * (np.tanh(np.pi / 9) + np.tanh(np.pi / 4)))
+        rw.c_fov * (np.tanh(np.pi / 9) + np.tanh(np.pi / 4))
+    )
     assert figures.reward_surface_figure(result, k, tmp_path / "f.png").stat().st_size > 1000
 
 

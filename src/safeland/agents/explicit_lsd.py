@@ -48,9 +48,9 @@ class ExplicitLSDAgent(Agent):
     Each step: threshold the view's safe mask (a pixel is safe when at least ``safe_level``
     of it is), pick :func:`landing_target`, convert its pixel offset from the image centre to
     metres at the current altitude, and move one lattice step toward it along each body axis
-    whose offset exceeds half a step and one pixel. It descends while the target lies in the central half of
-    the view (so the target stays in sight) and otherwise holds altitude. A view with no safe
-    pixel makes it climb to see more ground, up to the ceiling.
+    whose offset exceeds both half a step and one pixel. It descends while the target lies in
+    the central half of the view (so the target stays in sight) and otherwise holds altitude.
+    A view with no safe pixel makes it climb to see more ground, up to the ceiling.
     """
 
     name = "explicit-lsd"

@@ -37,9 +37,7 @@ def _figure(**kwargs: Any):
     return Figure(**kwargs)
 
 
-def reward_surface(
-    reward: RewardConfig, l: np.ndarray, h: np.ndarray
-) -> np.ndarray:  # noqa: E741 - the thesis's symbol
+def reward_surface(reward: RewardConfig, l: np.ndarray, h: np.ndarray) -> np.ndarray:  # noqa: E741 - the thesis's symbol
     """The per-step reward over (l, h) of thesis eq. 4.4 without the terminal and step terms:
     c_fov R_FOV(l) - c_height tanh(h) (eqs. 4.1, 4.2), broadcast over ``l`` and ``h``."""
     return reward.c_fov * fov_reward(l) - reward.c_height * height_penalty(h)

@@ -44,30 +44,29 @@ def _envelope_1d(f, n, out, v, z):
         out[q] = d * d + f[v[k]]
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def _squared_edt(unsafe):
+    # Serial: a line costs microseconds, so threads would cost more than they save.
     n, h, w = unsafe.shape
     dist = np.empty((n, h, w), dtype=np.float64)
     m = max(h, w)
-    for job in numba.prange(n * h):
-        j, r = job // h, job % h
-        f = np.empty(w)
-        v = np.empty(m + 1, dtype=np.int64)
-        z = np.empty(m + 2)
+    f = np.empty(m)
+    line = np.empty(m)
+    v = np.empty(m + 1, dtype=np.int64)
+    z = np.empty(m + 2)
+    for j in range(n):
+        for r in range(h):
+            for c in range(w):
+                f[c] = 0.0 if unsafe[j, r, c] else _FAR
+            _envelope_1d(f, w, line, v, z)
+            for c in range(w):
+                dist[j, r, c] = line[c]
         for c in range(w):
-            f[c] = 0.0 if unsafe[j, r, c] else _FAR
-        _envelope_1d(f, w, dist[j, r], v, z)
-    for job in numba.prange(n * w):
-        j, c = job // w, job % w
-        f = np.empty(h)
-        col = np.empty(h)
-        v = np.empty(m + 1, dtype=np.int64)
-        z = np.empty(m + 2)
-        for r in range(h):
-            f[r] = dist[j, r, c]
-        _envelope_1d(f, h, col, v, z)
-        for r in range(h):
-            dist[j, r, c] = col[r]
+            for r in range(h):
+                f[r] = dist[j, r, c]
+            _envelope_1d(f, h, line, v, z)
+            for r in range(h):
+                dist[j, r, c] = line[r]
     return dist
 
 

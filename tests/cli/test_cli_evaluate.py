@@ -1,0 +1,64 @@
+import json
+
+import pytest
+
+from safeland.cli import main
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_evaluate_writes_results_and_refuses_to_overwrite(tmp_path, capsys):
+    out = tmp_path / "jl"
+    code, text, _ = _run(capsys, "evaluate", "--agent", "just-land", "--episodes", "4",
+                         "--seed", "2", "--out", str(out), "--no-progress")  # fmt: skip
+    assert code == 0 and "| just-land | 4 |" in text and str(out) in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes"] == 4 and summary["seed"] == 2
+    assert summary["episode_seeds"] == [1_000_000_002, 1_000_000_005]
+    before = (out / "summary.json").read_bytes()
+    code, _, err = _run(capsys, "evaluate", "--agent", "random", "--episodes", "4",
+                        "--out", str(out), "--no-progress")  # fmt: skip
+    assert code == 2 and str(out) in err and "--overwrite" in err
+    assert (out / "summary.json").read_bytes() == before
+    code, _, _ = _run(capsys, "evaluate", "--agent", "random", "--episodes", "4",
+                      "--out", str(out), "--no-progress", "--overwrite")  # fmt: skip
+    assert code == 0 and json.loads((out / "summary.json").read_text())["agent"] == "random"
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--agent", "fly"], "agent must be one of ['explicit-lsd', 'just-land', 'random'"),
+        (["--agent", "nope.zip"], "'nope.zip' does not exist"),
+        (["--agent", "random", "--scene", "moon"], "SceneConfig.name must be one of"),
+        (["--agent", "random", "--config", "missing.json"], "--config file 'missing.json'"),
+    ],
+)
+def test_bad_input_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, argv, message):
+    out = tmp_path / "x"
+    code, _, err = _run(capsys, "evaluate", *argv, "--out", str(out))
+    assert code == 2 and message in err and not out.exists()
+
+
+@pytest.mark.parametrize("episodes", ["0", "-3", "ten"])
+def test_episodes_validated_by_the_parser(tmp_path, capsys, episodes):
+    with pytest.raises(SystemExit) as exc:
+        main(["evaluate", "--agent", "random", "--episodes", episodes, "--out", str(tmp_path)])
+    assert exc.value.code == 2 and "--episodes must be an integer" in capsys.readouterr().err
+
+
+def test_config_file_from_a_previous_evaluation(tmp_path, capsys):
+    first = tmp_path / "a"
+    _run(capsys, "evaluate", "--agent", "just-land", "--episodes", "2", "--out", str(first),
+         "--reward", "fov-height-100-100", "--no-progress")  # fmt: skip
+    code, _, _ = _run(capsys, "evaluate", "--agent", "just-land", "--episodes", "2",
+                      "--out", str(tmp_path / "b"), "--config", str(first / "config.json"),
+                      "--no-progress")  # fmt: skip
+    assert code == 0
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["reward"] == (
+        "fov-height-100-100"
+    )
