@@ -56,3 +56,9 @@ def test_unloadable_file(tmp_path):
     bad.write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="could not load .*bad.zip"):
         make_agent(str(bad))
+
+
+def test_a_raw_sb3_model_is_an_agent_too(saved_model):
+    cfg = EnvConfig().replace(task__max_steps=5)
+    r = evaluate(saved_model[1], cfg, EvaluationConfig(episodes=2), progress=False)
+    assert r.agent == "PPO" and r.num_episodes == 2
