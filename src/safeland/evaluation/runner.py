@@ -238,7 +238,7 @@ def evaluate(
             obs, info = env.reset(seed=slot_seeds)
             start_pos, start_yaw = info["position"], info["yaw"]
             start_l = info["landable_fraction"]
-            if hasattr(agent, "seed"):
+            if callable(getattr(agent, "seed", None)):  # (an SB3 model's .seed is an int)
                 agent.seed(slot_seeds)
             buf = {f: np.zeros((max_steps, batch)) for f in STEP_FIELDS}
             buf["action"] = np.zeros((max_steps, batch), dtype=np.int64)
