@@ -28,6 +28,7 @@ __all__ = [
     "reward_preset",
     "ACTION_FRAMES",
     "EVALUATION_SEED_OFFSET",
+    "EVALUATION_SEED_STRIDE",
     "EvaluationConfig",
 ]
 
@@ -47,8 +48,13 @@ EVALUATION_SEED_OFFSET = 1_000_000_000
 """Evaluation episodes are seeded at or above this number, training envs strictly below it.
 
 Episode ``k`` of an evaluation with seed ``S`` starts from the pose drawn by a generator
-seeded with ``EVALUATION_SEED_OFFSET + S + k`` (``LandingEnv.reset(seed=...)`` with that seed
-gives the same start), so evaluation starts never share a seed with training's sub-envs."""
+seeded with ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``
+(``LandingEnv.reset(seed=...)`` with that seed gives the same start), so evaluation starts
+never share a seed with training's sub-envs, and evaluations with different seeds share no
+episode."""
+
+EVALUATION_SEED_STRIDE = 1_000_000
+"""Seeds reserved per evaluation seed: at most this many episodes per evaluation."""
 
 
 @dataclass(frozen=True)
@@ -375,7 +381,8 @@ class EvaluationConfig:
     episodes: int = 50
     """Episodes per agent."""
     seed: int = 0
-    """Evaluation seed S; episode k is seeded ``EVALUATION_SEED_OFFSET + S + k``."""
+    """Evaluation seed S >= 0; episode k is seeded
+    ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``."""
     num_envs: int = 50
     """Episodes flown side by side in one batched env. Episode k plays the same for any value
     (per-episode seeds for env and heuristic agents), except a stochastic trained policy."""
@@ -384,15 +391,15 @@ class EvaluationConfig:
 
     def __post_init__(self) -> None:
         _require(
-            isinstance(self.episodes, int) and self.episodes >= 1,
+            isinstance(self.episodes, int) and 1 <= self.episodes <= EVALUATION_SEED_STRIDE,
             "EvaluationConfig.episodes",
-            "an integer >= 1",
+            f"an integer in [1, {EVALUATION_SEED_STRIDE}]",
             self.episodes,
         )
         _require(
-            isinstance(self.seed, int) and 0 <= self.seed < EVALUATION_SEED_OFFSET,
+            isinstance(self.seed, int) and self.seed >= 0,
             "EvaluationConfig.seed",
-            f"an integer in [0, {EVALUATION_SEED_OFFSET})",
+            "an integer >= 0",
             self.seed,
         )
         _require(

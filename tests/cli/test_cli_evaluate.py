@@ -18,7 +18,7 @@ def test_evaluate_writes_results_and_refuses_to_overwrite(tmp_path, capsys):
     assert code == 0 and "| just-land | 4 |" in text and str(out) in text
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == 4 and summary["seed"] == 2
-    assert summary["episode_seeds"] == [1_000_000_002, 1_000_000_005]
+    assert summary["episode_seeds"] == [1_002_000_000, 1_002_000_003]
     before = (out / "summary.json").read_bytes()
     code, _, err = _run(capsys, "evaluate", "--agent", "random", "--episodes", "4",
                         "--out", str(out), "--no-progress")  # fmt: skip

@@ -2,7 +2,13 @@ import numpy as np
 import pytest
 
 from safeland.agents import ExplicitLSDAgent, JustLandAgent, RandomDownAgent
-from safeland.config import EVALUATION_SEED_OFFSET, ConfigError, EnvConfig, EvaluationConfig
+from safeland.config import (
+    EVALUATION_SEED_OFFSET,
+    EVALUATION_SEED_STRIDE,
+    ConfigError,
+    EnvConfig,
+    EvaluationConfig,
+)
 from safeland.envs import LandingEnv
 from safeland.evaluation import evaluate, evaluation_seeds
 from safeland.evaluation.runner import EPISODE_FIELDS, OUTCOMES, STEP_FIELDS
@@ -12,9 +18,13 @@ FAST = EnvConfig().replace(task__max_steps=40)  # short episodes: some time out
 
 def test_seeds_are_fixed_and_above_the_training_range():
     s = evaluation_seeds(3, 5)
-    assert s.tolist() == [EVALUATION_SEED_OFFSET + 3 + k for k in range(5)]
+    assert s.tolist() == [EVALUATION_SEED_OFFSET + 3 * EVALUATION_SEED_STRIDE + k for k in range(5)]
+    assert s.tolist() == [1_003_000_000, 1_003_000_001, 1_003_000_002, 1_003_000_003, 1_003_000_004]
+    assert not set(evaluation_seeds(2, 1000)) & set(evaluation_seeds(3, 1000))
     with pytest.raises(ConfigError, match="EvaluationConfig.episodes"):
         evaluation_seeds(0, 0)
+    with pytest.raises(ConfigError, match="EvaluationConfig.episodes.*1000000"):
+        evaluation_seeds(0, EVALUATION_SEED_STRIDE + 1)
     with pytest.raises(ConfigError, match="EvaluationConfig.seed"):
         evaluation_seeds(-1, 5)
 

@@ -6,7 +6,13 @@ import argparse
 import json
 from pathlib import Path
 
-from safeland.config import EVALUATION_SEED_OFFSET, REWARD_PRESETS, EnvConfig, EvaluationConfig
+from safeland.config import (
+    EVALUATION_SEED_OFFSET,
+    EVALUATION_SEED_STRIDE,
+    REWARD_PRESETS,
+    EnvConfig,
+    EvaluationConfig,
+)
 
 DEFAULTS = EvaluationConfig()
 
@@ -35,7 +41,8 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
         "--seed",
         type=_int_at_least(0, "--seed"),
         default=DEFAULTS.seed,
-        help=f"evaluation seed S: episode k is seeded {EVALUATION_SEED_OFFSET} + S + k, "
+        help=f"evaluation seed S: episode k is seeded {EVALUATION_SEED_OFFSET} + "
+        f"{EVALUATION_SEED_STRIDE} S + k, "
         f"disjoint from training seeds, which stay below {EVALUATION_SEED_OFFSET} "
         f"(default {DEFAULTS.seed})",
     )

@@ -1,8 +1,9 @@
 """The batched episode runner: fly an agent through fixed, seeded evaluation episodes.
 
-Episode ``k`` of an evaluation with seed ``S`` is seeded ``EVALUATION_SEED_OFFSET + S + k``
-(:func:`evaluation_seeds`): its start is the pose ``LandingEnv().reset(seed=...)`` draws with
-that seed, and a heuristic agent's random draws come from the same seed's second stream.
+Episode ``k`` of an evaluation with seed ``S`` is seeded
+``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k`` (:func:`evaluation_seeds`): its
+start is the pose ``LandingEnv().reset(seed=...)`` draws with that seed, and a heuristic
+agent's random draws come from the same seed's second stream.
 Episodes are flown ``num_envs`` at a time in one :class:`~safeland.envs.LandingVectorEnv`, with
 one ``predict`` call per step for the whole batch; each slot is recorded until its episode
 ends (the slot then idles until the wave's last episode ends). Evaluation never uses early
@@ -18,7 +19,12 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import EVALUATION_SEED_OFFSET, EnvConfig, EvaluationConfig
+from safeland.config import (
+    EVALUATION_SEED_OFFSET,
+    EVALUATION_SEED_STRIDE,
+    EnvConfig,
+    EvaluationConfig,
+)
 from safeland.envs import LandingVectorEnv
 from safeland.evaluation.geometry import ClearanceMap
 from safeland.evaluation.stats import wilson_interval
@@ -75,9 +81,11 @@ _TOUCHDOWN = (str(OUTCOME_NAMES[Outcome.SUCCESS]), str(OUTCOME_NAMES[Outcome.UNS
 
 
 def evaluation_seeds(seed: int, episodes: int) -> np.ndarray:
-    """Seeds of the episodes of evaluation ``seed``: ``EVALUATION_SEED_OFFSET + seed + k``."""
+    """Seeds of the episodes of evaluation ``seed``:
+    ``EVALUATION_SEED_OFFSET + seed * EVALUATION_SEED_STRIDE + k`` for k < episodes."""
     EvaluationConfig(episodes=episodes, seed=seed)  # validates both
-    return EVALUATION_SEED_OFFSET + seed + np.arange(episodes, dtype=np.int64)
+    first = EVALUATION_SEED_OFFSET + seed * EVALUATION_SEED_STRIDE
+    return first + np.arange(episodes, dtype=np.int64)
 
 
 @dataclass
