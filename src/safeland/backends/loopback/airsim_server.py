@@ -19,11 +19,12 @@ from typing import Any
 import msgpack
 import numpy as np
 
-from safeland.backends.loopback.faults import Fault, FaultPlan
+from safeland.backends.loopback._server import LoopbackServer
+from safeland.backends.loopback.faults import Fault
 from safeland.backends.loopback.unrealcv_server import dithered_mask
-from safeland.config import CameraConfig, EnvConfig
+from safeland.config import EnvConfig
 from safeland.sim.camera import render
-from safeland.sim.scene import Scene, make_scene
+from safeland.sim.scene import Scene
 
 __all__ = ["LoopbackAirSim", "MESHES"]
 
@@ -35,7 +36,7 @@ def _vec(x: float, y: float, z: float) -> dict[str, float]:
     return {"x_val": float(x), "y_val": float(y), "z_val": float(z)}
 
 
-class LoopbackAirSim:
+class LoopbackAirSim(LoopbackServer):
     """An AirSim RPC server on ``host:port`` (0 picks a free port) with one vehicle ``""``.
 
     Args mirror :class:`~safeland.backends.loopback.LoopbackUnrealCV`; ``origin_ned`` is the
@@ -57,18 +58,13 @@ class LoopbackAirSim:
         answer_ping: bool = True,
         lifetime: float = 120.0,
     ):
-        self.config = config or EnvConfig()
-        self.scene = scene or make_scene(self.config.scene)
-        w, h = resolution or (self.config.camera.width, self.config.camera.height)
-        self.camera = CameraConfig(fov_deg=self.config.camera.fov_deg, width=w, height=h)
-        self.mask_scale = int(mask_scale)
+        super().__init__(config, scene, resolution, mask_scale, faults)
         self.origin = np.asarray(origin_ned, dtype=np.float64)
         if colormap is None:
             from cosysairsim import VehicleClient
 
             colormap = VehicleClient.simGetSegmentationColorMap()
         self.colormap = np.asarray(colormap)
-        self.plan = FaultPlan(faults)
         self.answer_ping = answer_ping
         m = self.config.motion
         # Walls in NED: north = world y, east = world x, down = -z (floor at d = origin).
@@ -82,39 +78,9 @@ class LoopbackAirSim:
         self.armed = False
         self.calls: list[str] = []
         """Every method called, in order."""
-        self.connections = 0
         self._clock = 0
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._listener = socket.create_server((host, port))
-        self._listener.settimeout(0.1)
-        self.host, self.port = self._listener.getsockname()[:2]
-        self._conns: list[socket.socket] = []
-        self._timer = threading.Timer(lifetime, self.stop)
-        self._timer.daemon = True
-        self._timer.start()
-        threading.Thread(target=self._accept_loop, daemon=True).start()
-
-    def __enter__(self) -> LoopbackAirSim:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
-
-    def stop(self) -> None:
-        """Close the listener and every connection; idempotent."""
-        self._stop.set()
-        self._timer.cancel()
-        try:
-            self._listener.close()
-        except OSError:
-            pass
-        for conn in list(self._conns):
-            try:
-                conn.shutdown(socket.SHUT_RDWR)
-            except OSError:
-                pass
-            conn.close()
+        self._listen(host, port, lifetime)
 
     # -- state -----------------------------------------------------------------------------
     def world_pose(self) -> tuple[np.ndarray, float]:
@@ -219,40 +185,14 @@ class LoopbackAirSim:
         raise ValueError(f"'{method}' method not found")
 
     # -- wire ------------------------------------------------------------------------------
-    def _accept_loop(self) -> None:
-        while not self._stop.is_set():
-            try:
-                conn, _ = self._listener.accept()
-            except TimeoutError:
-                continue
-            except OSError:
-                return
-            self.connections += 1
-            self._conns.append(conn)
-            threading.Thread(target=self._serve, args=(conn,), daemon=True).start()
-
     def _serve(self, conn: socket.socket) -> None:
-        conn.settimeout(0.1)
         unpacker = msgpack.Unpacker(raw=False)
         packer = msgpack.Packer()
-        try:
-            while not self._stop.is_set():
-                try:
-                    data = conn.recv(65536)
-                except TimeoutError:
-                    continue
-                if not data:
+        while (data := self._recv(conn, 65536)) is not None:
+            unpacker.feed(data)
+            for message in unpacker:
+                if not self._handle(conn, packer, message):
                     return
-                unpacker.feed(data)
-                for message in unpacker:
-                    if not self._handle(conn, packer, message):
-                        return
-        except OSError:
-            return
-        finally:
-            conn.close()
-            if conn in self._conns:
-                self._conns.remove(conn)
 
     def _handle(self, conn: socket.socket, packer: msgpack.Packer, message: Any) -> bool:
         if not (isinstance(message, list) and len(message) == 4 and message[0] == 0):
@@ -274,8 +214,7 @@ class LoopbackAirSim:
         payload = packer.pack(reply)
         if fault is not None and fault.kind in ("garbage", "bad_magic"):
             payload = b"\xc1\xc1\xc1 not msgpack"
-        if fault is not None and fault.kind == "delay":
-            if self._stop.wait(fault.delay):
-                return False
+        if self._delay(fault):
+            return False
         conn.sendall(payload)
         return True

@@ -26,10 +26,11 @@ import threading
 
 import numpy as np
 
-from safeland.backends.loopback.faults import Fault, FaultPlan
+from safeland.backends.loopback._server import LoopbackServer
+from safeland.backends.loopback.faults import Fault
 from safeland.config import CameraConfig, EnvConfig
 from safeland.sim.camera import render
-from safeland.sim.scene import Scene, make_scene
+from safeland.sim.scene import Scene
 
 __all__ = ["LoopbackUnrealCV", "MAGIC", "OBJECT_COLORS", "dithered_mask", "encode_png"]
 
@@ -65,7 +66,7 @@ def dithered_mask(safe: np.ndarray, scale: int) -> np.ndarray:
     return blocks.reshape(h, w, scale, scale).transpose(0, 2, 1, 3).reshape(h * scale, w * scale)
 
 
-class LoopbackUnrealCV:
+class LoopbackUnrealCV(LoopbackServer):
     """An UnrealCV server on ``host:port`` (port 0 picks a free one) over the built-in scene.
 
     Args:
@@ -90,12 +91,7 @@ class LoopbackUnrealCV:
         handshake: bool = True,
         lifetime: float = 120.0,
     ):
-        self.config = config or EnvConfig()
-        self.scene = scene or make_scene(self.config.scene)
-        w, h = resolution or (self.config.camera.width, self.config.camera.height)
-        self.lit_camera = CameraConfig(fov_deg=self.config.camera.fov_deg, width=w, height=h)
-        self.mask_scale = int(mask_scale)
-        self.plan = FaultPlan(faults)
+        super().__init__(config, scene, resolution, mask_scale, faults)
         self.handshake = handshake
         m = self.config.motion
         # Walls and ceiling in Unreal centimetres (y flips), floor at z = 0.
@@ -104,44 +100,14 @@ class LoopbackUnrealCV:
         self.location = np.array([0.0, 0.0, m.z_range[1] * 100])
         self.rotation = np.array([-90.0, -90.0, 0.0])
         self._state_lock = threading.Lock()
-        self._stop = threading.Event()
-        self._listener = socket.create_server((host, port))
-        self._listener.settimeout(0.1)
-        self.host, self.port = self._listener.getsockname()[:2]
         self.requests: list[str] = []
         """Every command received, in order."""
-        self.connections = 0
-        """How many connections were accepted."""
-        self._threads: list[threading.Thread] = []
-        self._conns: list[socket.socket] = []
-        self._timer = threading.Timer(lifetime, self.stop)
-        self._timer.daemon = True
-        self._timer.start()
-        accept = threading.Thread(target=self._accept_loop, daemon=True)
-        accept.start()
-        self._threads.append(accept)
+        self._listen(host, port, lifetime)
 
-    # -- lifecycle -----------------------------------------------------------------------
-    def __enter__(self) -> LoopbackUnrealCV:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
-
-    def stop(self) -> None:
-        """Close the listener and every connection; idempotent."""
-        self._stop.set()
-        self._timer.cancel()
-        try:
-            self._listener.close()
-        except OSError:
-            pass
-        for conn in list(self._conns):
-            try:
-                conn.shutdown(socket.SHUT_RDWR)
-            except OSError:
-                pass
-            conn.close()
+    @property
+    def lit_camera(self) -> CameraConfig:
+        """The camera of the lit image (the mask is ``mask_scale`` times its resolution)."""
+        return self.camera
 
     # -- state as the built-in simulator sees it -------------------------------------------
     def world_pose(self) -> tuple[np.ndarray, float]:
@@ -158,7 +124,7 @@ class LoopbackUnrealCV:
 
     def _render(self) -> tuple[np.ndarray, np.ndarray]:
         position, yaw = self.world_pose()
-        image, safe = render(self.scene, position[None], np.array([yaw]), self.lit_camera)
+        image, safe = render(self.scene, position[None], np.array([yaw]), self.camera)
         return image[0].transpose(1, 2, 0), safe[0]
 
     # -- commands ------------------------------------------------------------------------
@@ -208,32 +174,11 @@ class LoopbackUnrealCV:
         return b"error Can not find a handler for this request"
 
     # -- wire ----------------------------------------------------------------------------
-    def _accept_loop(self) -> None:
-        while not self._stop.is_set():
-            try:
-                conn, _ = self._listener.accept()
-            except TimeoutError:
-                continue
-            except OSError:
-                return
-            self.connections += 1
-            self._conns.append(conn)
-            t = threading.Thread(target=self._serve, args=(conn,), daemon=True)
-            t.start()
-            self._threads.append(t)
-
     def _recv_exact(self, conn: socket.socket, n: int) -> bytes | None:
         data = b""
         while len(data) < n:
-            if self._stop.is_set():
-                return None
-            try:
-                chunk = conn.recv(n - len(data))
-            except TimeoutError:
-                continue
-            except OSError:
-                return None
-            if not chunk:
+            chunk = self._recv(conn, n - len(data))
+            if chunk is None:
                 return None
             data += chunk
         return data
@@ -243,47 +188,36 @@ class LoopbackUnrealCV:
         return struct.pack("<II", magic, len(payload)) + payload
 
     def _serve(self, conn: socket.socket) -> None:
-        conn.settimeout(0.1)
-        try:
-            if not self.handshake:
-                while not self._stop.is_set() and self._recv_exact(conn, 1) is not None:
-                    pass
-                return
-            conn.sendall(self._frame(b"connected to safeland-loopback"))
-            while not self._stop.is_set():
-                header = self._recv_exact(conn, 8)
-                if header is None:
-                    return
-                magic, size = struct.unpack("<II", header)
-                body = self._recv_exact(conn, size) if magic == MAGIC else None
-                if body is None:
-                    return
-                msg_id, _, command = body.partition(b":")
-                command_text = command.decode("utf-8", errors="replace")
-                self.requests.append(command_text)
-                fault = self.plan.pick(command_text)
-                if fault is not None and fault.kind == "close":
-                    return
-                payload = self.answer(command_text)
-                if fault is not None and fault.kind == "truncate":
-                    payload = payload[: len(payload) // 2]
-                if fault is not None and fault.kind == "garbage":
-                    payload = b"\x00\xff garbage \xfe"
-                reply = self._frame(msg_id + b":" + payload,
-                                    magic=0xDEADBEEF if fault and fault.kind == "bad_magic"
-                                    else MAGIC)  # fmt: skip
-                if fault is not None and fault.kind == "delay":
-                    if self._stop.wait(fault.delay):
-                        return
-                conn.sendall(reply * (2 if fault is not None and fault.kind == "duplicate" else 1))
-        except OSError:
+        if not self.handshake:
+            while not self._stop.is_set() and self._recv_exact(conn, 1) is not None:
+                pass
             return
-        finally:
-            try:
-                conn.close()
-            finally:
-                if conn in self._conns:
-                    self._conns.remove(conn)
+        conn.sendall(self._frame(b"connected to safeland-loopback"))
+        while not self._stop.is_set():
+            header = self._recv_exact(conn, 8)
+            if header is None:
+                return
+            magic, size = struct.unpack("<II", header)
+            body = self._recv_exact(conn, size) if magic == MAGIC else None
+            if body is None:
+                return
+            msg_id, _, command = body.partition(b":")
+            command_text = command.decode("utf-8", errors="replace")
+            self.requests.append(command_text)
+            fault = self.plan.pick(command_text)
+            if fault is not None and fault.kind == "close":
+                return
+            payload = self.answer(command_text)
+            if fault is not None and fault.kind == "truncate":
+                payload = payload[: len(payload) // 2]
+            if fault is not None and fault.kind == "garbage":
+                payload = b"\x00\xff garbage \xfe"
+            reply = self._frame(msg_id + b":" + payload,
+                                magic=0xDEADBEEF if fault and fault.kind == "bad_magic"
+                                else MAGIC)  # fmt: skip
+            if self._delay(fault):
+                return
+            conn.sendall(reply * (2 if fault is not None and fault.kind == "duplicate" else 1))
 
 
 def main(argv: list[str] | None = None) -> int:
