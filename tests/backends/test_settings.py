@@ -8,6 +8,7 @@ import pytest
 from safeland.backends.settings import (
     AirSimOptions,
     UnrealCVOptions,
+    backend_options,
     load_settings,
     settings_from_dict,
 )
@@ -103,3 +104,15 @@ def test_bad_files(tmp_path):
     (tmp_path / "s.yaml").write_text("port: [1, 2\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
         load_settings(tmp_path / "s.yaml")
+
+
+def test_backend_options_replace_fields_of_the_given_or_default_options():
+    base = UnrealCVOptions(port=9001, timeout=2.0)
+    opts = backend_options("unrealcv", base, port=[9001, 9002], safe_objects=["A", "B"])
+    assert opts == UnrealCVOptions(port=(9001, 9002), timeout=2.0, safe_objects=("A", "B"))
+    assert backend_options("airsim") == AirSimOptions()
+    assert backend_options("airsim", None, port=41452) == AirSimOptions(port=41452)
+    with pytest.raises(ConfigError, match=r"unknown airsim backend option\(s\) \['backend'\]"):
+        backend_options("airsim", None, backend="x")
+    with pytest.raises(ConfigError, match="UnrealCVOptions.port must be a TCP port"):
+        backend_options("unrealcv", None, port=0)

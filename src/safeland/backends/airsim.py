@@ -23,7 +23,6 @@ calls are absolute), up to ``attempts`` tries, then raises :class:`BackendConnec
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -43,7 +42,7 @@ from safeland.backends.conversions import (
     yaw_to_quaternion_wxyz,
 )
 from safeland.backends.images import ImageDecodeError, color_mask, fit_to_camera
-from safeland.backends.settings import AirSimOptions
+from safeland.backends.settings import AirSimOptions, backend_options
 from safeland.config import CameraConfig, ConfigError, EnvConfig
 
 __all__ = ["AirSimBackend", "import_airsim", "decode_uncompressed"]
@@ -313,14 +312,5 @@ class AirSimBackend(Backend):
 def create(config: EnvConfig, num_envs: int, options: AirSimOptions | None = None,
            **fields: Any) -> AirSimBackend:  # fmt: skip
     """An :class:`AirSimBackend` from ``options`` and/or :class:`AirSimOptions` fields."""
-    opts = options or AirSimOptions()
-    if fields:
-        valid = {f.name for f in dataclasses.fields(AirSimOptions)}
-        unknown = sorted(set(fields) - valid)
-        if unknown:
-            raise ConfigError(
-                f"unknown airsim backend option(s) {unknown}; options are {sorted(valid)}"
-            )
-        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
-        opts = dataclasses.replace(opts, **fields)
+    opts = backend_options("airsim", options, **fields)
     return AirSimBackend(config.camera, num_envs, opts)

@@ -28,6 +28,7 @@ __all__ = [
     "EngineSettings",
     "load_settings",
     "BACKEND_OPTIONS",
+    "backend_options",
     "GYM_UNREALCV_IGNORED_KEYS",
 ]
 
@@ -190,6 +191,25 @@ class AirSimOptions:
 
 BACKEND_OPTIONS: dict[str, type] = {"unrealcv": UnrealCVOptions, "airsim": AirSimOptions}
 """The options dataclass of each engine backend, by name."""
+
+
+def backend_options(backend: str, options: Any = None, /, **fields: Any) -> Any:
+    """``options`` (default: the defaults of ``BACKEND_OPTIONS[backend]``) with ``fields``
+    replaced, lists given as tuples; an unknown field is a :class:`ConfigError` naming it and
+    every option."""
+    cls = BACKEND_OPTIONS[backend]
+    opts = options or cls()
+    if fields:
+        valid = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(fields) - valid)
+        if unknown:
+            raise ConfigError(
+                f"unknown {backend} backend option(s) {unknown}; options are {sorted(valid)}"
+            )
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
+        opts = dataclasses.replace(opts, **fields)
+    return opts
+
 
 # Task keys of a settings file, gym-unrealcv spelling -> (EnvConfig field, unit kind).
 _TASK_KEYS = {

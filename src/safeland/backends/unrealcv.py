@@ -48,7 +48,7 @@ from safeland.backends.images import (
     fit_to_camera,
     parse_unreal_color,
 )
-from safeland.backends.settings import UnrealCVOptions
+from safeland.backends.settings import UnrealCVOptions, backend_options
 from safeland.config import CameraConfig, ConfigError, EnvConfig
 
 __all__ = ["UnrealCVBackend", "UnrealCVConnection", "UnrealCVCommandError", "write_unrealcv_ini"]
@@ -367,16 +367,5 @@ class UnrealCVBackend(Backend):
 def create(config: EnvConfig, num_envs: int, options: UnrealCVOptions | None = None,
            **fields: Any) -> UnrealCVBackend:  # fmt: skip
     """An :class:`UnrealCVBackend` from ``options`` and/or :class:`UnrealCVOptions` fields."""
-    import dataclasses
-
-    opts = options or UnrealCVOptions()
-    if fields:
-        valid = {f.name for f in dataclasses.fields(UnrealCVOptions)}
-        unknown = sorted(set(fields) - valid)
-        if unknown:
-            raise ConfigError(
-                f"unknown unrealcv backend option(s) {unknown}; options are {sorted(valid)}"
-            )
-        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
-        opts = dataclasses.replace(opts, **fields)
+    opts = backend_options("unrealcv", options, **fields)
     return UnrealCVBackend(config.camera, num_envs, opts)
