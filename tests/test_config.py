@@ -7,6 +7,7 @@ from safeland.config import (
     EnvConfig,
     MotionConfig,
     TaskConfig,
+    require,
     reward_preset,
 )
 
@@ -99,3 +100,11 @@ def test_dict_round_trip():
     assert EnvConfig.from_dict(cfg.to_dict()) == cfg
     with pytest.raises(ConfigError, match="fields are"):
         EnvConfig.from_dict({"camera": {"fov": 3}})
+
+
+def test_require_names_the_field_what_is_allowed_and_the_value():
+    require(True, "X.y", "> 0", -1)
+    with pytest.raises(ConfigError, match=r"^X\.y must be > 0 metres, got -1\.5$"):
+        require(False, "X.y", "> 0 metres", -1.5)
+    with pytest.raises(ConfigError, match=r"^X\.name must be one of \['a'\], got 'b'$"):
+        require(False, "X.name", "one of ['a']", "b")

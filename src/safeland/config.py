@@ -18,6 +18,7 @@ from typing import Any
 
 __all__ = [
     "ConfigError",
+    "require",
     "SceneConfig",
     "CameraConfig",
     "MotionConfig",
@@ -37,9 +38,14 @@ class ConfigError(ValueError):
     """A configuration value is out of its allowed range; the message names the field."""
 
 
-def _require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
+def require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
+    """Unless ``ok``, raise :class:`ConfigError` ``"<field_name> must be <allowed>, got
+    <value!r>"``: the check every config and options dataclass validates its fields with."""
     if not ok:
         raise ConfigError(f"{field_name} must be {allowed}, got {value!r}")
+
+
+_require = require
 
 
 ACTION_FRAMES = ("body", "world")

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from safeland.config import ConfigError, EnvConfig
+from safeland.config import ConfigError, EnvConfig, require
 
 __all__ = [
     "UnrealCVOptions",
@@ -31,11 +31,6 @@ __all__ = [
     "backend_options",
     "GYM_UNREALCV_IGNORED_KEYS",
 ]
-
-
-def _check(ok: bool, name: str, allowed: str, value: Any) -> None:
-    if not ok:
-        raise ConfigError(f"{name} must be {allowed}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -75,39 +70,39 @@ class UnrealCVOptions:
 
     def __post_init__(self) -> None:
         ports = self.port if isinstance(self.port, tuple) else (self.port,)
-        _check(
+        require(
             len(ports) >= 1 and all(isinstance(p, int) and 0 < p < 65536 for p in ports),
             "UnrealCVOptions.port",
             "a TCP port in 1..65535 or a list of them",
             self.port,
         )
-        _check(self.timeout > 0, "UnrealCVOptions.timeout", "> 0 seconds", self.timeout)
-        _check(
+        require(self.timeout > 0, "UnrealCVOptions.timeout", "> 0 seconds", self.timeout)
+        require(
             isinstance(self.attempts, int) and self.attempts >= 1,
             "UnrealCVOptions.attempts",
             "an integer >= 1",
             self.attempts,
         )
-        _check(self.backoff >= 0, "UnrealCVOptions.backoff", ">= 0 seconds", self.backoff)
-        _check(
+        require(self.backoff >= 0, "UnrealCVOptions.backoff", ">= 0 seconds", self.backoff)
+        require(
             self.backoff_max >= self.backoff,
             "UnrealCVOptions.backoff_max",
             f">= backoff ({self.backoff})",
             self.backoff_max,
         )
-        _check(
+        require(
             len(self.safe_objects) >= 1 and all(isinstance(s, str) for s in self.safe_objects),
             "UnrealCVOptions.safe_objects",
             "a non-empty list of object names",
             self.safe_objects,
         )
-        _check(
+        require(
             self.collision_tolerance > 0,
             "UnrealCVOptions.collision_tolerance",
             "> 0 metres",
             self.collision_tolerance,
         )
-        _check(
+        require(
             0 <= self.color_tolerance <= 255,
             "UnrealCVOptions.color_tolerance",
             "in 0..255",
@@ -159,29 +154,31 @@ class AirSimOptions:
     """Whether uncompressed images arrive as BGR (some AirSim builds) rather than RGB."""
 
     def __post_init__(self) -> None:
-        _check(0 < self.port < 65536, "AirSimOptions.port", "a TCP port in 1..65535", self.port)
-        _check(
+        require(0 < self.port < 65536, "AirSimOptions.port", "a TCP port in 1..65535", self.port)
+        require(
             isinstance(self.timeout, int) and self.timeout >= 1,
             "AirSimOptions.timeout",
             "an integer >= 1 (msgpack-rpc counts whole seconds)",
             self.timeout,
         )
-        _check(
+        require(
             isinstance(self.attempts, int) and self.attempts >= 1,
             "AirSimOptions.attempts",
             "an integer >= 1",
             self.attempts,
         )
-        _check(self.backoff >= 0, "AirSimOptions.backoff", ">= 0 seconds", self.backoff)
-        _check(
+        require(self.backoff >= 0, "AirSimOptions.backoff", ">= 0 seconds", self.backoff)
+        require(
             self.backoff_max >= self.backoff,
             "AirSimOptions.backoff_max",
             f">= backoff ({self.backoff})",
             self.backoff_max,
         )
-        _check(self.velocity > 0, "AirSimOptions.velocity", "> 0 m/s", self.velocity)
-        _check(len(self.vehicles) >= 1, "AirSimOptions.vehicles", "a non-empty list", self.vehicles)
-        _check(
+        require(self.velocity > 0, "AirSimOptions.velocity", "> 0 m/s", self.velocity)
+        require(
+            len(self.vehicles) >= 1, "AirSimOptions.vehicles", "a non-empty list", self.vehicles
+        )
+        require(
             0 <= self.safe_segmentation_id <= 255,
             "AirSimOptions.safe_segmentation_id",
             "in 0..255",
