@@ -30,21 +30,24 @@ def _int_at_least(low: int, flag: str):
     return parse
 
 
-def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
+def _add_int_argument(parser: argparse.ArgumentParser, flag: str, low: int, default: int,
+                      help: str) -> None:  # fmt: skip
+    """An integer ``flag`` that must be at least ``low``; ``help`` gets the default appended."""
     parser.add_argument(
-        "--episodes",
-        type=_int_at_least(1, "--episodes"),
-        default=DEFAULTS.episodes,
-        help=f"episodes per agent (default {DEFAULTS.episodes})",
+        flag, type=_int_at_least(low, flag), default=default, help=f"{help} (default {default})"
     )
-    parser.add_argument(
+
+
+def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
+    _add_int_argument(parser, "--episodes", 1, DEFAULTS.episodes, "episodes per agent")
+    _add_int_argument(
+        parser,
         "--seed",
-        type=_int_at_least(0, "--seed"),
-        default=DEFAULTS.seed,
-        help=f"evaluation seed S: episode k is seeded {EVALUATION_SEED_OFFSET} + "
+        0,
+        DEFAULTS.seed,
+        f"evaluation seed S: episode k is seeded {EVALUATION_SEED_OFFSET} + "
         f"{EVALUATION_SEED_STRIDE} S + k, "
-        f"disjoint from training seeds, which stay below {EVALUATION_SEED_OFFSET} "
-        f"(default {DEFAULTS.seed})",
+        f"disjoint from training seeds, which stay below {EVALUATION_SEED_OFFSET}",
     )
     parser.add_argument("--out", type=Path, required=True, help="output directory (new or empty)")
     parser.add_argument("--scene", default=None, help="scene name (default: the configured one)")
@@ -61,11 +64,8 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
         help="JSON file of an EnvConfig (EnvConfig.to_dict()), or an evaluation directory's "
         "config.json, to evaluate in the configuration an agent was trained with",
     )
-    parser.add_argument(
-        "--num-envs",
-        type=_int_at_least(1, "--num-envs"),
-        default=DEFAULTS.num_envs,
-        help=f"episodes flown at once in the batched env (default {DEFAULTS.num_envs})",
+    _add_int_argument(
+        parser, "--num-envs", 1, DEFAULTS.num_envs, "episodes flown at once in the batched env"
     )
     parser.add_argument(
         "--stochastic",
