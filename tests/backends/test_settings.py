@@ -95,6 +95,24 @@ def test_bad_settings_name_the_key(data, message):
     assert str(err.value).startswith("my.yaml")
 
 
+@pytest.mark.parametrize("cls", [UnrealCVOptions, AirSimOptions])
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"attempts": 0}, "{}.attempts must be an integer >= 1, got 0"),
+        ({"attempts": 2.0}, "{}.attempts must be an integer >= 1, got 2.0"),
+        ({"backoff": -0.5}, "{}.backoff must be >= 0 seconds, got -0.5"),
+        (
+            {"backoff": 2.0, "backoff_max": 1.0},
+            r"{}.backoff_max must be >= backoff \(2.0\), got 1.0",
+        ),
+    ],
+)
+def test_bad_retry_options_name_the_field(cls, fields, message):
+    with pytest.raises(ConfigError, match="^" + message.format(cls.__name__) + "$"):
+        cls(**fields)
+
+
 def test_bad_files(tmp_path):
     with pytest.raises(ConfigError, match="does not exist"):
         load_settings(tmp_path / "missing.yaml")

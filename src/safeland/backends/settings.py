@@ -33,6 +33,25 @@ __all__ = [
 ]
 
 
+def _require_retries(options: Any) -> None:
+    """Check ``attempts``, ``backoff`` and ``backoff_max``, the retry fields of every options
+    dataclass (see :func:`~safeland.backends.connection.backoff_delays`)."""
+    name = type(options).__name__
+    require(
+        isinstance(options.attempts, int) and options.attempts >= 1,
+        f"{name}.attempts",
+        "an integer >= 1",
+        options.attempts,
+    )
+    require(options.backoff >= 0, f"{name}.backoff", ">= 0 seconds", options.backoff)
+    require(
+        options.backoff_max >= options.backoff,
+        f"{name}.backoff_max",
+        f">= backoff ({options.backoff})",
+        options.backoff_max,
+    )
+
+
 @dataclass(frozen=True)
 class UnrealCVOptions:
     """How the ``unrealcv`` backend reaches an Unreal build with the UnrealCV plugin."""
@@ -77,19 +96,7 @@ class UnrealCVOptions:
             self.port,
         )
         require(self.timeout > 0, "UnrealCVOptions.timeout", "> 0 seconds", self.timeout)
-        require(
-            isinstance(self.attempts, int) and self.attempts >= 1,
-            "UnrealCVOptions.attempts",
-            "an integer >= 1",
-            self.attempts,
-        )
-        require(self.backoff >= 0, "UnrealCVOptions.backoff", ">= 0 seconds", self.backoff)
-        require(
-            self.backoff_max >= self.backoff,
-            "UnrealCVOptions.backoff_max",
-            f">= backoff ({self.backoff})",
-            self.backoff_max,
-        )
+        _require_retries(self)
         require(
             len(self.safe_objects) >= 1 and all(isinstance(s, str) for s in self.safe_objects),
             "UnrealCVOptions.safe_objects",
@@ -161,19 +168,7 @@ class AirSimOptions:
             "an integer >= 1 (msgpack-rpc counts whole seconds)",
             self.timeout,
         )
-        require(
-            isinstance(self.attempts, int) and self.attempts >= 1,
-            "AirSimOptions.attempts",
-            "an integer >= 1",
-            self.attempts,
-        )
-        require(self.backoff >= 0, "AirSimOptions.backoff", ">= 0 seconds", self.backoff)
-        require(
-            self.backoff_max >= self.backoff,
-            "AirSimOptions.backoff_max",
-            f">= backoff ({self.backoff})",
-            self.backoff_max,
-        )
+        _require_retries(self)
         require(self.velocity > 0, "AirSimOptions.velocity", "> 0 m/s", self.velocity)
         require(
             len(self.vehicles) >= 1, "AirSimOptions.vehicles", "a non-empty list", self.vehicles
