@@ -24,7 +24,6 @@ calls are absolute), up to ``attempts`` tries, then raises :class:`BackendConnec
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from functools import partial
 from typing import Any
@@ -32,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from safeland.backends.base import Backend
-from safeland.backends.connection import BackendConnectionError, backoff_delays
+from safeland.backends.connection import BackendConnectionError, with_retries
 from safeland.backends.conversions import (
     ned_to_world,
     ned_yaw_to_world_yaw,
@@ -155,24 +154,24 @@ class _AirSimConnection:
     def call(self, what: str, fn: Callable[[Any], Any]) -> Any:
         """``fn(client)``, re-dialling on failure; ``what`` names it in errors."""
         opts = self.options
-        delays = backoff_delays(opts.attempts, opts.backoff, opts.backoff_max)
-        failures: list[str] = []
-        for attempt in range(opts.attempts):
-            if attempt:
-                time.sleep(delays[attempt - 1])
-            try:
-                if self.client is None:
-                    self.client = self._dial()
-                return fn(self.client)
-            except ConfigError:
-                raise
-            except Exception as exc:  # msgpackrpc errors, OSError, malformed replies
-                failures.append(f"{type(exc).__name__}: {exc}")
-                self.failures.append(f"{what}: {failures[-1]}")
-                self.drop()
-        raise self._error(
-            f"{what} failed {opts.attempts} time(s) (timeout {opts.timeout} s each); "
-            f"last: {failures[-1]}"
+
+        def try_once() -> Any:
+            if self.client is None:
+                self.client = self._dial()
+            return fn(self.client)
+
+        return with_retries(
+            try_once,
+            opts,
+            what=what,
+            fatal=ConfigError,
+            retry_on=Exception,  # msgpackrpc errors, OSError, malformed replies
+            drop=self.drop,
+            failures=self.failures,
+            error=lambda last: self._error(
+                f"{what} failed {opts.attempts} time(s) (timeout {opts.timeout} s each); "
+                f"last: {last}"
+            ),
         )
 
 

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-__all__ = ["BackendConnectionError", "backoff_delays"]
+import time
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+__all__ = ["BackendConnectionError", "backoff_delays", "with_retries"]
+
+_T = TypeVar("_T")
 
 
 class BackendConnectionError(ConnectionError):
@@ -24,3 +30,37 @@ def backoff_delays(attempts: int, base: float, cap: float) -> list[float]:
     if attempts < 1:
         raise ValueError(f"attempts must be an integer >= 1, got {attempts!r}")
     return [min(base * 2.0**i, cap) for i in range(attempts - 1)]
+
+
+def with_retries(
+    try_once: Callable[[], _T],
+    options: Any,
+    *,
+    what: str,
+    retry_on: type[BaseException] | tuple[type[BaseException], ...],
+    drop: Callable[[], None],
+    failures: list[str],
+    error: Callable[[str], BaseException],
+    fatal: type[BaseException] | tuple[type[BaseException], ...] = (),
+) -> _T:
+    """``try_once()``, tried up to ``options.attempts`` times with :func:`backoff_delays`
+    (``options.backoff``, ``options.backoff_max``) between tries.
+
+    A ``fatal`` exception propagates at once. After a ``retry_on`` one the connection is
+    dropped (``drop()``) and ``"<what>: <Type>: <message>"`` appended to ``failures``; when
+    every try failed, ``error("<Type>: <message>")`` of the last failure is raised.
+    """
+    delays = backoff_delays(options.attempts, options.backoff, options.backoff_max)
+    last = ""
+    for attempt in range(options.attempts):
+        if attempt:
+            time.sleep(delays[attempt - 1])
+        try:
+            return try_once()
+        except fatal:
+            raise
+        except retry_on as exc:
+            last = f"{type(exc).__name__}: {exc}"
+            failures.append(f"{what}: {last}")
+            drop()
+    raise error(last)

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from safeland.backends.base import Backend
-from safeland.backends.connection import BackendConnectionError, backoff_delays
+from safeland.backends.connection import BackendConnectionError, with_retries
 from safeland.backends.conversions import (
     unreal_to_world_location,
     world_to_unreal_location,
@@ -170,30 +170,30 @@ class UnrealCVConnection:
         :class:`UnrealCVCommandError` at once.
         """
         opts = self.options
-        delays = backoff_delays(opts.attempts, opts.backoff, opts.backoff_max)
-        failures: list[str] = []
-        for attempt in range(opts.attempts):
-            if attempt:
-                time.sleep(delays[attempt - 1])
-            try:
-                if self._client is None:
-                    self._client = self._dial()
-                reply = self._client.request(command, timeout=opts.timeout)
-                if isinstance(reply, str) and reply.lower().startswith("error"):
-                    raise UnrealCVCommandError(
-                        f"{BACKEND} backend at {self.host}:{self.port}: {command!r} -> {reply!r}"
-                    )
-                return parse(reply)
-            except UnrealCVCommandError:
-                raise
-            except (TimeoutError, OSError, _ReplyError, ImageDecodeError) as exc:
-                # OSError covers ConnectionError, refused dials and socket timeouts.
-                failures.append(f"{type(exc).__name__}: {exc}")
-                self.failures.append(f"{command}: {failures[-1]}")
-                self.drop()
-        raise self._error(
-            f"{command!r} failed {opts.attempts} time(s) (timeout {opts.timeout:g} s each); "
-            f"last: {failures[-1]}"
+
+        def try_once() -> Any:
+            if self._client is None:
+                self._client = self._dial()
+            reply = self._client.request(command, timeout=opts.timeout)
+            if isinstance(reply, str) and reply.lower().startswith("error"):
+                raise UnrealCVCommandError(
+                    f"{BACKEND} backend at {self.host}:{self.port}: {command!r} -> {reply!r}"
+                )
+            return parse(reply)
+
+        return with_retries(
+            try_once,
+            opts,
+            what=command,
+            fatal=UnrealCVCommandError,
+            # OSError covers ConnectionError, refused dials and socket timeouts.
+            retry_on=(TimeoutError, OSError, _ReplyError, ImageDecodeError),
+            drop=self.drop,
+            failures=self.failures,
+            error=lambda last: self._error(
+                f"{command!r} failed {opts.attempts} time(s) (timeout {opts.timeout:g} s each); "
+                f"last: {last}"
+            ),
         )
 
     def close(self) -> None:
