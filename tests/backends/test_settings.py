@@ -8,6 +8,7 @@ import pytest
 from safeland.backends.settings import (
     AirSimOptions,
     UnrealCVOptions,
+    backend_options,
     load_settings,
     settings_from_dict,
 )
@@ -94,6 +95,24 @@ def test_bad_settings_name_the_key(data, message):
     assert str(err.value).startswith("my.yaml")
 
 
+@pytest.mark.parametrize("cls", [UnrealCVOptions, AirSimOptions])
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"attempts": 0}, "{}.attempts must be an integer >= 1, got 0"),
+        ({"attempts": 2.0}, "{}.attempts must be an integer >= 1, got 2.0"),
+        ({"backoff": -0.5}, "{}.backoff must be >= 0 seconds, got -0.5"),
+        (
+            {"backoff": 2.0, "backoff_max": 1.0},
+            r"{}.backoff_max must be >= backoff \(2.0\), got 1.0",
+        ),
+    ],
+)
+def test_bad_retry_options_name_the_field(cls, fields, message):
+    with pytest.raises(ConfigError, match="^" + message.format(cls.__name__) + "$"):
+        cls(**fields)
+
+
 def test_bad_files(tmp_path):
     with pytest.raises(ConfigError, match="does not exist"):
         load_settings(tmp_path / "missing.yaml")
@@ -103,3 +122,15 @@ def test_bad_files(tmp_path):
     (tmp_path / "s.yaml").write_text("port: [1, 2\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
         load_settings(tmp_path / "s.yaml")
+
+
+def test_backend_options_replace_fields_of_the_given_or_default_options():
+    base = UnrealCVOptions(port=9001, timeout=2.0)
+    opts = backend_options("unrealcv", base, port=[9001, 9002], safe_objects=["A", "B"])
+    assert opts == UnrealCVOptions(port=(9001, 9002), timeout=2.0, safe_objects=("A", "B"))
+    assert backend_options("airsim") == AirSimOptions()
+    assert backend_options("airsim", None, port=41452) == AirSimOptions(port=41452)
+    with pytest.raises(ConfigError, match=r"unknown airsim backend option\(s\) \['backend'\]"):
+        backend_options("airsim", None, backend="x")
+    with pytest.raises(ConfigError, match="UnrealCVOptions.port must be a TCP port"):
+        backend_options("unrealcv", None, port=0)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from safeland.config import ConfigError, EnvConfig
+from safeland.config import ConfigError, EnvConfig, require
 
 __all__ = [
     "UnrealCVOptions",
@@ -28,13 +28,28 @@ __all__ = [
     "EngineSettings",
     "load_settings",
     "BACKEND_OPTIONS",
+    "backend_options",
     "GYM_UNREALCV_IGNORED_KEYS",
 ]
 
 
-def _check(ok: bool, name: str, allowed: str, value: Any) -> None:
-    if not ok:
-        raise ConfigError(f"{name} must be {allowed}, got {value!r}")
+def _require_retries(options: Any) -> None:
+    """Check ``attempts``, ``backoff`` and ``backoff_max``, the retry fields of every options
+    dataclass (see :func:`~safeland.backends.connection.backoff_delays`)."""
+    name = type(options).__name__
+    require(
+        isinstance(options.attempts, int) and options.attempts >= 1,
+        f"{name}.attempts",
+        "an integer >= 1",
+        options.attempts,
+    )
+    require(options.backoff >= 0, f"{name}.backoff", ">= 0 seconds", options.backoff)
+    require(
+        options.backoff_max >= options.backoff,
+        f"{name}.backoff_max",
+        f">= backoff ({options.backoff})",
+        options.backoff_max,
+    )
 
 
 @dataclass(frozen=True)
@@ -74,39 +89,27 @@ class UnrealCVOptions:
 
     def __post_init__(self) -> None:
         ports = self.port if isinstance(self.port, tuple) else (self.port,)
-        _check(
+        require(
             len(ports) >= 1 and all(isinstance(p, int) and 0 < p < 65536 for p in ports),
             "UnrealCVOptions.port",
             "a TCP port in 1..65535 or a list of them",
             self.port,
         )
-        _check(self.timeout > 0, "UnrealCVOptions.timeout", "> 0 seconds", self.timeout)
-        _check(
-            isinstance(self.attempts, int) and self.attempts >= 1,
-            "UnrealCVOptions.attempts",
-            "an integer >= 1",
-            self.attempts,
-        )
-        _check(self.backoff >= 0, "UnrealCVOptions.backoff", ">= 0 seconds", self.backoff)
-        _check(
-            self.backoff_max >= self.backoff,
-            "UnrealCVOptions.backoff_max",
-            f">= backoff ({self.backoff})",
-            self.backoff_max,
-        )
-        _check(
+        require(self.timeout > 0, "UnrealCVOptions.timeout", "> 0 seconds", self.timeout)
+        _require_retries(self)
+        require(
             len(self.safe_objects) >= 1 and all(isinstance(s, str) for s in self.safe_objects),
             "UnrealCVOptions.safe_objects",
             "a non-empty list of object names",
             self.safe_objects,
         )
-        _check(
+        require(
             self.collision_tolerance > 0,
             "UnrealCVOptions.collision_tolerance",
             "> 0 metres",
             self.collision_tolerance,
         )
-        _check(
+        require(
             0 <= self.color_tolerance <= 255,
             "UnrealCVOptions.color_tolerance",
             "in 0..255",
@@ -158,29 +161,19 @@ class AirSimOptions:
     """Whether uncompressed images arrive as BGR (some AirSim builds) rather than RGB."""
 
     def __post_init__(self) -> None:
-        _check(0 < self.port < 65536, "AirSimOptions.port", "a TCP port in 1..65535", self.port)
-        _check(
+        require(0 < self.port < 65536, "AirSimOptions.port", "a TCP port in 1..65535", self.port)
+        require(
             isinstance(self.timeout, int) and self.timeout >= 1,
             "AirSimOptions.timeout",
             "an integer >= 1 (msgpack-rpc counts whole seconds)",
             self.timeout,
         )
-        _check(
-            isinstance(self.attempts, int) and self.attempts >= 1,
-            "AirSimOptions.attempts",
-            "an integer >= 1",
-            self.attempts,
+        _require_retries(self)
+        require(self.velocity > 0, "AirSimOptions.velocity", "> 0 m/s", self.velocity)
+        require(
+            len(self.vehicles) >= 1, "AirSimOptions.vehicles", "a non-empty list", self.vehicles
         )
-        _check(self.backoff >= 0, "AirSimOptions.backoff", ">= 0 seconds", self.backoff)
-        _check(
-            self.backoff_max >= self.backoff,
-            "AirSimOptions.backoff_max",
-            f">= backoff ({self.backoff})",
-            self.backoff_max,
-        )
-        _check(self.velocity > 0, "AirSimOptions.velocity", "> 0 m/s", self.velocity)
-        _check(len(self.vehicles) >= 1, "AirSimOptions.vehicles", "a non-empty list", self.vehicles)
-        _check(
+        require(
             0 <= self.safe_segmentation_id <= 255,
             "AirSimOptions.safe_segmentation_id",
             "in 0..255",
@@ -190,6 +183,25 @@ class AirSimOptions:
 
 BACKEND_OPTIONS: dict[str, type] = {"unrealcv": UnrealCVOptions, "airsim": AirSimOptions}
 """The options dataclass of each engine backend, by name."""
+
+
+def backend_options(backend: str, options: Any = None, /, **fields: Any) -> Any:
+    """``options`` (default: the defaults of ``BACKEND_OPTIONS[backend]``) with ``fields``
+    replaced, lists given as tuples; an unknown field is a :class:`ConfigError` naming it and
+    every option."""
+    cls = BACKEND_OPTIONS[backend]
+    opts = options or cls()
+    if fields:
+        valid = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(fields) - valid)
+        if unknown:
+            raise ConfigError(
+                f"unknown {backend} backend option(s) {unknown}; options are {sorted(valid)}"
+            )
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
+        opts = dataclasses.replace(opts, **fields)
+    return opts
+
 
 # Task keys of a settings file, gym-unrealcv spelling -> (EnvConfig field, unit kind).
 _TASK_KEYS = {
