@@ -18,6 +18,7 @@ from typing import Any
 
 __all__ = [
     "ConfigError",
+    "require",
     "SceneConfig",
     "CameraConfig",
     "MotionConfig",
@@ -27,6 +28,9 @@ __all__ = [
     "REWARD_PRESETS",
     "reward_preset",
     "ACTION_FRAMES",
+    "EVALUATION_SEED_OFFSET",
+    "EVALUATION_SEED_STRIDE",
+    "EvaluationConfig",
 ]
 
 
@@ -34,12 +38,29 @@ class ConfigError(ValueError):
     """A configuration value is out of its allowed range; the message names the field."""
 
 
-def _require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
+def require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
+    """Unless ``ok``, raise :class:`ConfigError` ``"<field_name> must be <allowed>, got
+    <value!r>"``: the check every config and options dataclass validates its fields with."""
     if not ok:
         raise ConfigError(f"{field_name} must be {allowed}, got {value!r}")
 
 
+_require = require
+
+
 ACTION_FRAMES = ("body", "world")
+
+EVALUATION_SEED_OFFSET = 1_000_000_000
+"""Evaluation episodes are seeded at or above this number, training envs strictly below it.
+
+Episode ``k`` of an evaluation with seed ``S`` starts from the pose drawn by a generator
+seeded with ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``
+(``LandingEnv.reset(seed=...)`` with that seed gives the same start), so evaluation starts
+never share a seed with training's sub-envs, and evaluations with different seeds share no
+episode."""
+
+EVALUATION_SEED_STRIDE = 1_000_000
+"""Seeds reserved per evaluation seed: at most this many episodes per evaluation."""
 
 
 @dataclass(frozen=True)
@@ -381,3 +402,39 @@ class EnvConfig:
             value = {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
             kwargs[key] = sub_cls(**value)
         return cls(**kwargs)
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    """How ``safeland evaluate`` judges an agent (thesis 5.4: 50 episodes per agent)."""
+
+    episodes: int = 50
+    """Episodes per agent."""
+    seed: int = 0
+    """Evaluation seed S >= 0; episode k is seeded
+    ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``."""
+    num_envs: int = 50
+    """Episodes flown side by side in one batched env. Episode k plays the same for any value
+    (per-episode seeds for env and heuristic agents), except a stochastic trained policy."""
+    deterministic: bool = True
+    """Passed to ``predict``: trained policies act greedily, as SB3's ``evaluate_policy``."""
+
+    def __post_init__(self) -> None:
+        _require(
+            isinstance(self.episodes, int) and 1 <= self.episodes <= EVALUATION_SEED_STRIDE,
+            "EvaluationConfig.episodes",
+            f"an integer in [1, {EVALUATION_SEED_STRIDE}]",
+            self.episodes,
+        )
+        _require(
+            isinstance(self.seed, int) and self.seed >= 0,
+            "EvaluationConfig.seed",
+            "an integer >= 0",
+            self.seed,
+        )
+        _require(
+            isinstance(self.num_envs, int) and self.num_envs >= 1,
+            "EvaluationConfig.num_envs",
+            "an integer >= 1",
+            self.num_envs,
+        )
