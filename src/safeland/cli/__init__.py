@@ -22,6 +22,7 @@ COMMANDS: dict[str, str] = {
     "plot": "draw the figures of an evaluation or comparison directory from its files",
     "check-backend": "fly JustLand episodes through an engine backend from a settings file",
     "train": "train PPO (Stable-Baselines3) on the landing task into a run directory",
+    "reproduce": "train and evaluate the thesis's four reward configurations; write a report",
 }
 
 

@@ -10,12 +10,13 @@ rate:
   under early termination; otherwise hovers in place until the time limit);
 - ``wall``: flies body +x until it hits a wall;
 - ``just-land``: straight down (the JustLand baseline);
-- ``explicit-lander``: the explicit distance-transform lander below, which reads the
-  privileged ``safe_mask`` observation and lands at the safe point farthest from unsafe ground;
+- ``explicit-lsd``: the explicit distance-transform lander
+  (:class:`~safeland.agents.ExplicitLSDAgent`), which reads the privileged ``safe_mask``
+  observation and lands at the safe point farthest from unsafe ground;
 - ``hover``: the same lander, but it stops just above the touchdown height and bobs there
   (down, up, ...) until the time limit, never triggering early termination.
 
-Needs only numpy and the envs.
+Needs only numpy, the envs and the agents.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from safeland.agents.explicit_lsd import ExplicitLSDAgent
 from safeland.config import REWARD_PRESETS, EnvConfig, reward_preset
 from safeland.envs.vector import LandingVectorEnv
 from safeland.sim.motion import DOWN_ACTION, STATIONARY_ACTION, action_index, sample_reset_pose
@@ -33,8 +35,6 @@ __all__ = [
     "SCRIPTED_POLICIES",
     "IncentiveRow",
     "fixed_starts",
-    "safe_distance",
-    "explicit_lander_actions",
     "incentive_table",
     "format_incentive_table",
 ]
@@ -53,57 +53,6 @@ def fixed_starts(n: int, seed: int, config: EnvConfig | None = None) -> list[tup
     return starts
 
 
-def safe_distance(safe: np.ndarray, threshold: float = 0.5) -> np.ndarray:
-    """Chessboard distance transform: for each pixel of ``safe`` ``(N, H, W)``, the number of
-    3 x 3 erosions it survives, i.e. its distance in pixels to the nearest unsafe pixel (safe
-    fraction <= ``threshold``) or to the outside of the image; 0 on unsafe pixels.
-
-    Treating the outside as unsafe makes the farthest point of an all-safe view its centre and
-    that of a half-safe view the middle of the safe half.
-    """
-    current = np.asarray(safe) > threshold
-    dist = np.zeros(current.shape, dtype=np.int32)
-    while current.any():
-        dist += current
-        rows = current.copy()  # 3 x 1 erosion, then 1 x 3: together one 3 x 3 erosion
-        rows[:, 1:] &= current[:, :-1]
-        rows[:, :-1] &= current[:, 1:]
-        rows[:, [0, -1]] = False
-        eroded = rows.copy()
-        eroded[:, :, 1:] &= rows[:, :, :-1]
-        eroded[:, :, :-1] &= rows[:, :, 1:]
-        eroded[:, :, [0, -1]] = False
-        current = eroded
-    return dist
-
-
-def explicit_lander_actions(safe: np.ndarray) -> np.ndarray:
-    """Actions of the explicit distance-transform lander for views ``safe`` ``(N, H, W)``.
-
-    It steers (in the body frame: image right = +x, image up = +y) towards the pixel farthest
-    from unsafe ground, less a quarter of its distance from the image centre, and descends while the
-    image centre is at least half as far from unsafe ground as that pixel or a quarter of the
-    image from it; otherwise it holds its altitude while it steers.
-    """
-    n, h, w = safe.shape
-    dist = safe_distance(safe)
-    rows, cols = np.mgrid[0:h, 0:w]
-    cy, cx = (h - 1) / 2.0, (w - 1) / 2.0
-    centre_d2 = (rows - cy) ** 2 + (cols - cx) ** 2
-    # depth minus a quarter of the distance from the centre: of two equally deep safe
-    # regions the nearer wins, and moving towards it keeps it the winner (no dithering)
-    score = dist.reshape(n, -1) - 0.25 * np.sqrt(centre_d2).reshape(1, -1)
-    best = score.argmax(axis=1)
-    ty, tx = best // w, best % w
-    off_x, off_y = tx - cx, cy - ty  # image up = +y
-    dx = np.where(np.abs(off_x) > 1.0, np.sign(off_x), 0).astype(np.int64)
-    dy = np.where(np.abs(off_y) > 1.0, np.sign(off_y), 0).astype(np.int64)
-    centre = dist[:, int(cy) : int(cy) + 2, int(cx) : int(cx) + 2].min(axis=(1, 2))
-    descend = (centre * 2 >= dist.reshape(n, -1).max(axis=1)) | (centre >= min(h, w) // 4)
-    dz = np.where(descend, -1, 0).astype(np.int64)
-    return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)  # action_index, vectorised
-
-
 def _trigger(obs: dict, step: np.ndarray) -> np.ndarray:
     return np.full(len(step), STATIONARY_ACTION)
 
@@ -116,8 +65,11 @@ def _just_land(obs: dict, step: np.ndarray) -> np.ndarray:
     return np.full(len(step), DOWN_ACTION)
 
 
+_LANDER = ExplicitLSDAgent()
+
+
 def _explicit(obs: dict, step: np.ndarray) -> np.ndarray:
-    return explicit_lander_actions(obs["safe_mask"])
+    return _LANDER.predict(obs)[0]
 
 
 HOVER_ALTITUDE = 1.0
@@ -128,7 +80,7 @@ def _hover(obs: dict, step: np.ndarray) -> np.ndarray:
     # Above HOVER_ALTITUDE: the explicit lander. Below it: up when under HOVER_ALTITUDE - 0.2
     # (so one step never reaches the touchdown height), down otherwise.
     altitude = obs["altitude"][:, 0]
-    actions = explicit_lander_actions(obs["safe_mask"])
+    actions = _explicit(obs, step)
     bob = np.where(altitude < HOVER_ALTITUDE - 0.2, action_index(0, 0, 1), DOWN_ACTION)
     return np.where(altitude < HOVER_ALTITUDE, bob, actions)
 
@@ -137,7 +89,7 @@ SCRIPTED_POLICIES: dict[str, Policy] = {
     "trigger": _trigger,
     "wall": _wall,
     "just-land": _just_land,
-    "explicit-lander": _explicit,
+    "explicit-lsd": _explicit,
     "hover": _hover,
 }
 """The scripted policies of the incentive table, by name: ``f(obs, steps) -> actions``."""
