@@ -50,9 +50,17 @@ def test_replace_unknown_field():
 
 
 def test_import_train_does_not_import_torch():
+    import os
     import subprocess
     import sys
+    from pathlib import Path
 
+    import safeland
+
+    src = str(Path(safeland.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": src}
     code = "import sys, safeland, safeland.train; print('torch' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
     assert out.stdout.strip() == "False"
