@@ -77,6 +77,10 @@ class TrainPreset:
     """Width of the CNN's image feature vector (the altitude is appended to it)."""
     torch_threads: int
     """``torch.set_num_threads`` for training; 0 leaves torch's default."""
+    numba_threads: int
+    """``numba.set_num_threads`` of the renderer during training; 0 leaves numba's default.
+    1 in both presets: numba's OpenMP workers spin after every render and starve torch's
+    threads (measured: the ``thesis`` preset ran 60x slower with numba's default 2 threads)."""
     checkpoint_every: int
     """Write a checkpoint after the first PPO iteration that reaches each multiple of this
     many env steps (0: only at the end)."""
@@ -103,6 +107,7 @@ class TrainPreset:
         )
         _require(self.encoder in ENCODERS, "encoder", f"one of {ENCODERS}", self.encoder)
         _require(self.torch_threads >= 0, "torch_threads", "an integer >= 0", self.torch_threads)
+        _require(self.numba_threads >= 0, "numba_threads", "an integer >= 0", self.numba_threads)
         _require(self.checkpoint_every >= 0, "checkpoint_every", ">= 0", self.checkpoint_every)
 
     def replace(self, **changes: Any) -> TrainPreset:
@@ -145,7 +150,8 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
         encoder="mobilenet-v2",
         cnn_channels=(16, 32, 32),
         image_features=128,
-        torch_threads=2,
+        torch_threads=1,  # batches of 5: threads only add barrier waits
+        numba_threads=1,
         checkpoint_every=5_000,
     ),
     # Chosen by measurement on the 2-core machine (see README "Training"): 16 batched envs,
@@ -172,7 +178,8 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
         encoder="cnn",
         cnn_channels=(16, 32, 32),
         image_features=128,
-        torch_threads=2,
+        torch_threads=1,  # measured: 1,363 steps/s with 1 thread, 94 with 2 (shared machine)
+        numba_threads=1,
         checkpoint_every=100_000,
     ),
 }

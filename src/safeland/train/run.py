@@ -317,6 +317,10 @@ def train(
 
     if preset.torch_threads:
         torch.set_num_threads(preset.torch_threads)
+    if preset.numba_threads:
+        import numba
+
+        numba.set_num_threads(min(preset.numba_threads, numba.config.NUMBA_NUM_THREADS))
     torch.set_flush_denormal(True)  # denormal weights slow CPU convolutions many times over
 
     t0 = time.perf_counter()
