@@ -154,8 +154,11 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
         numba_threads=1,
         checkpoint_every=5_000,
     ),
-    # Chosen by measurement on the 2-core machine (see README "Training"): 16 batched envs,
-    # a small shared CNN, large rollouts and few epochs so updates do not dominate.
+    # Chosen by measurement on a shared 2-core machine: 16 batched envs (the env itself runs
+    # at ~43,000 steps/s, so the networks are the cost), a small CNN shared by actor and
+    # critic, rollouts of 16 x 128 and 4 epochs of minibatch 512 so updates stay about half
+    # of the time, gamma 0.995 for episodes of ~70-120 steps; the fast reward reached >= 97 %
+    # training success after ~150,000 steps, so 250,000 leaves margin.
     "fast": TrainPreset(
         name="fast",
         reward="fast",
