@@ -44,15 +44,21 @@ ACTION_FRAMES = ("body", "world")
 
 @dataclass(frozen=True)
 class SceneConfig:
-    """The built-in ``checkerboard`` scene (thesis 3.3).
+    """The ground the MAV flies over.
 
-    A board of ``cells`` x ``cells`` square cells of ``cell_size`` metres, centred on the
-    origin, green cells safe and red cells unsafe. Outside the board lies unsafe grey ground
-    up to ``margin`` metres, so that a camera at the ceiling sees defined ground everywhere.
+    ``name`` picks it: ``checkerboard`` (thesis 3.3, the default), a procedural family and
+    seed such as ``urban:17``, a scene set such as ``urban:0-99,meadow:0-49`` (each episode
+    draws one of them), ``file`` (an orthophoto named by the ``image`` fields below), or the
+    path of a JSON/YAML file holding those fields (``*.json``, ``*.yaml``, ``*.yml``).
+
+    The checkerboard is a board of ``cells`` x ``cells`` square cells of ``cell_size``
+    metres, centred on the origin, green cells safe and red cells unsafe. Outside the board
+    lies unsafe grey ground up to ``margin`` metres, so that a camera at the ceiling sees
+    defined ground everywhere.
     """
 
     name: str = "checkerboard"
-    """Scene name; ``checkerboard`` is the thesis's scene."""
+    """Scene name; ``checkerboard`` is the thesis's scene, see the class docstring."""
     cells: int = 6
     """Cells per side of the board."""
     cell_size: float = 5.0
@@ -64,8 +70,60 @@ class SceneConfig:
     sees the texture's edge repeated, i.e. more of the same grey."""
     safe_first: bool = True
     """Whether the cell at the board's lower-left corner (min x, min y) is safe (green)."""
+    size: float = 40.0
+    """Side in metres of a procedural family's square ground, centred on the origin (40 m:
+    the 30 m reset area with 5 m on every side, as the checkerboard's margin frames it)."""
+    footprint: float = 1.0
+    """Side in metres of the touchdown footprint over which a family's elevation criterion
+    (Forster et al., thesis 1.2) averages slope and roughness (the image spans 1.2 m at the
+    0.6 m touchdown height with a 90 degree FOV)."""
+    max_slope_deg: float = 15.0
+    """Steepest mean slope within the footprint that is still safe ground, degrees."""
+    max_roughness: float = 0.05
+    """Largest standard deviation of the height within the footprint that is safe, metres."""
+    image: str | None = None
+    """``file`` scenes: the orthophoto (PNG, JPEG or TIFF), row 0 the northern edge."""
+    safe_mask: str | None = None
+    """``file`` scenes: a mask image of the orthophoto's size, non-zero where safe."""
+    labels: str | None = None
+    """``file`` scenes: a label image of the orthophoto's size (instead of ``safe_mask``);
+    its values are class ids mapped to safe/unsafe by ``classes``."""
+    classes: str | None = None
+    """``file`` scenes: JSON or YAML file mapping each class id of ``labels`` to whether it is
+    safe, e.g. ``{"0": false, "1": true}`` or ``{"grass": {"id": 1, "safe": true}}``."""
+    metres: tuple[float, float] | None = None
+    """``file`` scenes: ground size (width, height) in metres the orthophoto covers, centred
+    on the origin."""
+    cache_size: int = 256
+    """Scene sets: how many generated scenes are kept in memory (about 6 MB each at 40 m and
+    20 texels per metre); the others are regenerated when drawn again."""
 
     def __post_init__(self) -> None:
+        _require(
+            isinstance(self.name, str) and self.name.strip() != "",
+            "SceneConfig.name",
+            "a non-empty string",
+            self.name,
+        )
+        _require(self.size > 0, "SceneConfig.size", "> 0 metres", self.size)
+        _require(self.footprint > 0, "SceneConfig.footprint", "> 0 metres", self.footprint)
+        _require(
+            0 < self.max_slope_deg < 90,
+            "SceneConfig.max_slope_deg",
+            "in (0, 90) degrees",
+            self.max_slope_deg,
+        )
+        _require(self.max_roughness > 0, "SceneConfig.max_roughness", "> 0 m", self.max_roughness)
+        _require(self.cache_size >= 1, "SceneConfig.cache_size", ">= 1", self.cache_size)
+        if self.metres is not None:
+            m = self.metres
+            ok = (
+                isinstance(m, (tuple, list))
+                and len(m) == 2
+                and all(isinstance(v, (int, float)) and v > 0 for v in m)
+            )
+            _require(ok, "SceneConfig.metres", "(width, height) in metres, both > 0", m)
+            object.__setattr__(self, "metres", (float(m[0]), float(m[1])))
         _require(self.cells >= 1, "SceneConfig.cells", "an integer >= 1", self.cells)
         _require(self.cell_size > 0, "SceneConfig.cell_size", "> 0 metres", self.cell_size)
         _require(

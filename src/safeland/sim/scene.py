@@ -10,13 +10,21 @@ camera can show the mean of the ground a pixel covers at any altitude.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from safeland.config import ConfigError, SceneConfig
 
-__all__ = ["Scene", "MipPyramid", "build_mip_pyramid", "checkerboard_scene", "make_scene"]
+__all__ = [
+    "Scene",
+    "MipPyramid",
+    "build_mip_pyramid",
+    "checkerboard_scene",
+    "make_scene",
+    "make_scenes",
+]
 
 SAFE_GREEN = (46, 160, 67)
 """Colour of safe checkerboard cells."""
@@ -103,7 +111,11 @@ class Scene:
     extent: tuple[float, float, float, float]
     """``(x_min, x_max, y_min, y_max)`` in metres covered by the texture."""
     name: str = "scene"
-    """Human-readable name, e.g. ``checkerboard``."""
+    """Human-readable name, e.g. ``checkerboard`` or ``urban:17``."""
+    elevation: np.ndarray | None = None
+    """Optional ``(H, W)`` float32 ground height in metres on the texture's texels (the
+    relief a family's slope and roughness criterion used); the camera treats the floor as
+    flat, so it only informs baselines and figures."""
     mip: MipPyramid = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -128,6 +140,14 @@ class Scene:
         object.__setattr__(self, "texture", np.ascontiguousarray(tex))
         object.__setattr__(self, "safe", np.ascontiguousarray(safe))
         object.__setattr__(self, "extent", (x0, x1, y0, y1))
+        if self.elevation is not None:
+            elev = np.asarray(self.elevation, dtype=np.float32)
+            if elev.shape != tex.shape[:2]:
+                raise ConfigError(
+                    f"Scene.elevation must have the texture's size {tex.shape[:2]}, "
+                    f"got {elev.shape}"
+                )
+            object.__setattr__(self, "elevation", elev)
         object.__setattr__(self, "mip", build_mip_pyramid(tex, safe))
 
     @property
@@ -174,13 +194,41 @@ def checkerboard_scene(config: SceneConfig | None = None) -> Scene:
 _BUILTIN = {"checkerboard": checkerboard_scene}
 
 
-def make_scene(config: SceneConfig | None = None) -> Scene:
-    """The scene a :class:`SceneConfig` names."""
+def make_scene(config: SceneConfig | None = None, name: str | None = None) -> Scene:
+    """The one scene a :class:`SceneConfig` names (or ``name``, overriding ``config.name``):
+    ``checkerboard``, ``family:seed`` (see :mod:`safeland.sim.scenes`), ``file``, or a scene
+    file. A scene set (``urban:0-9``) is :func:`make_scenes`'s."""
     cfg = config or SceneConfig()
-    try:
-        factory = _BUILTIN[cfg.name]
-    except KeyError:
-        raise ConfigError(
-            f"SceneConfig.name must be one of {sorted(_BUILTIN)}, got {cfg.name!r}"
-        ) from None
-    return factory(cfg)
+    name = cfg.name if name is None else name
+    if name in _BUILTIN:
+        return _BUILTIN[name](cfg if name == cfg.name else _renamed(cfg, name))
+    from safeland.sim.scenes import FAMILIES, family_scene
+    from safeland.sim.scenes.files import load_file_scene
+    from safeland.sim.scenes.spec import DESCRIPTOR_SUFFIXES, parse_scene_set
+
+    if name == "file" or name.lower().endswith(DESCRIPTOR_SUFFIXES):
+        return load_file_scene(_renamed(cfg, name))
+    family, sep, seed = name.partition(":")
+    if sep and family in FAMILIES and seed.isdigit():
+        return family_scene(family, int(seed), cfg)
+    names = parse_scene_set(name).names  # raises naming the allowed forms
+    raise ConfigError(
+        f"SceneConfig.name {name!r} names a set of {len(names)} scenes; "
+        f"use make_scenes (or one scene such as {names[0]!r})"
+    )
+
+
+def _renamed(cfg: SceneConfig, name: str) -> SceneConfig:
+    import dataclasses
+
+    return cfg if cfg.name == name else dataclasses.replace(cfg, name=name)
+
+
+def make_scenes(config: SceneConfig | None = None) -> Sequence[Scene]:
+    """Every scene ``config.name`` names, one or a set (``urban:0-99,meadow:0-49``), as a
+    sequence that generates each scene when first used (see
+    :class:`~safeland.sim.scenes.spec.SceneCollection`)."""
+    from safeland.sim.scenes.spec import SceneCollection
+
+    cfg = config or SceneConfig()
+    return SceneCollection(cfg.name, cfg)

@@ -1,0 +1,76 @@
+"""Scenes beyond the checkerboard: procedural families addressed as ``family:seed``, scenes
+loaded from files, and scene sets for training on many scenes and evaluating on others.
+
+Every family generator is pure NumPy, seeded only through the ``np.random.Generator`` that
+:func:`family_scene` builds from the seed, so one name and seed give one scene bit for bit.
+In every family colour alone does not decide safety: the same green, grey or white appears on
+safe and on unsafe ground, told apart by texture, shape, context or relief.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import ModuleType
+
+import numpy as np
+
+from safeland.config import ConfigError, SceneConfig
+from safeland.sim.scene import Scene
+from safeland.sim.scenes import construction, glacier, meadow, urban
+from safeland.sim.scenes.canvas import Canvas
+from safeland.sim.scenes.family import FamilyParams
+
+__all__ = ["Family", "FAMILIES", "family_names", "family_scene"]
+
+
+@dataclass(frozen=True)
+class Family:
+    """A procedural scene family."""
+
+    name: str
+    description: str
+    """What is safe and what is not, in one line."""
+    safe_band: tuple[float, float]
+    """Documented range of the safe fraction of a generated texture (tests check it)."""
+    module: ModuleType
+    """The module whose ``generate(rng, canvas, params)`` draws a scene."""
+
+
+FAMILIES: dict[str, Family] = {
+    m.__name__.rsplit(".", 1)[1]: Family(
+        m.__name__.rsplit(".", 1)[1], m.DESCRIPTION, m.SAFE_BAND, m
+    )
+    for m in (meadow, urban, glacier, construction)
+}
+"""The procedural families by name."""
+
+
+def family_names() -> list[str]:
+    """Names of the procedural families, in listing order."""
+    return list(FAMILIES)
+
+
+def family_scene(family: str, seed: int, config: SceneConfig | None = None) -> Scene:
+    """The scene ``family:seed``: a square of ``config.size`` metres centred on the origin at
+    ``config.texels_per_metre``, its safe mask from the family's semantics and from the
+    elevation criterion with ``config``'s footprint, slope and roughness limits."""
+    cfg = config or SceneConfig()
+    try:
+        fam = FAMILIES[family]
+    except KeyError:
+        raise ConfigError(f"scene family must be one of {family_names()}, got {family!r}") from None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"scene seed must be an integer >= 0, got {seed!r}")
+    canvas = Canvas(cfg.size, cfg.texels_per_metre)
+    params = FamilyParams(cfg.footprint, cfg.max_slope_deg, cfg.max_roughness)
+    # The family name enters the seed so urban:3 and meadow:3 share no random stream.
+    key = [int(seed), *(ord(c) for c in family)]
+    out = fam.module.generate(np.random.default_rng(key), canvas, params)
+    texture = np.clip(np.rint(out.rgb), 0, 255).astype(np.uint8)
+    return Scene(
+        texture=texture,
+        safe=np.asarray(out.safe, dtype=bool),
+        extent=canvas.extent,
+        name=f"{family}:{int(seed)}",
+        elevation=out.height,
+    )

@@ -1,0 +1,237 @@
+"""Scenes from files: an orthophoto with a safe mask or with semantic labels.
+
+A file scene is an orthophoto (PNG, JPEG or TIFF, read with Pillow; row 0 the northern edge)
+covering ``metres = (width, height)`` of ground centred on the origin, plus either
+
+* ``safe_mask``: an image of the same size, light (grey >= 128) where safe, dark elsewhere; or
+* ``labels`` and ``classes``: a label image of the same size holding class ids (a grey or
+  palette image: its integer values; an RGB image: its colours) and a JSON or YAML file
+  mapping every class id present to safe or unsafe, in one of two forms::
+
+      {"0": false, "1": true, "2": false}
+      {"grass": {"id": 1, "safe": true}, "car": {"id": [0, 0, 142], "safe": false}}
+
+  (an id may be an integer, an ``[r, g, b]`` list or a ``"#rrggbb"`` string).
+
+A scene file (``*.json``, ``*.yaml``, ``*.yml``) holds the same fields, with paths relative
+to the scene file::
+
+    image: ortho.tif
+    labels: labels.png
+    classes: classes.yaml
+    metres: [120, 80]
+
+Any problem (an unreadable file, sizes that differ, a class without a mapping, no metres)
+raises :class:`~safeland.config.ConfigError` naming the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from typing import Any
+
+import numpy as np
+
+from safeland.config import ConfigError, SceneConfig
+from safeland.sim.scene import Scene
+
+__all__ = ["load_file_scene", "read_scene_file", "read_classes"]
+
+_FIELDS = ("image", "safe_mask", "labels", "classes", "metres")
+
+
+def _pillow():
+    try:
+        from PIL import Image
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ImportError(
+            "scenes from image files need Pillow: pip install 'safeland[scenes]'"
+        ) from None
+    return Image
+
+
+def _read_image(path: str, what: str):
+    Image = _pillow()
+    if not os.path.isfile(path):
+        raise ConfigError(f"{what} file {path!r} does not exist")
+    try:
+        with Image.open(path) as im:
+            im.load()
+            return im.copy()
+    except Exception as exc:  # Pillow raises several types for bad files
+        raise ConfigError(f"{what} file {path!r} is not a readable image: {exc}") from None
+
+
+def _read_mapping(path: str, what: str) -> Any:
+    if not os.path.isfile(path):
+        raise ConfigError(f"{what} file {path!r} does not exist")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+        if path.lower().endswith((".yaml", ".yml")):
+            try:
+                import yaml
+            except ImportError:
+                raise ImportError(
+                    f"reading {path!r} needs PyYAML: pip install 'safeland[scenes]'"
+                ) from None
+            return yaml.safe_load(text)
+        return json.loads(text)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ConfigError(f"{what} file {path!r} cannot be parsed: {exc}") from None
+    except Exception as exc:  # yaml.YAMLError without importing yaml at module level
+        raise ConfigError(f"{what} file {path!r} cannot be parsed: {exc}") from None
+
+
+def read_scene_file(path: str) -> dict[str, Any]:
+    """The file-scene fields of a scene file, paths resolved against its folder."""
+    data = _read_mapping(path, "scene")
+    if not isinstance(data, dict):
+        raise ConfigError(f"scene file {path!r} must hold a mapping of {list(_FIELDS)}")
+    unknown = sorted(set(data) - set(_FIELDS))
+    if unknown:
+        raise ConfigError(
+            f"scene file {path!r} has unknown key(s) {unknown}; keys are {list(_FIELDS)}"
+        )
+    base = os.path.dirname(os.path.abspath(path))
+    out = dict(data)
+    for key in ("image", "safe_mask", "labels", "classes"):
+        if out.get(key) is not None:
+            out[key] = os.path.join(base, str(out[key]))
+    if out.get("metres") is not None:
+        m = out["metres"]
+        out["metres"] = (float(m), float(m)) if isinstance(m, (int, float)) else tuple(m)
+    return out
+
+
+def _class_key(value: Any, path: str, name: str) -> int | tuple[int, int, int]:
+    if isinstance(value, bool):
+        raise ConfigError(f"classes file {path!r}: id of class {name!r} must not be a bool")
+    if isinstance(value, int):
+        return value
+    if isinstance(value, str):
+        s = value.strip()
+        if s.startswith("#") and len(s) == 7:
+            return tuple(int(s[i : i + 2], 16) for i in (1, 3, 5))  # type: ignore[return-value]
+        try:
+            return int(s)
+        except ValueError:
+            pass
+    if isinstance(value, (list, tuple)) and len(value) == 3:
+        return tuple(int(v) for v in value)  # type: ignore[return-value]
+    raise ConfigError(
+        f"classes file {path!r}: id of class {name!r} must be an integer, [r, g, b] or "
+        f"'#rrggbb', got {value!r}"
+    )
+
+
+def read_classes(path: str) -> dict[int | tuple[int, int, int], bool]:
+    """Class id -> safe from a classes file (either form of the module docstring)."""
+    data = _read_mapping(path, "classes")
+    if not isinstance(data, dict) or not data:
+        raise ConfigError(f"classes file {path!r} must map class ids to safe (true/false)")
+    out: dict[int | tuple[int, int, int], bool] = {}
+    for name, value in data.items():
+        if isinstance(value, dict):
+            if "id" not in value or "safe" not in value:
+                raise ConfigError(
+                    f"classes file {path!r}: class {name!r} needs 'id' and 'safe', got {value}"
+                )
+            key, safe = _class_key(value["id"], path, str(name)), value["safe"]
+        else:
+            key, safe = _class_key(name, path, str(name)), value
+        if not isinstance(safe, bool):
+            raise ConfigError(
+                f"classes file {path!r}: 'safe' of class {name!r} must be true or false, "
+                f"got {safe!r}"
+            )
+        out[key] = safe
+    return out
+
+
+def _safe_from_labels(labels_img, classes_path: str, labels_path: str) -> np.ndarray:
+    mapping = read_classes(classes_path)
+    rgb_keys = {k for k in mapping if isinstance(k, tuple)}
+    if rgb_keys and len(rgb_keys) != len(mapping):
+        raise ConfigError(f"classes file {classes_path!r} mixes integer and colour ids")
+    if rgb_keys:
+        arr = np.asarray(labels_img.convert("RGB"), dtype=np.int64)
+        ids = (arr[..., 0] << 16) | (arr[..., 1] << 8) | arr[..., 2]
+        table = {(r << 16) | (g << 8) | b: s for (r, g, b), s in mapping.items()}  # type: ignore[misc]
+    else:
+        if labels_img.mode in ("RGB", "RGBA"):
+            raise ConfigError(
+                f"labels file {labels_path!r} is a colour image; give its classes as "
+                f"[r, g, b] or '#rrggbb' ids in {classes_path!r}"
+            )
+        ids = np.asarray(labels_img, dtype=np.int64)
+        table = dict(mapping)  # type: ignore[arg-type]
+    values, inverse = np.unique(ids, return_inverse=True)
+    unknown = [int(v) for v in values if int(v) not in table]
+    if unknown:
+        shown = [f"#{v:06x}" if rgb_keys else str(v) for v in unknown[:8]] + (
+            ["..."] if len(unknown) > 8 else []
+        )
+        raise ConfigError(
+            f"labels file {labels_path!r} holds class id(s) {', '.join(shown)} that "
+            f"classes file {classes_path!r} does not map to safe or unsafe"
+        )
+    lookup = np.array([table[int(v)] for v in values], dtype=bool)
+    return lookup[inverse.reshape(ids.shape)]
+
+
+def load_file_scene(config: SceneConfig) -> Scene:
+    """The scene of a ``file`` :class:`SceneConfig`, or of the scene file ``config.name``."""
+    if not config.name.lower().endswith((".json", ".yaml", ".yml")):
+        return _load(config, os.path.basename(config.image or "file"))
+    fields = read_scene_file(config.name)
+    try:
+        return _load(dataclasses.replace(config, **fields), config.name)
+    except ConfigError as exc:
+        raise ConfigError(f"scene file {config.name!r}: {exc}") from None
+
+
+def _load(cfg: SceneConfig, name: str) -> Scene:
+    if not cfg.image:
+        raise ConfigError(
+            f"a file scene needs SceneConfig.image (the orthophoto), got {cfg.image!r}"
+        )
+    if cfg.metres is None:
+        raise ConfigError(
+            f"file scene {cfg.image!r} needs its ground size: SceneConfig.metres = "
+            f"(width, height) in metres"
+        )
+    if (cfg.safe_mask is None) == (cfg.labels is None):
+        raise ConfigError(
+            f"file scene {cfg.image!r} needs exactly one of SceneConfig.safe_mask or "
+            f"SceneConfig.labels (+ classes), got safe_mask={cfg.safe_mask!r}, "
+            f"labels={cfg.labels!r}"
+        )
+    photo = _read_image(cfg.image, "image")
+    texture = np.asarray(photo.convert("RGB"), dtype=np.uint8)
+    other_path = cfg.safe_mask or cfg.labels
+    other = _read_image(other_path, "safe_mask" if cfg.safe_mask else "labels")
+    if other.size != photo.size:
+        raise ConfigError(
+            f"{'safe_mask' if cfg.safe_mask else 'labels'} file {other_path!r} is "
+            f"{other.size[0]} x {other.size[1]} pixels but image file {cfg.image!r} is "
+            f"{photo.size[0]} x {photo.size[1]}; they must be the same size"
+        )
+    if cfg.safe_mask:
+        safe = np.asarray(other.convert("L"), dtype=np.uint8) >= 128
+    else:
+        if not cfg.classes:
+            raise ConfigError(
+                f"labels file {cfg.labels!r} needs SceneConfig.classes, a JSON/YAML file "
+                f"mapping its class ids to safe or unsafe"
+            )
+        safe = _safe_from_labels(other, cfg.classes, cfg.labels)
+    w, h = cfg.metres
+    return Scene(
+        texture=texture,
+        safe=safe,
+        extent=(-w / 2.0, w / 2.0, -h / 2.0, h / 2.0),
+        name=name,
+    )

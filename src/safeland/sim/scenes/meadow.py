@@ -1,0 +1,130 @@
+"""``meadow``: open grass on rolling ground.
+
+Safe: mown grass, dirt paths and cast shadows on either, where the ground is flat enough.
+Unsafe: tall grass and shrubs (green, like the safe grass, but streaked), tree crowns, ponds
+and their muddy shores, rocks, and grass on slopes steeper than the footprint criterion allows.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from safeland.sim.scenes.canvas import (
+    Canvas,
+    fill,
+    footprint_unsafe,
+    fractal_noise,
+    hillshade,
+    shade,
+)
+from safeland.sim.scenes.family import FamilyParams, FamilyScene
+
+DESCRIPTION = "grass safe; tall grass, trees, ponds, rocks and steep slopes unsafe"
+SAFE_BAND = (0.35, 0.85)
+"""Documented band of the safe fraction of the whole texture (tested over seeds)."""
+
+
+def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:
+    n = canvas.n
+    xs, ys = canvas.coords()
+    height = rng.uniform(0.35, 0.8) * fractal_noise(rng, canvas, feature=16.0, octaves=2)
+    height += 0.004 * fractal_noise(rng, canvas, feature=0.4, octaves=2)
+
+    # Grass: two greens mixed at large scale, fine blade noise, mown stripes in some scenes.
+    mix = np.clip(0.5 + 0.4 * fractal_noise(rng, canvas, feature=7.0, octaves=3), 0, 1)
+    green_a = np.array(rng.uniform([55, 110, 35], [80, 140, 55]), dtype=np.float32)
+    green_b = np.array(rng.uniform([100, 140, 50], [135, 165, 75]), dtype=np.float32)
+    rgb = green_a * mix[..., None] + green_b * (1 - mix[..., None])
+    rgb += 12.0 * fractal_noise(rng, canvas, feature=0.25, octaves=2)[..., None]
+    if rng.random() < 0.5:
+        ang = rng.uniform(0, np.pi)
+        stripe = np.sign(np.sin((xs * np.cos(ang) + ys * np.sin(ang)) * np.pi / rng.uniform(1, 2)))
+        rgb *= (1.0 + 0.05 * stripe)[..., None]
+    unsafe = np.zeros((n, n), dtype=bool)
+
+    # A dirt path crossing the meadow (safe, flat-ish).
+    if rng.random() < 0.7:
+        k = 6
+        t = np.linspace(-canvas.size / 2, canvas.size / 2, k)
+        off = rng.uniform(-12, 12) + np.cumsum(rng.normal(0, 2.5, k))
+        pts = np.stack([t, off], 1) if rng.random() < 0.5 else np.stack([off, t], 1)
+        width = rng.uniform(1.4, 2.6)
+        rs, cs, d = canvas.polyline_distance(pts, width)
+        path = d < width / 2
+        grain = 10 * rng.standard_normal((int(path.sum()), 1)).astype(np.float32)
+        rgb[rs, cs][path] = np.array([140, 115, 82], np.float32) + grain
+
+    # Tall grass and shrub patches: green like the lawn but streaked and darker.
+    streak_ang = rng.uniform(0, np.pi)
+    for _ in range(rng.integers(2, 7)):
+        cx, cy = rng.uniform(-18, 18, 2)
+        shp = canvas.blob(rng, cx, cy, rng.uniform(1.8, 5.0), wobble=0.5)
+        if shp is None:
+            continue
+        rs, cs, inside = shp
+        wx, wy = xs[:, cs], ys[rs, :]
+        streak = np.sin((wx * np.cos(streak_ang) + wy * np.sin(streak_ang)) * 2 * np.pi / 0.35)
+        tone = np.array(rng.uniform([40, 85, 25], [70, 115, 45]), np.float32)
+        patch = tone * (1.0 + 0.25 * streak)[..., None]
+        rgb[rs, cs][inside] = patch[inside]
+        unsafe[rs, cs] |= inside
+
+    # Ponds with a muddy shore.
+    for _ in range(rng.integers(0, 3)):
+        cx, cy = rng.uniform(-16, 16, 2)
+        r = rng.uniform(2.5, 7.0)
+        shore = canvas.blob(np.random.default_rng(rng.integers(2**32)), cx, cy, r + 0.7, 0.35)
+        water = canvas.blob(np.random.default_rng(rng.integers(2**32)), cx, cy, r, 0.35)
+        fill(rgb, shore, np.array([95, 80, 55], np.float32))
+        fill(unsafe, shore, True)
+        if water is not None:
+            rs, cs, inside = water
+            ripple = 8 * np.sin(ys[rs, :] * 9.0 + 2 * np.cos(xs[:, cs] * 5.0))
+            blue = np.array([40, 75, 95], np.float32) + ripple[..., None] * np.float32(0.5)
+            rgb[rs, cs][inside] = np.broadcast_to(blue, inside.shape + (3,))[inside]
+
+    # Rocks: grey domes that also roughen the heightmap.
+    for _ in range(rng.integers(15, 50)):
+        cx, cy = rng.uniform(-19, 19, 2)
+        r = rng.uniform(0.2, 1.1)
+        shp = canvas.blob(rng, cx, cy, r, wobble=0.4)
+        if shp is None:
+            continue
+        rs, cs, inside = shp
+        dome = np.sqrt(np.clip(1 - ((xs[:, cs] - cx) ** 2 + (ys[rs, :] - cy) ** 2) / r**2, 0, 1))
+        height[rs, cs] += np.where(inside, 0.6 * r * dome, 0.0).astype(np.float32)
+        grey = rng.uniform(105, 150)
+        fill(rgb, shp, np.array([grey, grey * 0.98, grey * 0.93], np.float32))
+        fill(unsafe, shp, True)
+
+    # Trees: a shadow on the ground (still safe ground), then the crown (unsafe).
+    sun = np.array([-0.55, 0.55])  # shadows fall to the south-east of a north-west sun
+    for _ in range(rng.integers(4, 14)):
+        cx, cy = rng.uniform(-19, 19, 2)
+        r = rng.uniform(1.3, 3.8)
+        shadow = canvas.blob(rng, cx - sun[0] * r, cy - sun[1] * r, r, 0.25)
+        if shadow is not None:
+            rs, cs, inside = shadow
+            rgb[rs, cs][inside] *= np.float32(0.55)
+        crown = canvas.blob(rng, cx, cy, r, wobble=0.35)
+        if crown is None:
+            continue
+        rs, cs, inside = crown
+        dx, dy = (xs[:, cs] - cx) / r, (ys[rs, :] - cy) / r
+        lit = np.clip(0.75 + 0.35 * (dx * sun[0] + dy * sun[1]), 0.3, 1.2)
+        clump = 1.0 + 0.25 * np.sin(dx * 11.0 + 3 * np.cos(dy * 9.0)) * np.cos(dy * 12.0)
+        tone = np.array(rng.uniform([25, 60, 25], [50, 95, 45]), np.float32)
+        rgb[rs, cs][inside] = (tone * (lit * clump)[..., None])[inside]
+        unsafe[rs, cs] |= inside
+
+    # Flowers: sparse bright dots on the grass (safe clutter).
+    dots = rng.random((n, n)) < 0.004 * np.clip(fractal_noise(rng, canvas, 5.0, 2), 0, 2)
+    dots &= ~unsafe
+    palette = np.array([[235, 215, 60], [240, 240, 235], [170, 90, 190]], np.float32)
+    rgb[dots] = palette[rng.integers(0, 3, int(dots.sum()))]
+
+    rgb = shade(rgb, hillshade(height, canvas, elevation_deg=40.0), ambient=0.45)
+    unsafe |= footprint_unsafe(
+        height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
+    )
+    return FamilyScene(rgb, ~unsafe, height)
