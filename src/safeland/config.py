@@ -27,6 +27,7 @@ __all__ = [
     "REWARD_PRESETS",
     "reward_preset",
     "ACTION_FRAMES",
+    "RandomizationConfig",
 ]
 
 
@@ -330,6 +331,39 @@ def reward_preset(name: str) -> RewardConfig:
 
 
 @dataclass(frozen=True)
+class RandomizationConfig:
+    """Domain randomisation of the camera image, all off (0) by default.
+
+    Applied to every rendered frame after rendering, before the agent sees it; the safe mask
+    and the landable fraction l are not changed. Exposure, colour and blur are drawn once per
+    episode from the env's generator, the noise anew for every frame.
+    """
+
+    exposure: float = 0.0
+    """Lighting and exposure: each episode scales the image by 2**e, e uniform in
+    [-exposure, exposure] stops."""
+    colour: float = 0.0
+    """Colour shift: each episode scales each channel by a factor uniform in
+    [1 - colour, 1 + colour]."""
+    noise: float = 0.0
+    """Sensor noise: standard deviation, in grey levels of 0..255, of Gaussian noise added to
+    each pixel of each frame."""
+    blur: float = 0.0
+    """Defocus and motion blur: each episode blurs with a Gaussian whose standard deviation
+    in pixels is uniform in [0, blur]."""
+
+    def __post_init__(self) -> None:
+        for name, hi in (("exposure", 4.0), ("colour", 1.0), ("noise", 128.0), ("blur", 8.0)):
+            value = getattr(self, name)
+            _require(0.0 <= value <= hi, f"RandomizationConfig.{name}", f"in [0, {hi}]", value)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any randomisation is on."""
+        return any(v > 0 for v in (self.exposure, self.colour, self.noise, self.blur))
+
+
+@dataclass(frozen=True)
 class EnvConfig:
     """Everything a :class:`~safeland.envs.LandingEnv` needs."""
 
@@ -338,6 +372,7 @@ class EnvConfig:
     motion: MotionConfig = field(default_factory=MotionConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
     reward: RewardConfig = field(default_factory=lambda: REWARD_PRESETS["early-termination"])
+    randomize: RandomizationConfig = field(default_factory=RandomizationConfig)
 
     def __post_init__(self) -> None:
         for name, cls in (
@@ -346,6 +381,7 @@ class EnvConfig:
             ("motion", MotionConfig),
             ("task", TaskConfig),
             ("reward", RewardConfig),
+            ("randomize", RandomizationConfig),
         ):
             _require(
                 isinstance(getattr(self, name), cls),
@@ -373,7 +409,8 @@ class EnvConfig:
         for section, subs in nested.items():
             if section not in {f.name for f in dataclasses.fields(self)}:
                 raise ConfigError(
-                    f"EnvConfig section must be one of scene, camera, motion, task, reward; "
+                    f"EnvConfig section must be one of scene, camera, motion, task, reward, "
+                    f"randomize; "
                     f"got {section!r}"
                 )
             base = top.get(section, getattr(self, section))
@@ -399,6 +436,7 @@ class EnvConfig:
             "motion": MotionConfig,
             "task": TaskConfig,
             "reward": RewardConfig,
+            "randomize": RandomizationConfig,
         }
         kwargs: dict[str, Any] = {}
         for key, value in data.items():

@@ -17,6 +17,7 @@ __all__ = ["main", "COMMANDS"]
 COMMANDS: dict[str, str] = {
     # name: one-line help. Module safeland.cli.<name with - as _> implements it.
     "info": "print the version, the reward presets and the default configuration",
+    "scenes": "list the procedural scene families (name first), optionally draw their images",
 }
 
 

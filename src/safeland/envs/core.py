@@ -8,6 +8,7 @@ reward terms and outcomes. :class:`~safeland.envs.LandingEnv` is this core with 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -17,8 +18,9 @@ from safeland.backends.builtin import BuiltinBackend
 from safeland.config import ConfigError, EnvConfig
 from safeland.sim.camera import landable_fraction
 from safeland.sim.motion import NUM_ACTIONS, STATIONARY_ACTION, lattice_delta, sample_reset_pose
+from safeland.sim.randomization import randomize_images, sample_episode_randomization
 from safeland.sim.rewards import reward_terms
-from safeland.sim.scene import Scene, make_scene
+from safeland.sim.scene import Scene, make_scenes
 from safeland.sim.task import OUTCOME_NAMES, TERMINAL_OUTCOMES, Outcome, classify_outcome
 
 __all__ = ["LandingCore", "make_backend", "resolve_config", "STEP_INFO_KEYS"]
@@ -34,6 +36,7 @@ STEP_INFO_KEYS = (
     "steps",
     "outcome",
     "is_success",
+    "scene",
 )
 """Keys every step's ``info`` carries (arrays in the vector env)."""
 
@@ -59,10 +62,13 @@ def make_backend(
     backend: str | Backend,
     config: EnvConfig,
     num_envs: int,
-    scene: Scene | None = None,
+    scene: Scene | Sequence[Scene] | None = None,
     **backend_kwargs: Any,
 ) -> Backend:
-    """The backend named ``backend`` (or ``backend`` itself if it is one) for ``num_envs``."""
+    """The backend named ``backend`` (or ``backend`` itself if it is one) for ``num_envs``.
+
+    The builtin backend flies over ``scene`` (one scene or a sequence, each episode drawing
+    one), by default the scene or scene set ``config.scene`` names."""
     if isinstance(backend, Backend):
         if backend.num_envs != num_envs:
             raise ConfigError(
@@ -74,9 +80,8 @@ def make_backend(
             raise ConfigError(
                 f"the builtin backend takes no backend options, got {sorted(backend_kwargs)}"
             )
-        return BuiltinBackend(
-            scene or make_scene(config.scene), config.camera, config.motion, num_envs
-        )
+        scenes = make_scenes(config.scene) if scene is None else scene
+        return BuiltinBackend(scenes, config.camera, config.motion, num_envs)
     from safeland.backends import registry
 
     return registry.create(backend, config, num_envs, **backend_kwargs)
@@ -90,6 +95,11 @@ class LandingCore:
     ``safe_mask`` ``(N, H, W)`` float32, the ground-truth safe fraction of each pixel (what
     the thesis reads from Unreal's object mask): privileged input for explicit baselines such
     as ``explicit-lsd``, never for the learning agent.
+
+    A backend with several scenes (``num_scenes > 1``, e.g. a scene set) gets a scene drawn
+    for each env at each reset from that env's generator, before its pose. With domain
+    randomisation on (``config.randomize``) each episode also draws its exposure, colour and
+    blur after the pose, and every rendered image is randomised before it is observed.
     """
 
     def __init__(self, config: EnvConfig, backend: Backend, observe_safe_mask: bool = False):
@@ -104,12 +114,54 @@ class LandingCore:
         self.steps = np.zeros(n, dtype=np.int64)
         self.triggers = np.zeros(n, dtype=np.int64)
         self.safe_view = np.zeros((n, cam.height, cam.width), dtype=np.float32)
+        self.num_scenes = int(getattr(backend, "num_scenes", 1))
+        self._names = self._scene_names(np.zeros(1, dtype=np.int64)) * n
+        self.scene_name = np.array(self._names, dtype=str)
+        """Name of each env's current scene, ``(N,)`` str."""
+        self._randomize = config.randomize if config.randomize.enabled else None
+        if self._randomize is not None:
+            self._gain = np.ones((n, 3), dtype=np.float32)
+            self._blur = np.zeros(n, dtype=np.float64)
+            self._noise_key = np.zeros(n, dtype=np.uint64)
+
+    def _scene_names(self, scene_index: np.ndarray) -> list[str]:
+        scenes = getattr(self.backend, "scenes", None)
+        if scenes is None:
+            return [self.config.scene.name] * len(scene_index)
+        names = getattr(scenes, "names", None)
+        if names is not None:
+            return [names[int(k)] for k in scene_index]
+        return [scenes[int(k)].name for k in scene_index]
+
+    def _scene_position(self, value: Any) -> int:
+        """Position in the backend's scenes of a ``scene`` reset option (index or name)."""
+        if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            if not 0 <= int(value) < self.num_scenes:
+                raise ConfigError(
+                    f"options['scene'] must be in [0, {self.num_scenes}) or a scene name, "
+                    f"got {value!r}"
+                )
+            return int(value)
+        names = self._scene_names(np.arange(self.num_scenes))
+        try:
+            return names.index(str(value))
+        except ValueError:
+            shown = names[:5] + (["..."] if len(names) > 5 else [])
+            raise ConfigError(
+                f"options['scene'] must name one of this env's {self.num_scenes} scenes "
+                f"({', '.join(shown)}), got {value!r}"
+            ) from None
 
     # -- observation -------------------------------------------------------------------
     def _observe(self, index: np.ndarray | None = None) -> None:
         image, safe = self.backend.render(index)
         position, _ = self.backend.poses()
         sel = slice(None) if index is None else index
+        if self._randomize is not None:
+            image = randomize_images(
+                image, self._gain[sel], self._blur[sel], self._randomize.noise,
+                self._noise_key[sel], self.steps[sel],
+            )  # fmt: skip
         self.image[sel] = image
         self.landable[sel] = landable_fraction(safe)
         self.altitude[sel, 0] = position[sel, 2]
@@ -129,22 +181,41 @@ class LandingCore:
         index: np.ndarray,
         rngs: list[np.random.Generator],
         poses: list[tuple[float, float, float, float] | None] | None = None,
+        scenes: list[int | str | None] | None = None,
     ) -> None:
-        """Start new episodes in envs ``index``, drawing each pose from ``rngs[i]``.
+        """Start new episodes in envs ``index``, drawing each scene (with several) and pose
+        from ``rngs[i]``.
 
-        ``poses[j]``, when given, fixes env ``index[j]``'s start as ``(x, y, z, yaw)``.
+        ``poses[j]``, when given, fixes env ``index[j]``'s start as ``(x, y, z, yaw)``;
+        ``scenes[j]`` its scene, by position in the backend's scenes or by name.
         """
         index = np.asarray(index, dtype=np.int64)
         if index.size == 0:
             return
         position = np.empty((index.size, 3))
         yaw = np.empty(index.size)
+        many = self.num_scenes > 1
+        choice = np.zeros(index.size, dtype=np.int64)
         for j, i in enumerate(index):
+            wanted = scenes[j] if scenes is not None else None
+            if wanted is not None:
+                choice[j] = self._scene_position(wanted)
+            elif many:
+                choice[j] = rngs[i].integers(self.num_scenes)
             fixed = poses[j] if poses is not None else None
             if fixed is None:
                 position[j], yaw[j] = sample_reset_pose(rngs[i], self.config.motion)
             else:
                 position[j], yaw[j] = self._check_pose(fixed)
+            if self._randomize is not None:
+                self._gain[i], self._blur[i], self._noise_key[i] = sample_episode_randomization(
+                    rngs[i], self._randomize
+                )
+        if many:
+            self.backend.set_scenes(index, choice)
+            for i, name in zip(index, self._scene_names(choice), strict=True):
+                self._names[i] = name
+            self.scene_name = np.array(self._names, dtype=str)
         self.backend.set_poses(index, position, yaw)
         self.steps[index] = 0
         self.triggers[index] = 0
@@ -218,5 +289,6 @@ class LandingCore:
             "steps": self.steps.copy(),
             "outcome": OUTCOME_NAMES[outcome],
             "is_success": outcome == Outcome.SUCCESS,
+            "scene": self.scene_name.copy(),
         }
         return terms["reward"], terminated, truncated, info

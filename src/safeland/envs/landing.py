@@ -68,7 +68,8 @@ class LandingEnv(gym.Env):
     ## Starting State
     x, y uniform in [-15, 15] m, z uniform in [5, 25] m, yaw a uniform integer number of
     degrees, as the thesis's code draws them. ``reset(options={"pose": (x, y, z, yaw)})``
-    starts from a given pose instead.
+    starts from a given pose instead. Over a scene set (``scene__name="urban:0-99"``) each
+    reset first draws the episode's scene; ``options={"scene": "urban:7"}`` picks it.
 
     ## Episode Termination
     ``terminated`` on touchdown (z < 0.6 m: success if l > 0.8, else an unsafe landing), on a
@@ -124,13 +125,18 @@ class LandingEnv(gym.Env):
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
         pose = (options or {}).get("pose")
-        self.core.reset(np.array([0]), [self.np_random], poses=[pose])
+        scene = (options or {}).get("scene")
+        self.core.reset(
+            np.array([0]), [self.np_random], poses=[pose],
+            scenes=None if scene is None else [scene],
+        )  # fmt: skip
         self._track = [self.backend.poses()[0][0].copy()]
         position, yaw = self.backend.poses()
         info = {
             "position": position[0].copy(),
             "yaw": float(yaw[0]),
             "landable_fraction": float(self.core.landable[0]),
+            "scene": str(self.core.scene_name[0]),
         }
         return self.core.observation(0), info
 

@@ -96,18 +96,24 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         options: dict[str, Any] | None = None,
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Reset every sub-env. ``options={"poses": [(x, y, z, yaw) or None, ...]}`` fixes
-        starting poses."""
+        starting poses, ``options={"scenes": [name or index or None, ...]}`` scenes."""
         super().reset(seed=seed if isinstance(seed, int) else None)
         self._seed(seed)
         poses = (options or {}).get("poses")
         if poses is not None and len(poses) != self.num_envs:
             raise ValueError(f"options['poses'] must hold {self.num_envs} poses, got {len(poses)}")
-        self.core.reset(self._all, self._rngs, poses=poses)
+        scenes = (options or {}).get("scenes")
+        if scenes is not None and len(scenes) != self.num_envs:
+            raise ValueError(
+                f"options['scenes'] must hold {self.num_envs} scenes, got {len(scenes)}"
+            )
+        self.core.reset(self._all, self._rngs, poses=poses, scenes=scenes)
         position, yaw = self.backend.poses()
         info = {
             "position": position.copy(),
             "yaw": yaw.copy(),
             "landable_fraction": self.core.landable.copy(),
+            "scene": self.core.scene_name.copy(),
         }
         return self.core.observation(), info
 
@@ -136,10 +142,15 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         position, yaw = self.backend.poses()
         if scene is None:
             return tuple(np.transpose(im, (1, 2, 0)).copy() for im in self.core.image)
+        scene_of = getattr(self.backend, "scene_of", lambda i: scene)
         return tuple(
             top_down_view(
-                scene, self.config.motion, self.config.camera, position[i : i + 1], float(yaw[i])
-            )
+                scene_of(i),
+                self.config.motion,
+                self.config.camera,
+                position[i : i + 1],
+                float(yaw[i]),
+            )  # fmt: skip
             for i in range(self.num_envs)
         )
 

@@ -20,7 +20,7 @@ from safeland.sim.scenes import construction, glacier, meadow, urban
 from safeland.sim.scenes.canvas import Canvas
 from safeland.sim.scenes.family import FamilyParams
 
-__all__ = ["Family", "FAMILIES", "family_names", "family_scene"]
+__all__ = ["Family", "FAMILIES", "family_names", "family_scene", "safe_overlay"]
 
 
 @dataclass(frozen=True)
@@ -74,3 +74,10 @@ def family_scene(family: str, seed: int, config: SceneConfig | None = None) -> S
         name=f"{family}:{int(seed)}",
         elevation=out.height,
     )
+
+
+def safe_overlay(scene: Scene, alpha: float = 0.45) -> np.ndarray:
+    """The texture ``(H, W, 3)`` uint8 with unsafe ground tinted red and safe ground green."""
+    tex = scene.texture.astype(np.float32)
+    tint = np.where(scene.safe[..., None], (40.0, 200.0, 60.0), (230.0, 30.0, 30.0))
+    return np.clip(np.rint((1 - alpha) * tex + alpha * tint), 0, 255).astype(np.uint8)

@@ -107,21 +107,46 @@ class Canvas:
         v = -(xs - cx) * s + (ys - cy) * c
         return rs, cs, (np.abs(u) <= w / 2) & (np.abs(v) <= h / 2), u, v
 
+    def box(self, x0: float, x1: float, y0: float, y1: float):
+        """Slices of the texels whose centres may lie in ``[x0, x1] x [y0, y1]`` m, with their
+        world x ``(1, w)`` and y ``(h, 1)``; None when the box misses the canvas."""
+        n, t, h = self.n, self.texel, self.size / 2.0
+        c0 = max(0, int(math.floor((x0 + h) / t)))
+        c1 = min(n, int(math.ceil((x1 + h) / t)) + 1)
+        r0 = max(0, int(math.floor((h - y1) / t)))
+        r1 = min(n, int(math.ceil((h - y0) / t)) + 1)
+        if c0 >= c1 or r0 >= r1:
+            return None
+        xs = (-h + (np.arange(c0, c1) + 0.5) * t)[None, :]
+        ys = (h - (np.arange(r0, r1) + 0.5) * t)[:, None]
+        return slice(r0, r1), slice(c0, c1), xs, ys
+
     def polyline_distance(self, points: np.ndarray, reach: float):
-        """Distance in metres from each texel near the polyline ``points`` ``(K, 2)`` to it,
-        for texels within ``reach`` m of its bounding box: (rows, cols, distance)."""
+        """Distance in metres from texels to the polyline ``points`` ``(K, 2)``, exact within
+        ``reach`` m of it (farther texels may hold ``inf``): (rows, cols, distance) over the
+        polyline's bounding box grown by ``reach``."""
+        points = np.asarray(points, dtype=np.float64)
         lo, hi = points.min(axis=0) - reach, points.max(axis=0) + reach
-        cx, cy = (lo + hi) / 2.0
-        win = self.window(cx, cy, float(max(hi - lo)) / 2.0)
+        win = self.box(lo[0], hi[0], lo[1], hi[1])
         if win is None:
             return None
-        rs, cs, xs, ys = win
-        dist = np.full(np.broadcast_shapes(xs.shape, ys.shape), np.inf)
+        rs, cs, _, _ = win
+        dist = np.full((rs.stop - rs.start, cs.stop - cs.start), np.inf, dtype=np.float32)
         for (x0, y0), (x1, y1) in zip(points[:-1], points[1:], strict=True):
+            seg_win = self.box(
+                min(x0, x1) - reach, max(x0, x1) + reach, min(y0, y1) - reach, max(y0, y1) + reach
+            )
+            if seg_win is None:
+                continue
+            srs, scs, xs, ys = seg_win
+            xs, ys = xs.astype(np.float32), ys.astype(np.float32)
             dx, dy = x1 - x0, y1 - y0
-            seg = dx * dx + dy * dy
-            t = np.clip(((xs - x0) * dx + (ys - y0) * dy) / max(seg, 1e-12), 0.0, 1.0)
-            np.minimum(dist, np.hypot(xs - x0 - t * dx, ys - y0 - t * dy), out=dist)
+            seg = max(dx * dx + dy * dy, 1e-12)
+            t = np.clip(((xs - x0) * dx + (ys - y0) * dy) * np.float32(1.0 / seg), 0.0, 1.0)
+            d = np.hypot(xs - x0 - t * np.float32(dx), ys - y0 - t * np.float32(dy))
+            sub = dist[srs.start - rs.start : srs.stop - rs.start,
+                       scs.start - cs.start : scs.stop - cs.start]  # fmt: skip
+            np.minimum(sub, d, out=sub)
         return rs, cs, dist
 
 

@@ -20,8 +20,9 @@ DESCRIPTION = (
     "flat roofs, lawns and plazas safe; roads, sidewalks, parking, cars, trees, "
     "pitched roofs and roof edges unsafe"
 )
-SAFE_BAND = (0.2, 0.7)
-"""Documented band of the safe fraction of the whole texture (tested over seeds)."""
+SAFE_BAND = (0.1, 0.65)
+"""Documented band of the safe fraction of the whole texture (tested over seeds; seeds
+0-29 at the default resolution span it with margin)."""
 
 _FLAT_ROOFS = np.array(
     [[150, 150, 148], [122, 118, 110], [72, 74, 78], [205, 205, 198], [95, 125, 65]],

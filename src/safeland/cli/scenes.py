@@ -1,0 +1,78 @@
+"""``safeland scenes``: list the procedural scene families; optionally draw their images."""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from safeland.config import SceneConfig
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--images",
+        metavar="DIR",
+        help="also write DIR/<family>.png per family: texture beside texture with the safe "
+        "mask overlaid (green safe, red unsafe), one row per seed (needs Pillow)",
+    )
+    parser.add_argument(
+        "--seeds",
+        default="0,1",
+        help="comma-separated seeds drawn in --images (default: 0,1)",
+    )
+    parser.add_argument(
+        "--size",
+        type=int,
+        default=360,
+        help="side in pixels of each drawn panel, area-averaged from the scene's texture "
+        "(default: %(default)s)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from safeland.sim.scenes import FAMILIES
+
+    for fam in FAMILIES.values():
+        lo, hi = fam.safe_band
+        print(f"{fam.name}\tsafe {lo:.0%}-{hi:.0%}\t{fam.description}")
+    if args.images:
+        _write_images(args)
+    return 0
+
+
+def _write_images(args: argparse.Namespace) -> None:
+    import numpy as np
+
+    try:
+        from PIL import Image
+    except ImportError:
+        raise ImportError(
+            "safeland scenes --images needs Pillow: pip install 'safeland[scenes]'"
+        ) from None
+    from safeland.sim.scenes import FAMILIES, family_scene, safe_overlay
+
+    try:
+        seeds = [int(s) for s in args.seeds.split(",")]
+    except ValueError:
+        raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
+    if args.size < 16:
+        raise ValueError(f"--size must be >= 16 pixels, got {args.size}")
+    os.makedirs(args.images, exist_ok=True)
+
+    def panel(rgb: np.ndarray) -> np.ndarray:
+        small = Image.fromarray(rgb).resize((args.size, args.size), Image.Resampling.BOX)
+        return np.asarray(small)
+
+    for name in FAMILIES:
+        rows = []
+        for seed in seeds:
+            scene = family_scene(name, seed, SceneConfig())
+            gap = np.full((args.size, 6, 3), 255, np.uint8)
+            rows.append(
+                np.concatenate([panel(scene.texture), gap, panel(safe_overlay(scene))], axis=1)
+            )
+        sep = np.full((6, rows[0].shape[1], 3), 255, np.uint8)
+        picture = np.concatenate([r for row in rows for r in (row, sep)][:-1], axis=0)
+        path = os.path.join(args.images, f"{name}.png")
+        Image.fromarray(picture).quantize(256, dither=Image.Dither.NONE).save(path, optimize=True)
+        print(f"wrote {path}")

@@ -1,0 +1,129 @@
+"""Domain randomisation of camera images: exposure, colour shift, blur and sensor noise.
+
+:func:`sample_episode_randomization` draws one episode's exposure, colour gains, blur and
+noise key from that env's generator; :func:`randomize_images` applies them to a batch of
+rendered frames. The noise of a frame is a fixed function of the episode's key and the frame's
+step count (a counter-based generator), so the batched env and ``N`` single envs agree bit for
+bit without drawing from a generator every step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from safeland.config import RandomizationConfig
+
+__all__ = ["sample_episode_randomization", "randomize_images", "gaussian_kernel"]
+
+
+def sample_episode_randomization(
+    rng: np.random.Generator, config: RandomizationConfig
+) -> tuple[np.ndarray, float, np.uint64]:
+    """One episode's channel gains ``(3,)`` (exposure x colour shift), blur sigma in pixels and
+    noise key. Always draws the same five numbers from ``rng``, whatever is switched on."""
+    e, c0, c1, c2, b = rng.uniform(-1.0, 1.0, 5)
+    key = rng.integers(0, 2**63, dtype=np.int64)
+    exposure = 2.0 ** (config.exposure * e)
+    gain = exposure * (1.0 + config.colour * np.array([c0, c1, c2]))
+    sigma = config.blur * (b + 1.0) / 2.0
+    return gain.astype(np.float32), float(sigma), np.uint64(key)
+
+
+def gaussian_kernel(sigma: float) -> np.ndarray:
+    """Normalised 1-D Gaussian taps of standard deviation ``sigma`` px, radius ceil(3 sigma);
+    ``[1.0]`` for sigma below 0.1 px."""
+    if sigma < 0.1:
+        return np.ones(1, dtype=np.float32)
+    r = int(math.ceil(3.0 * sigma))
+    x = np.arange(-r, r + 1, dtype=np.float64)
+    k = np.exp(-0.5 * (x / sigma) ** 2)
+    return (k / k.sum()).astype(np.float32)
+
+
+@numba.njit(cache=True, inline="always")
+def _splitmix64(x):
+    x = x + np.uint64(0x9E3779B97F4A7C15)
+    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+@numba.njit(cache=True, parallel=True)
+def _randomize_kernel(image, gain, taps, radius, noise_std, key, frame, out):
+    k, channels, h, w = image.shape
+    two_pi = 2.0 * math.pi
+    inv32 = 1.0 / 4294967296.0
+    for job in numba.prange(k * channels):
+        j = job // channels
+        c = job - j * channels
+        r = radius[j]
+        plane = image[j, c].astype(np.float32)
+        if r > 0:
+            tmp = np.empty((h, w), dtype=np.float32)
+            for y in range(h):
+                for x in range(w):
+                    acc = np.float32(0.0)
+                    for t in range(-r, r + 1):
+                        xx = min(max(x + t, 0), w - 1)
+                        acc += taps[j, t + r] * plane[y, xx]
+                    tmp[y, x] = acc
+            for y in range(h):
+                for x in range(w):
+                    acc = np.float32(0.0)
+                    for t in range(-r, r + 1):
+                        yy = min(max(y + t, 0), h - 1)
+                        acc += taps[j, t + r] * tmp[yy, x]
+                    plane[y, x] = acc
+        g = gain[j, c]
+        seed = _splitmix64(key[j] ^ (np.uint64(frame[j]) * np.uint64(0xD1B54A32D192ED03)))
+        for y in range(h):
+            for x in range(w):
+                v = plane[y, x] * g
+                if noise_std > 0.0:
+                    pix = np.uint64((c * h + y) * w + x)
+                    bits = _splitmix64(seed ^ (pix * np.uint64(0x9E3779B97F4A7C15)))
+                    u1 = (np.float64(bits >> np.uint64(32)) + 0.5) * inv32
+                    u2 = (np.float64(bits & np.uint64(0xFFFFFFFF)) + 0.5) * inv32
+                    v += noise_std * math.sqrt(-2.0 * math.log(u1)) * math.cos(two_pi * u2)
+                out[j, c, y, x] = np.uint8(min(max(v + 0.5, 0.0), 255.0))
+
+
+def randomize_images(
+    image: np.ndarray,
+    gain: np.ndarray,
+    blur_sigma: np.ndarray,
+    noise_std: float,
+    noise_key: np.ndarray,
+    frame: np.ndarray,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """Randomised copies of ``image`` ``(K, 3, H, W)`` uint8.
+
+    Each frame ``j`` is blurred by a Gaussian of ``blur_sigma[j]`` px (edges repeated),
+    scaled per channel by ``gain[j]`` ``(3,)``, and given Gaussian noise of ``noise_std``
+    grey levels that depends only on ``noise_key[j]`` and ``frame[j]``; then rounded and
+    clipped to 0..255. ``out`` may be ``image`` itself.
+    """
+    image = np.ascontiguousarray(image, dtype=np.uint8)
+    k = image.shape[0]
+    kernels = [gaussian_kernel(float(s)) for s in np.reshape(blur_sigma, k)]
+    radius = np.array([len(t) // 2 for t in kernels], dtype=np.int64)
+    taps = np.zeros((k, 2 * int(radius.max(initial=0)) + 1), dtype=np.float32)
+    for j, t in enumerate(kernels):
+        taps[j, : len(t)] = t
+    if out is None:
+        out = np.empty_like(image)
+    _randomize_kernel(
+        image,
+        np.ascontiguousarray(gain, dtype=np.float32).reshape(k, 3),
+        taps,
+        radius,
+        float(noise_std),
+        np.ascontiguousarray(noise_key, dtype=np.uint64).reshape(k),
+        np.ascontiguousarray(frame, dtype=np.int64).reshape(k),
+        out,
+    )
+    return out

@@ -1,0 +1,72 @@
+"""Domain randomisation of camera images."""
+
+import numpy as np
+import pytest
+
+from safeland.config import ConfigError, EnvConfig, RandomizationConfig
+from safeland.sim.randomization import (
+    gaussian_kernel,
+    randomize_images,
+    sample_episode_randomization,
+)
+
+
+def _flat(k=2, value=100):
+    return np.full((k, 3, 16, 16), value, np.uint8)
+
+
+def test_identity_when_all_off():
+    img = np.random.default_rng(0).integers(0, 256, (3, 3, 8, 8), dtype=np.uint8)
+    out = randomize_images(img, np.ones((3, 3)), np.zeros(3), 0.0, np.zeros(3, np.uint64),
+                           np.zeros(3))  # fmt: skip
+    assert np.array_equal(out, img)
+
+
+def test_gain_scales_channels_and_clips():
+    out = randomize_images(_flat(1), np.array([[2.0, 0.5, 3.0]]), np.zeros(1), 0.0,
+                           np.zeros(1, np.uint64), np.zeros(1))  # fmt: skip
+    assert (out[0, 0] == 200).all() and (out[0, 1] == 50).all() and (out[0, 2] == 255).all()
+
+
+def test_noise_statistics_and_determinism():
+    img = _flat(2)
+    key = np.array([1, 2], np.uint64)
+    a = randomize_images(img, np.ones((2, 3)), np.zeros(2), 8.0, key, np.array([0, 0]))
+    b = randomize_images(img, np.ones((2, 3)), np.zeros(2), 8.0, key, np.array([0, 0]))
+    c = randomize_images(img, np.ones((2, 3)), np.zeros(2), 8.0, key, np.array([1, 1]))
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)  # a new frame gets new noise
+    assert not np.array_equal(a[0], a[1])  # another episode key, other noise
+    d = a.astype(float) - 100
+    assert abs(d.mean()) < 0.5 and abs(d.std() - 8.0) < 0.5
+
+
+def test_blur_preserves_mean_and_smooths_an_edge():
+    img = _flat(1, 0)
+    img[..., 8:] = 200
+    out = randomize_images(img, np.ones((1, 3)), np.array([2.0]), 0.0, np.zeros(1, np.uint64),
+                           np.zeros(1))  # fmt: skip
+    row = out[0, 0, 5].astype(int)
+    assert row[0] == 0 and row[-1] == 200 and 0 < row[7] < 100 < row[8] < 200
+    assert abs(out.mean() - img.mean()) < 1.0
+    k = gaussian_kernel(2.0)
+    assert len(k) == 13 and abs(k.sum() - 1) < 1e-6
+
+
+def test_episode_draws_follow_config_ranges():
+    cfg = RandomizationConfig(exposure=1.0, colour=0.2, blur=2.0)
+    rng = np.random.default_rng(0)
+    draws = [sample_episode_randomization(rng, cfg) for _ in range(500)]
+    gains = np.array([g for g, _, _ in draws])
+    sigmas = np.array([s for _, s, _ in draws])
+    assert gains.min() >= 0.5 * 0.8 - 1e-6 and gains.max() <= 2.0 * 1.2 + 1e-6
+    assert sigmas.min() >= 0 and sigmas.max() <= 2.0 and sigmas.mean() == pytest.approx(1, 0.1)
+
+
+def test_config_off_by_default_and_validated():
+    assert not EnvConfig().randomize.enabled
+    assert EnvConfig().replace(randomize__noise=3.0).randomize.enabled
+    with pytest.raises(ConfigError, match="RandomizationConfig.blur"):
+        RandomizationConfig(blur=-1)
+    cfg = EnvConfig().replace(randomize__exposure=0.5)
+    assert EnvConfig.from_dict(cfg.to_dict()) == cfg

@@ -1,0 +1,127 @@
+"""Procedural scene families: determinism, safe-fraction bands, ambiguity of colour."""
+
+import numpy as np
+import pytest
+
+from safeland.config import ConfigError, SceneConfig
+from safeland.sim.scene import checkerboard_scene, make_scene
+from safeland.sim.scenes import FAMILIES, family_names, family_scene, safe_overlay
+from safeland.sim.scenes.canvas import Canvas, footprint_unsafe, roughness, slope_degrees
+
+SMALL = SceneConfig(texels_per_metre=10.0)
+"""Half the default resolution, to keep the default test run fast."""
+
+
+def test_at_least_four_families():
+    assert len(family_names()) >= 4
+    assert {"meadow", "urban", "glacier", "construction"} <= set(family_names())
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_same_name_and_seed_same_scene_bit_for_bit(family):
+    a = make_scene(SceneConfig(name=f"{family}:7"))
+    b = family_scene(family, 7)
+    assert a.name == b.name == f"{family}:7"
+    assert np.array_equal(a.texture, b.texture)
+    assert np.array_equal(a.safe, b.safe)
+    assert np.array_equal(a.mip.data, b.mip.data)
+    assert a.extent == b.extent == (-20.0, 20.0, -20.0, 20.0)
+    assert a.texture.shape == (800, 800, 3)
+    c = family_scene(family, 8)
+    assert not np.array_equal(a.texture, c.texture)
+
+
+def test_families_do_not_share_random_streams():
+    # Same seed, different families: generators start from different keys.
+    a, b = family_scene("meadow", 3, SMALL), family_scene("glacier", 3, SMALL)
+    assert not np.array_equal(a.safe, b.safe)
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_safe_fraction_in_documented_band(family):
+    lo, hi = FAMILIES[family].safe_band
+    fractions = [family_scene(family, s).safe.mean() for s in (0, 1, 2)]
+    assert all(lo <= f <= hi for f in fractions), (family, fractions, (lo, hi))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_safe_fraction_band_over_thirty_seeds(family):
+    lo, hi = FAMILIES[family].safe_band
+    fractions = np.array([family_scene(family, s).safe.mean() for s in range(30)])
+    assert fractions.min() >= lo and fractions.max() <= hi
+
+
+def _colour_lookup_accuracy(scenes, levels=32):
+    """Accuracy of the best colour -> safe lookup table (fitted on the scenes themselves)."""
+    keys, safe = [], []
+    for sc in scenes:
+        t = (sc.texture // levels).astype(np.int64)
+        keys.append(((t[..., 0] * 256 + t[..., 1]) * 256 + t[..., 2]).ravel())
+        safe.append(sc.safe.ravel())
+    k, s = np.concatenate(keys), np.concatenate(safe)
+    n = np.bincount(k, minlength=256**3)
+    ns = np.bincount(k, weights=s, minlength=256**3)
+    return np.maximum(ns, n - ns).sum() / n.sum()
+
+
+def test_checkerboard_colour_decides_safety():
+    assert _colour_lookup_accuracy([checkerboard_scene()]) == 1.0
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_colour_alone_does_not_decide_safety(family):
+    # Even a lookup table fitted on the very scenes it is scored on misclassifies a good
+    # share of the ground: the same colours are safe in one place and unsafe in another.
+    acc = _colour_lookup_accuracy([family_scene(family, s, SMALL) for s in (0, 1)])
+    assert acc < 0.93, acc
+
+
+def test_elevation_carried_and_flat_urban():
+    meadow = family_scene("meadow", 0, SMALL)
+    assert meadow.elevation is not None and meadow.elevation.shape == meadow.safe.shape
+    assert family_scene("urban", 0, SMALL).elevation is None
+
+
+def test_resolution_and_size_follow_config():
+    sc = family_scene("urban", 1, SceneConfig(texels_per_metre=5.0, size=30.0))
+    assert sc.texture.shape == (150, 150, 3)
+    assert sc.extent == (-15.0, 15.0, -15.0, 15.0)
+
+
+def test_bad_family_or_seed_fails_clearly():
+    with pytest.raises(ConfigError, match="meadow"):
+        make_scene(SceneConfig(name="forest:3"))
+    with pytest.raises(ConfigError, match="seed"):
+        family_scene("urban", -1)
+    with pytest.raises(ConfigError, match="make_scenes"):
+        make_scene(SceneConfig(name="urban:0-3"))
+
+
+def test_checkerboard_default_unchanged():
+    a, b = make_scene(), checkerboard_scene()
+    assert a.name == "checkerboard"
+    assert np.array_equal(a.texture, b.texture) and np.array_equal(a.safe, b.safe)
+    assert a.elevation is None
+
+
+def test_safe_overlay_tints_by_mask():
+    sc = family_scene("construction", 0, SMALL)
+    over = safe_overlay(sc, alpha=1.0)
+    assert np.all(over[sc.safe] == (40, 200, 60))
+    assert np.all(over[~sc.safe] == (230, 30, 30))
+
+
+def test_elevation_criterion_numbers():
+    canvas = Canvas(size=10.0, texels_per_metre=20.0)
+    xs, ys = canvas.coords()
+    # A plane rising 1 m per 2 m along x: slope atan(0.5) = 26.57 degrees, roughness 0.
+    plane = np.broadcast_to(0.5 * xs, (canvas.n, canvas.n)).astype(np.float32)
+    assert np.allclose(slope_degrees(plane, canvas)[5:-5, 5:-5], 26.565, atol=0.01)
+    assert roughness(plane, canvas, 1.0)[20:-20, 20:-20].max() < 1e-3
+    assert footprint_unsafe(plane, canvas, 1.0, 30.0, 0.05)[20:-20, 20:-20].sum() == 0
+    assert footprint_unsafe(plane, canvas, 1.0, 20.0, 0.05)[20:-20, 20:-20].all()
+    # A checker of +-0.1 m bumps on 0.5 m cells: flat on average, std 0.1 m within 1 m.
+    bumps = 0.1 * np.sign(np.sin(xs * np.pi / 0.5) * np.sin(ys * np.pi / 0.5))
+    r = roughness(bumps.astype(np.float32), canvas, 1.0)[20:-20, 20:-20]
+    assert np.allclose(np.median(r), 0.1, atol=0.01)

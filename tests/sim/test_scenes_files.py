@@ -1,0 +1,155 @@
+"""Scenes from files: round trip through Pillow, label images, and clear errors."""
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from safeland.config import CameraConfig, ConfigError, SceneConfig
+from safeland.sim.camera import render
+from safeland.sim.scene import Scene, make_scene
+from safeland.sim.scenes import family_scene
+
+SMALL = SceneConfig(texels_per_metre=5.0)
+
+
+@pytest.fixture()
+def ortho(tmp_path):
+    """An urban scene written as orthophoto + safe mask PNGs (lossless)."""
+    scene = family_scene("urban", 4, SMALL)
+    Image.fromarray(scene.texture).save(tmp_path / "ortho.png")
+    Image.fromarray(scene.safe.astype(np.uint8) * 255).save(tmp_path / "mask.png")
+    return scene, tmp_path
+
+
+def _poses():
+    rng = np.random.default_rng(0)
+    pos = np.c_[rng.uniform(-15, 15, (16, 2)), rng.uniform(0.5, 25, 16)]
+    return pos, rng.uniform(0, 2 * np.pi, 16)
+
+
+def test_file_scene_round_trip_renders_identically(ortho):
+    scene, d = ortho
+    cfg = SceneConfig(
+        name="file", image=str(d / "ortho.png"), safe_mask=str(d / "mask.png"), metres=(40, 40)
+    )
+    loaded = make_scene(cfg)
+    assert np.array_equal(loaded.texture, scene.texture)
+    assert np.array_equal(loaded.safe, scene.safe)
+    assert loaded.extent == scene.extent
+    pos, yaw = _poses()
+    cam = CameraConfig()
+    a_img, a_safe = render(loaded, pos, yaw, cam)
+    b_img, b_safe = render(scene, pos, yaw, cam)
+    assert np.array_equal(a_img, b_img) and np.array_equal(a_safe, b_safe)
+
+
+def test_scene_file_with_relative_paths(ortho, tmp_path):
+    scene, d = ortho
+    (d / "scene.json").write_text(
+        json.dumps({"image": "ortho.png", "safe_mask": "mask.png", "metres": 40})
+    )
+    loaded = make_scene(SceneConfig(name=str(d / "scene.json")))
+    assert np.array_equal(loaded.safe, scene.safe)
+    assert loaded.extent == (-20.0, 20.0, -20.0, 20.0)
+
+
+def test_label_image_with_class_mapping_yaml(tmp_path):
+    labels = np.zeros((20, 30), np.uint8)
+    labels[:, 10:20] = 1  # grass
+    labels[5:8, :] = 7  # car
+    Image.fromarray(np.full((20, 30, 3), 90, np.uint8)).save(tmp_path / "o.jpg")
+    Image.fromarray(labels).save(tmp_path / "l.png")
+    (tmp_path / "classes.yaml").write_text(
+        "paved: {id: 0, safe: false}\ngrass: {id: 1, safe: true}\ncar: {id: 7, safe: false}\n"
+    )
+    (tmp_path / "s.yaml").write_text(
+        "image: o.jpg\nlabels: l.png\nclasses: classes.yaml\nmetres: [15, 10]\n"
+    )
+    sc = make_scene(SceneConfig(name=str(tmp_path / "s.yaml")))
+    assert sc.extent == (-7.5, 7.5, -5.0, 5.0)
+    assert np.array_equal(sc.safe, labels == 1)
+    assert sc.safe.sum() == 10 * 17
+
+
+def test_colour_label_image_with_hex_ids(tmp_path):
+    lab = np.zeros((8, 8, 3), np.uint8)
+    lab[:, :4] = (0, 128, 0)
+    lab[:, 4:] = (128, 64, 128)
+    Image.fromarray(lab).save(tmp_path / "l.png")
+    Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(tmp_path / "o.tif")
+    (tmp_path / "c.json").write_text(
+        json.dumps(
+            {
+                "grass": {"id": "#008000", "safe": True},
+                "road": {"id": [128, 64, 128], "safe": False},
+            }
+        )  # fmt: skip
+    )
+    cfg = SceneConfig(
+        name="file", image=str(tmp_path / "o.tif"), labels=str(tmp_path / "l.png"),
+        classes=str(tmp_path / "c.json"), metres=(4, 4),
+    )  # fmt: skip
+    sc = make_scene(cfg)
+    assert sc.safe[:, :4].all() and not sc.safe[:, 4:].any()
+
+
+def _cfg(d, **kw):
+    base = dict(name="file", image=str(d / "ortho.png"), safe_mask=str(d / "mask.png"),
+                metres=(40, 40))  # fmt: skip
+    base.update(kw)
+    return SceneConfig(**base)
+
+
+def test_size_mismatch_names_both_files(ortho):
+    _, d = ortho
+    Image.fromarray(np.zeros((10, 12), np.uint8)).save(d / "small.png")
+    with pytest.raises(ConfigError, match=r"small\.png.*12 x 10.*ortho\.png"):
+        make_scene(_cfg(d, safe_mask=str(d / "small.png")))
+
+
+def test_unknown_classes_named(tmp_path):
+    Image.fromarray(np.array([[0, 1], [2, 9]], np.uint8)).save(tmp_path / "l.png")
+    Image.fromarray(np.zeros((2, 2, 3), np.uint8)).save(tmp_path / "o.png")
+    (tmp_path / "c.json").write_text(json.dumps({"0": True, "1": False}))
+    cfg = SceneConfig(
+        name="file", image=str(tmp_path / "o.png"), labels=str(tmp_path / "l.png"),
+        classes=str(tmp_path / "c.json"), metres=(2, 2),
+    )  # fmt: skip
+    with pytest.raises(ConfigError, match=r"l\.png.*2, 9.*c\.json"):
+        make_scene(cfg)
+
+
+def test_unreadable_and_missing_files_named(ortho):
+    _, d = ortho
+    (d / "broken.png").write_bytes(b"not an image at all")
+    with pytest.raises(ConfigError, match=r"broken\.png.*not a readable image"):
+        make_scene(_cfg(d, image=str(d / "broken.png")))
+    with pytest.raises(ConfigError, match=r"nope\.png.*does not exist"):
+        make_scene(_cfg(d, safe_mask=str(d / "nope.png")))
+    (d / "bad.json").write_text("{not json")
+    with pytest.raises(ConfigError, match=r"bad\.json.*cannot be parsed"):
+        make_scene(SceneConfig(name=str(d / "bad.json")))
+
+
+def test_missing_metres_named(ortho):
+    _, d = ortho
+    with pytest.raises(ConfigError, match=r"ortho\.png.*metres"):
+        make_scene(_cfg(d, metres=None))
+    (d / "s.json").write_text(json.dumps({"image": "ortho.png", "safe_mask": "mask.png"}))
+    with pytest.raises(ConfigError, match=r"s\.json.*ortho\.png.*metres"):
+        make_scene(SceneConfig(name=str(d / "s.json")))
+
+
+def test_mask_and_labels_are_exclusive(ortho):
+    _, d = ortho
+    with pytest.raises(ConfigError, match="exactly one"):
+        make_scene(_cfg(d, labels=str(d / "mask.png")))
+    with pytest.raises(ConfigError, match="metres"):
+        SceneConfig(metres=(0, 3))
+
+
+def test_loaded_scene_is_a_scene(ortho):
+    _, d = ortho
+    assert isinstance(make_scene(_cfg(d)), Scene)
