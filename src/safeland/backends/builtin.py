@@ -14,6 +14,10 @@ from safeland.sim.scene import Scene
 
 __all__ = ["BuiltinBackend"]
 
+_PARALLEL_MIN_FRAMES = 64
+"""Groups of fewer frames than this render on one thread (see :func:`render`'s ``parallel``):
+a parallel launch per small group costs more than it saves, above all on a busy machine."""
+
 
 class BuiltinBackend(Backend):
     """MAVs over a flat :class:`~safeland.sim.scene.Scene`, rendered by the numba kernel.
@@ -106,8 +110,9 @@ class BuiltinBackend(Backend):
             rows = order[a:b]
             envs = idx[rows]
             im, sf = render(
-                self._env_scene[int(envs[0])], self._position, self._yaw, self.camera, index=envs
-            )
+                self._env_scene[int(envs[0])], self._position, self._yaw, self.camera,
+                index=envs, parallel=b - a >= _PARALLEL_MIN_FRAMES,
+            )  # fmt: skip
             image[rows] = im
             safe[rows] = sf
         return image, safe

@@ -142,6 +142,11 @@ def _render_kernel(
             out_safe[j, v, u] = min(a3 * inv255, one)
 
 
+_render_kernel_serial = numba.njit(cache=True, fastmath=True)(_render_kernel.py_func)
+"""The same kernel on one thread: for small batches, where waking worker threads costs more
+than the work (many times more on a busy machine)."""
+
+
 def render(
     scene: Scene,
     position: np.ndarray,
@@ -150,6 +155,7 @@ def render(
     index: np.ndarray | None = None,
     out_image: np.ndarray | None = None,
     out_safe: np.ndarray | None = None,
+    parallel: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Render camera images and safe masks for a batch of poses in one compiled call.
 
@@ -160,6 +166,8 @@ def render(
         camera: field of view and resolution.
         index: which poses to render (default all); output row ``j`` is pose ``index[j]``.
         out_image, out_safe: optional preallocated outputs, written in place.
+        parallel: use all of numba's threads (default); ``False`` renders on the calling
+            thread, bit for bit the same, cheaper for a handful of frames.
 
     Returns:
         ``image`` ``(K, 3, H, W)`` uint8 (channel-first) and ``safe`` ``(K, H, W)`` float32,
@@ -184,7 +192,8 @@ def render(
         )
     tx, ty = scene.texel_size
     mip = scene.mip
-    _render_kernel(
+    kernel = _render_kernel if parallel else _render_kernel_serial
+    kernel(
         mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
         scene.extent[0], scene.extent[3], position, yaw, index, camera.half_tan,
         out_image, out_safe,
