@@ -101,8 +101,7 @@ def _bilinear(data, off, w, h, row, col):
     return s0, s1, s2, s3
 
 
-@numba.njit(cache=True, fastmath=True, parallel=True)
-def _render_kernel(
+def _render_rows(
     data, offsets, widths, heights, texel_x, texel_y, x_min, y_max,
     position, yaw, index, half_tan, out_image, out_safe,
 ):  # fmt: skip
@@ -142,9 +141,10 @@ def _render_kernel(
             out_safe[j, v, u] = min(a3 * inv255, one)
 
 
-_render_kernel_serial = numba.njit(cache=True, fastmath=True)(_render_kernel.py_func)
-"""The same kernel on one thread: for small batches, where waking worker threads costs more
-than the work (many times more on a busy machine)."""
+_render_parallel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_rows)
+_render_serial = numba.njit(cache=True, fastmath=True)(_render_rows)
+PARALLEL_MIN_FRAMES = 8
+"""Batches smaller than this render on one thread: thread start-up would cost more."""
 
 
 def render(
@@ -155,7 +155,6 @@ def render(
     index: np.ndarray | None = None,
     out_image: np.ndarray | None = None,
     out_safe: np.ndarray | None = None,
-    parallel: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Render camera images and safe masks for a batch of poses in one compiled call.
 
@@ -166,8 +165,6 @@ def render(
         camera: field of view and resolution.
         index: which poses to render (default all); output row ``j`` is pose ``index[j]``.
         out_image, out_safe: optional preallocated outputs, written in place.
-        parallel: use all of numba's threads (default); ``False`` renders on the calling
-            thread, bit for bit the same, cheaper for a handful of frames.
 
     Returns:
         ``image`` ``(K, 3, H, W)`` uint8 (channel-first) and ``safe`` ``(K, H, W)`` float32,
@@ -192,7 +189,7 @@ def render(
         )
     tx, ty = scene.texel_size
     mip = scene.mip
-    kernel = _render_kernel if parallel else _render_kernel_serial
+    kernel = _render_parallel if k >= PARALLEL_MIN_FRAMES else _render_serial
     kernel(
         mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
         scene.extent[0], scene.extent[3], position, yaw, index, camera.half_tan,

@@ -71,7 +71,7 @@ def _entry_names(entry: str) -> list[str]:
     family, sep, seeds = entry.partition(":")
     if sep and family in _families():
         return [f"{family}:{s}" for s in _parse_seeds(entry, seeds)]
-    raise ConfigError(f"scene must be {_allowed()}, got {entry!r}")
+    raise ConfigError(f"SceneConfig.name must be one of {_allowed()}, got {entry!r}")
 
 
 @dataclass(frozen=True)
