@@ -89,6 +89,10 @@ class SceneConfig:
     size: float = 40.0
     """Side in metres of a procedural family's square ground, centred on the origin (40 m:
     the 30 m reset area with 5 m on every side, as the checkerboard's margin frames it)."""
+    fence: float | None = 15.0
+    """Half-width in metres of a procedural scene's flyable area (match ``MotionConfig``'s
+    walls): ground beyond it is fenced off, drawn dimmed behind a fence line and unsafe, as the
+    checkerboard's grey margin is; None leaves the whole ground as generated."""
     footprint: float = 1.0
     """Side in metres of the touchdown footprint over which a family's elevation criterion
     (Forster et al., thesis 1.2) averages slope and roughness (the image spans 1.2 m at the
@@ -123,6 +127,9 @@ class SceneConfig:
         )
         _require(self.size > 0, "SceneConfig.size", "> 0 metres", self.size)
         _require(self.footprint > 0, "SceneConfig.footprint", "> 0 metres", self.footprint)
+        _require(
+            self.fence is None or self.fence > 0, "SceneConfig.fence", "None or > 0 m", self.fence
+        )
         _require(
             0 < self.max_slope_deg < 90,
             "SceneConfig.max_slope_deg",

@@ -5,7 +5,13 @@ import pytest
 
 from safeland.config import ConfigError, SceneConfig
 from safeland.sim.scene import checkerboard_scene, make_scene
-from safeland.sim.scenes import FAMILIES, family_names, family_scene, safe_overlay
+from safeland.sim.scenes import (
+    FAMILIES,
+    family_names,
+    family_scene,
+    flyable_safe_fraction,
+    safe_overlay,
+)
 from safeland.sim.scenes.canvas import Canvas, footprint_unsafe, roughness, slope_degrees
 
 SMALL = SceneConfig(texels_per_metre=10.0)
@@ -40,7 +46,7 @@ def test_families_do_not_share_random_streams():
 @pytest.mark.parametrize("family", list(FAMILIES))
 def test_safe_fraction_in_documented_band(family):
     lo, hi = FAMILIES[family].safe_band
-    fractions = [family_scene(family, s).safe.mean() for s in (0, 1, 2)]
+    fractions = [flyable_safe_fraction(family_scene(family, s)) for s in (0, 1, 2)]
     assert all(lo <= f <= hi for f in fractions), (family, fractions, (lo, hi))
 
 
@@ -48,7 +54,7 @@ def test_safe_fraction_in_documented_band(family):
 @pytest.mark.parametrize("family", list(FAMILIES))
 def test_safe_fraction_band_over_thirty_seeds(family):
     lo, hi = FAMILIES[family].safe_band
-    fractions = np.array([family_scene(family, s).safe.mean() for s in range(30)])
+    fractions = np.array([flyable_safe_fraction(family_scene(family, s)) for s in range(30)])
     assert fractions.min() >= lo and fractions.max() <= hi
 
 
@@ -125,3 +131,14 @@ def test_elevation_criterion_numbers():
     bumps = 0.1 * np.sign(np.sin(xs * np.pi / 0.5) * np.sin(ys * np.pi / 0.5))
     r = roughness(bumps.astype(np.float32), canvas, 1.0)[20:-20, 20:-20]
     assert np.allclose(np.median(r), 0.1, atol=0.01)
+
+
+def test_ground_beyond_the_walls_is_fenced_off():
+    sc = family_scene("meadow", 2, SMALL)
+    x = -20 + (np.arange(400) + 0.5) * 0.1
+    outside = (np.abs(x)[:, None] > 15) | (np.abs(x)[None, :] > 15)
+    assert not sc.safe[outside].any()
+    assert sc.safe[~outside].mean() == flyable_safe_fraction(sc) > 0.3
+    open_ = family_scene("meadow", 2, SceneConfig(texels_per_metre=10.0, fence=None))
+    assert open_.safe[outside].mean() > 0.3
+    assert np.array_equal(open_.safe[100:300, 100:300], sc.safe[100:300, 100:300])

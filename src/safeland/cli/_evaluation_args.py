@@ -47,7 +47,20 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
         f"(default {DEFAULTS.seed})",
     )
     parser.add_argument("--out", type=Path, required=True, help="output directory (new or empty)")
-    parser.add_argument("--scene", default=None, help="scene name (default: the configured one)")
+    parser.add_argument(
+        "--scene",
+        default=None,
+        help="scene or scene set, e.g. checkerboard, urban:17, urban:1000-1049,meadow:1000-1049 "
+        "(each episode's seed draws its scene from a set), or a scene file "
+        "(default: the configured one)",
+    )
+    parser.add_argument(
+        "--train-scenes",
+        default=None,
+        metavar="SPEC",
+        help="the scene set the agent was trained on (e.g. urban:0-99,meadow:0-99): refuse to "
+        "evaluate on any of its scenes (held-out protocol)",
+    )
     parser.add_argument(
         "--reward",
         default=None,
@@ -83,8 +96,10 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def env_config(args: argparse.Namespace) -> EnvConfig:
-    """The EnvConfig from ``--config``, ``--scene`` and ``--reward``; the scene is checked."""
-    from safeland.sim.scene import make_scene
+    """The EnvConfig from ``--config``, ``--scene`` and ``--reward``; the scene is checked,
+    and with ``--train-scenes`` found disjoint from the training scenes."""
+    from safeland.sim.scene import make_scenes
+    from safeland.sim.scenes.spec import check_disjoint
 
     cfg = EnvConfig()
     if args.config is not None:
@@ -101,7 +116,9 @@ def env_config(args: argparse.Namespace) -> EnvConfig:
     if args.reward is not None:
         changes["reward"] = args.reward
     cfg = cfg.replace(**changes) if changes else cfg
-    make_scene(cfg.scene)  # raises ConfigError naming the known scenes
+    make_scenes(cfg.scene)[0]  # raises ConfigError naming the known scenes
+    if getattr(args, "train_scenes", None):
+        check_disjoint(args.train_scenes, cfg.scene.name)
     return cfg
 
 

@@ -19,7 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from safeland.agents import make_agent
     from safeland.evaluation import evaluate, write_result
-    from safeland.evaluation.results import markdown_table, prepare_output_dir
+    from safeland.evaluation.results import family_table, markdown_table, prepare_output_dir
 
     cfg = env_config(args)
     ev = evaluation_config(args)
@@ -27,7 +27,10 @@ def run(args: argparse.Namespace) -> int:
     agent = make_agent(args.agent, cfg, algorithm=args.algo)
     result = evaluate(agent, cfg, ev, progress=not args.no_progress)
     out = write_result(result, args.out, overwrite=args.overwrite)
-    print(markdown_table([result.summary()]), end="")
+    summary = result.summary()
+    print(markdown_table([summary]), end="")
+    if len(summary["families"]) > 1:
+        print(family_table(summary), end="")
     print(f"{ev.episodes} episodes in {result.elapsed_s:.1f} s; results in {out}")
     if args.plot:
         from safeland.plots import plot_directory

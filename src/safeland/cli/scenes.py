@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
 
     for fam in FAMILIES.values():
         lo, hi = fam.safe_band
-        print(f"{fam.name}\tsafe {lo:.0%}-{hi:.0%}\t{fam.description}")
+        print(f"{fam.name}\tsafe {lo:.0%}-{hi:.0%} of the flyable area\t{fam.description}")
     if args.images:
         _write_images(args)
     return 0

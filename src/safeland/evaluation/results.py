@@ -78,7 +78,10 @@ def write_result(result: EvaluationResult, out: str | Path, overwrite: bool = Fa
     out.mkdir(parents=True, exist_ok=True)
     summary = result.summary()
     _write_text(out / "summary.json", json.dumps(_json_ready(summary), indent=2) + "\n")
-    _write_text(out / "summary.md", markdown_table([summary]))
+    table = markdown_table([summary])
+    if len(summary.get("families", {})) > 1:
+        table += "\n" + family_table(summary)
+    _write_text(out / "summary.md", table)
     config = {"env": result.config.to_dict(), "evaluation": vars(result.evaluation).copy()}
     _write_text(out / "config.json", json.dumps(config, indent=2) + "\n")
     with open(out / "episodes.csv.tmp", "w", newline="") as fh:
@@ -163,6 +166,20 @@ def markdown_table(summaries: Sequence[dict[str, Any]]) -> str:
     rule = "|" + "|".join("---" for _ in _COLUMNS) + "|"
     body = ["| " + " | ".join(_cell(s, k, f) for k, _, f in _COLUMNS) + " |" for s in summaries]
     return "\n".join([head, rule, *body]) + "\n"
+
+
+def family_table(summary: dict[str, Any]) -> str:
+    """One Markdown row per scene family of a summary: scenes, episodes, successes, rate and
+    its Wilson 95 % interval."""
+    rows = ["| family | scenes | episodes | successes | success rate | 95 % CI |",
+            "|---|---|---|---|---|---|"]  # fmt: skip
+    for fam, s in summary.get("families", {}).items():
+        lo, hi = s["ci95"]
+        rows.append(
+            f"| {fam} | {s['scenes']} | {s['episodes']} | {s['successes']} | "
+            f"{s['success_rate']:.2f} | [{lo:.2f}, {hi:.2f}] |"
+        )
+    return "\n".join(rows) + "\n"
 
 
 def write_table(summaries: Sequence[dict[str, Any]], out: str | Path, stem: str) -> list[Path]:

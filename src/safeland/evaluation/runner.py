@@ -34,6 +34,8 @@ __all__ = [
     "EvaluationResult",
     "evaluate",
     "evaluation_seeds",
+    "family_summaries",
+    "scene_family",
     "OUTCOMES",
     "STEP_FIELDS",
     "EPISODE_FIELDS",
@@ -61,6 +63,7 @@ the move (l of the new view, position in metres, yaw in radians)."""
 EPISODE_FIELDS = (
     "episode",
     "seed",
+    "scene",
     "start_x",
     "start_y",
     "start_z",
@@ -74,10 +77,36 @@ EPISODE_FIELDS = (
     "touchdown_y",
     "touchdown_clearance",
 )
-"""Per-episode columns. The touchdown point (and its clearance, the distance in metres to the
-nearest unsafe ground, 0 on unsafe ground) is NaN for episodes that did not touch down."""
+"""Per-episode columns. ``scene`` names the episode's scene (e.g. ``urban:1017``; over a
+scene set each episode's seed draws it). The touchdown point (and its clearance, the distance
+in metres to the nearest unsafe ground, 0 on unsafe ground) is NaN for episodes that did not
+touch down."""
 
 _TOUCHDOWN = (str(OUTCOME_NAMES[Outcome.SUCCESS]), str(OUTCOME_NAMES[Outcome.UNSAFE_LANDING]))
+
+
+def scene_family(name: str) -> str:
+    """The family of a scene name: ``urban`` for ``urban:17``, else the name itself."""
+    family, sep, seed = str(name).partition(":")
+    return family if sep and seed.isdigit() else str(name)
+
+
+def family_summaries(scenes: np.ndarray, outcome: np.ndarray) -> dict[str, dict[str, Any]]:
+    """Per scene family: episodes, distinct scenes, successes, success rate, Wilson 95 % CI."""
+    families = np.array([scene_family(s) for s in scenes], dtype=object)
+    out: dict[str, dict[str, Any]] = {}
+    for fam in dict.fromkeys(families.tolist()):
+        sel = families == fam
+        n, k = int(sel.sum()), int(np.sum(outcome[sel] == "success"))
+        lo, hi = wilson_interval(k, n, 0.95)
+        out[fam] = {
+            "episodes": n,
+            "scenes": len(set(np.asarray(scenes)[sel].tolist())),
+            "successes": k,
+            "success_rate": k / n,
+            "ci95": [lo, hi],
+        }
+    return out
 
 
 def evaluation_seeds(seed: int, episodes: int) -> np.ndarray:
@@ -138,6 +167,7 @@ class EvaluationResult:
         return {
             "agent": self.agent,
             "scene": self.config.scene.name,
+            "families": family_summaries(self.episodes["scene"], outcome),
             "reward": self.config.reward.name,
             "episodes": n,
             "successes": successes,
@@ -231,8 +261,18 @@ def evaluate(
         batch, cfg, observe_safe_mask=bool(getattr(agent, "needs_safe_mask", False))
     )
     keys = _observation_keys(agent, env)
-    scene = getattr(env.backend, "scene", None)
-    clearance = ClearanceMap(scene) if scene is not None else None
+    clearances: dict[str, ClearanceMap] = {}
+
+    def clearance_of(j: int) -> ClearanceMap | None:
+        """The clearance map of slot ``j``'s scene (None for engine backends)."""
+        scene_of = getattr(env.backend, "scene_of", None)
+        scene = scene_of(j) if scene_of is not None else getattr(env.backend, "scene", None)
+        if scene is None:
+            return None
+        if scene.name not in clearances:
+            clearances[scene.name] = ClearanceMap(scene)
+        return clearances[scene.name]
+
     max_steps = cfg.task.max_steps
     rows: dict[str, list[np.ndarray]] = {f: [] for f in EPISODE_FIELDS}
     step_rows: dict[str, list[np.ndarray]] = {f: [] for f in STEP_FIELDS}
@@ -246,6 +286,9 @@ def evaluate(
             obs, info = env.reset(seed=slot_seeds)
             start_pos, start_yaw = info["position"], info["yaw"]
             start_l = info["landable_fraction"]
+            scene_names = info["scene"]
+            # Scenes are drawn at reset; an ended slot is reset at once, so read them now.
+            slot_clearance = [clearance_of(j) for j in range(m)]
             if callable(getattr(agent, "seed", None)):  # (an SB3 model's .seed is an int)
                 agent.seed(slot_seeds)
             buf = {f: np.zeros((max_steps, batch)) for f in STEP_FIELDS}
@@ -285,9 +328,11 @@ def evaluate(
                 landed = outcome[j] in _TOUCHDOWN
                 tx = buf["x"][last, j] if landed else np.nan
                 ty = buf["y"][last, j] if landed else np.nan
+                clearance = slot_clearance[j]
                 tc = float(clearance(tx, ty)) if (landed and clearance is not None) else np.nan
                 values = (
-                    first + j, wave[j], *start_pos[j], start_yaw[j], start_l[j], outcome[j], n,
+                    first + j, wave[j], str(scene_names[j]), *start_pos[j], start_yaw[j],
+                    start_l[j], outcome[j], n,
                     float(np.sum(buf["reward"][:n, j])), buf["landable_fraction"][last, j],
                     tx, ty, tc,
                 )  # fmt: skip
@@ -299,6 +344,7 @@ def evaluate(
     elapsed = time.perf_counter() - started
     episodes = {f: np.array(v) for f, v in rows.items()}
     episodes["outcome"] = episodes["outcome"].astype(str)
+    episodes["scene"] = episodes["scene"].astype(str)
     lengths = episodes["steps"]
     offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
     steps = {f: np.concatenate(v) for f, v in step_rows.items()}

@@ -20,7 +20,15 @@ from safeland.sim.scenes import construction, glacier, meadow, urban
 from safeland.sim.scenes.canvas import Canvas
 from safeland.sim.scenes.family import FamilyParams
 
-__all__ = ["Family", "FAMILIES", "family_names", "family_scene", "safe_overlay"]
+__all__ = [
+    "Family",
+    "FAMILIES",
+    "family_names",
+    "family_scene",
+    "fence_off",
+    "safe_overlay",
+    "flyable_safe_fraction",
+]
 
 
 @dataclass(frozen=True)
@@ -31,7 +39,8 @@ class Family:
     description: str
     """What is safe and what is not, in one line."""
     safe_band: tuple[float, float]
-    """Documented range of the safe fraction of a generated texture (tests check it)."""
+    """Documented range of :func:`flyable_safe_fraction` of a generated scene (tests check
+    it over seeds)."""
     module: ModuleType
     """The module whose ``generate(rng, canvas, params)`` draws a scene."""
 
@@ -66,14 +75,48 @@ def family_scene(family: str, seed: int, config: SceneConfig | None = None) -> S
     # The family name enters the seed so urban:3 and meadow:3 share no random stream.
     key = [int(seed), *(ord(c) for c in family)]
     out = fam.module.generate(np.random.default_rng(key), canvas, params)
-    texture = np.clip(np.rint(out.rgb), 0, 255).astype(np.uint8)
+    rgb, safe = out.rgb, np.asarray(out.safe, dtype=bool)
+    if cfg.fence is not None:
+        rgb, safe = fence_off(rgb, safe, canvas, cfg.fence)
+    texture = np.clip(np.rint(rgb), 0, 255).astype(np.uint8)
     return Scene(
         texture=texture,
-        safe=np.asarray(out.safe, dtype=bool),
+        safe=safe,
         extent=canvas.extent,
         name=f"{family}:{int(seed)}",
         elevation=out.height,
     )
+
+
+def fence_off(
+    rgb: np.ndarray, safe: np.ndarray, canvas: Canvas, half: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ground beyond ``|x|, |y| <= half`` metres dimmed, greyed and unsafe, behind a dark fence
+    line with posts every 2 m: the flyable area's walls made visible, so that no safe ground
+    lies where the MAV cannot reach it (the checkerboard's grey margin does the same)."""
+    xs, ys = canvas.coords()
+    edge = np.maximum(np.abs(xs), np.abs(ys))
+    outside = edge > half
+    rgb = rgb.copy()
+    grey = rgb[outside].mean(axis=-1, keepdims=True)
+    rgb[outside] = 0.55 * (0.5 * rgb[outside] + 0.5 * grey)
+    line = np.abs(edge - half) < 0.12
+    along = np.where(np.abs(xs) >= np.abs(ys), ys, xs)
+    post = (np.abs(edge - half) < 0.2) & (np.mod(along + 1.0, 2.0) < 0.25)
+    rgb[line] = (60.0, 60.0, 60.0)
+    rgb[post] = (30.0, 30.0, 30.0)
+    return rgb, safe & ~outside & ~line & ~post
+
+
+def flyable_safe_fraction(scene: Scene, half: float = 15.0) -> float:
+    """Fraction of the ground within ``|x|, |y| <= half`` metres (the walls) that is safe:
+    the share of the reachable ground a landing may use."""
+    x0, x1, y0, y1 = scene.extent
+    h, w = scene.safe.shape
+    xs = x0 + (np.arange(w) + 0.5) * (x1 - x0) / w
+    ys = y1 - (np.arange(h) + 0.5) * (y1 - y0) / h
+    inside = (np.abs(ys)[:, None] <= half) & (np.abs(xs)[None, :] <= half)
+    return float(scene.safe[inside].mean())
 
 
 def safe_overlay(scene: Scene, alpha: float = 0.45) -> np.ndarray:

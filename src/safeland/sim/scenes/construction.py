@@ -26,9 +26,9 @@ DESCRIPTION = (
     "compacted earth, gravel and concrete slabs safe; rubble, rebar, pits, puddles, "
     "machinery, containers and stacks unsafe"
 )
-SAFE_BAND = (0.5, 0.95)
-"""Documented band of the safe fraction of the whole texture (tested over seeds; seeds
-0-29 at the default resolution span it with margin)."""
+SAFE_BAND = (0.4, 0.9)
+"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
+over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 _CONTAINERS = np.array(
     [[40, 80, 150], [160, 45, 35], [40, 110, 60], [150, 90, 40], [200, 200, 195]], np.float32

@@ -22,9 +22,9 @@ from safeland.sim.scenes.canvas import (
 from safeland.sim.scenes.family import FamilyParams, FamilyScene
 
 DESCRIPTION = "flat snow safe; crevasses, seracs, rock, moraine and steep snow unsafe"
-SAFE_BAND = (0.2, 0.95)
-"""Documented band of the safe fraction of the whole texture (tested over seeds; seeds
-0-29 at the default resolution span it with margin)."""
+SAFE_BAND = (0.1, 0.97)
+"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
+over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 
 def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:

@@ -20,9 +20,9 @@ from safeland.sim.scenes.canvas import (
 from safeland.sim.scenes.family import FamilyParams, FamilyScene
 
 DESCRIPTION = "grass safe; tall grass, trees, ponds, rocks and steep slopes unsafe"
-SAFE_BAND = (0.35, 0.9)
-"""Documented band of the safe fraction of the whole texture (tested over seeds; seeds
-0-29 at the default resolution span it with margin)."""
+SAFE_BAND = (0.3, 0.9)
+"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
+over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 
 def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:

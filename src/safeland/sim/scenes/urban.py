@@ -20,9 +20,9 @@ DESCRIPTION = (
     "flat roofs, lawns and plazas safe; roads, sidewalks, parking, cars, trees, "
     "pitched roofs and roof edges unsafe"
 )
-SAFE_BAND = (0.1, 0.65)
-"""Documented band of the safe fraction of the whole texture (tested over seeds; seeds
-0-29 at the default resolution span it with margin)."""
+SAFE_BAND = (0.05, 0.75)
+"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
+over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 _FLAT_ROOFS = np.array(
     [[150, 150, 148], [122, 118, 110], [72, 74, 78], [205, 205, 198], [95, 125, 65]],
@@ -125,7 +125,7 @@ def _lot(rng, canvas, rgb, unsafe, fine, xs, ys, u, v, theta, uc, vc, hu, hv):
             if roof is None:
                 continue
             rrs, rcs, rin, ru, rv = roof
-            if rng.random() < 0.25:  # pitched: two shaded halves and tile courses
+            if rng.random() < 0.15:  # pitched: two shaded halves and tile courses
                 along_u = bw > bh
                 across = rv if along_u else ru
                 tone = _PITCHED_ROOFS[rng.integers(len(_PITCHED_ROOFS))]
