@@ -58,13 +58,23 @@ def test_safe_fraction_band_over_thirty_seeds(family):
     assert fractions.min() >= lo and fractions.max() <= hi
 
 
+def _flyable(sc, half=15.0):
+    x0, x1, y0, y1 = sc.extent
+    h, w = sc.safe.shape
+    xs = x0 + (np.arange(w) + 0.5) * (x1 - x0) / w
+    ys = y1 - (np.arange(h) + 0.5) * (y1 - y0) / h
+    return (np.abs(ys)[:, None] <= half) & (np.abs(xs)[None, :] <= half)
+
+
 def _colour_lookup_accuracy(scenes, levels=32):
-    """Accuracy of the best colour -> safe lookup table (fitted on the scenes themselves)."""
+    """Accuracy over the flyable area of the best colour -> safe lookup table (fitted on the
+    scenes themselves)."""
     keys, safe = [], []
     for sc in scenes:
         t = (sc.texture // levels).astype(np.int64)
-        keys.append(((t[..., 0] * 256 + t[..., 1]) * 256 + t[..., 2]).ravel())
-        safe.append(sc.safe.ravel())
+        inside = _flyable(sc)
+        keys.append(((t[..., 0] * 256 + t[..., 1]) * 256 + t[..., 2])[inside])
+        safe.append(sc.safe[inside])
     k, s = np.concatenate(keys), np.concatenate(safe)
     n = np.bincount(k, minlength=256**3)
     ns = np.bincount(k, weights=s, minlength=256**3)
