@@ -10,6 +10,7 @@ camera can show the mean of the ground a pixel covers at any altitude.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -219,8 +220,6 @@ def make_scene(config: SceneConfig | None = None, name: str | None = None) -> Sc
 
 
 def _renamed(cfg: SceneConfig, name: str) -> SceneConfig:
-    import dataclasses
-
     return cfg if cfg.name == name else dataclasses.replace(cfg, name=name)
 
 

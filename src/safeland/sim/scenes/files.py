@@ -79,9 +79,9 @@ def _read_mapping(path: str, what: str) -> Any:
                 ) from None
             return yaml.safe_load(text)
         return json.loads(text)
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise ConfigError(f"{what} file {path!r} cannot be parsed: {exc}") from None
-    except Exception as exc:  # yaml.YAMLError without importing yaml at module level
+    except ImportError:
+        raise
+    except Exception as exc:  # OSError, UnicodeDecodeError, JSON's ValueError, yaml.YAMLError
         raise ConfigError(f"{what} file {path!r} cannot be parsed: {exc}") from None
 
 

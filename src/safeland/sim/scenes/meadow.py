@@ -74,8 +74,9 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
     for _ in range(rng.integers(0, 3)):
         cx, cy = rng.uniform(-16, 16, 2)
         r = rng.uniform(2.5, 7.0)
-        shore = canvas.blob(np.random.default_rng(rng.integers(2**32)), cx, cy, r + 0.7, 0.35)
-        water = canvas.blob(np.random.default_rng(rng.integers(2**32)), cx, cy, r, 0.35)
+        shape = int(rng.integers(2**32))  # the same outline for the water and its shore
+        shore = canvas.blob(np.random.default_rng(shape), cx, cy, r + 0.7, 0.35)
+        water = canvas.blob(np.random.default_rng(shape), cx, cy, r, 0.35)
         fill(rgb, shore, np.array([95, 80, 55], np.float32))
         fill(unsafe, shore, True)
         if water is not None:
