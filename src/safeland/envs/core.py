@@ -87,6 +87,31 @@ def make_backend(
     return registry.create(backend, config, num_envs, **backend_kwargs)
 
 
+def build_core(
+    num_envs: int,
+    config: EnvConfig | None,
+    reward: Any,
+    render_mode: str | None,
+    render_modes: list[str],
+    backend: str | Backend,
+    scene: Any,
+    backend_kwargs: dict[str, Any] | None,
+    observe_safe_mask: bool,
+    overrides: dict[str, Any],
+) -> LandingCore:
+    """The core behind :class:`LandingEnv` (N = 1) and :class:`LandingVectorEnv` (N > 1).
+
+    Checks ``render_mode`` and ``num_envs``, resolves the config and builds the backend.
+    """
+    if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    if render_mode not in (None, *render_modes):
+        raise ValueError(f"render_mode must be None or one of {render_modes}, got {render_mode!r}")
+    cfg = resolve_config(config, reward, **overrides)
+    engine = make_backend(backend, cfg, int(num_envs), scene=scene, **(backend_kwargs or {}))
+    return LandingCore(cfg, engine, observe_safe_mask)
+
+
 class LandingCore:
     """Episode logic of ``num_envs`` landings, stepped together.
 

@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from safeland.backends.base import Backend
 from safeland.config import EnvConfig
-from safeland.envs.core import LandingCore, make_backend, resolve_config
+from safeland.envs.core import build_core
 from safeland.envs.render import top_down_view
 from safeland.sim.motion import NUM_ACTIONS
 from safeland.sim.scene import Scene
@@ -107,15 +107,15 @@ class LandingEnv(gym.Env):
         observe_safe_mask: bool = False,
         **overrides: Any,
     ):
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
-        self.config = resolve_config(config, reward, **overrides)
-        self.render_mode = render_mode
-        self.backend = make_backend(backend, self.config, 1, scene=scene, **(backend_kwargs or {}))
-        self.core = LandingCore(self.config, self.backend, observe_safe_mask)
+        self.core = build_core(
+            1, config, reward, render_mode, self.metadata["render_modes"], backend, scene,
+            backend_kwargs, observe_safe_mask, overrides,
+        )  # fmt: skip
+        self.config, self.backend, self.render_mode = (
+            self.core.config,
+            self.core.backend,
+            render_mode,
+        )
         self.observation_space = observation_space(self.config, observe_safe_mask)
         self.action_space = action_space()
         self._track: list[np.ndarray] = []

@@ -12,7 +12,7 @@ from gymnasium.vector.utils import batch_space
 
 from safeland.backends.base import Backend
 from safeland.config import EnvConfig
-from safeland.envs.core import LandingCore, make_backend, resolve_config
+from safeland.envs.core import build_core
 from safeland.envs.landing import action_space, observation_space
 from safeland.envs.render import top_down_view
 from safeland.sim.scene import Scene
@@ -55,20 +55,16 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         observe_safe_mask: bool = False,
         **overrides: Any,
     ):
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
-        self.num_envs = int(num_envs)
-        self.config = resolve_config(config, reward, **overrides)
-        self.render_mode = render_mode
-        self.backend = make_backend(
-            backend, self.config, self.num_envs, scene=scene, **(backend_kwargs or {})
+        self.core = build_core(
+            num_envs, config, reward, render_mode, self.metadata["render_modes"], backend, scene,
+            backend_kwargs, observe_safe_mask, overrides,
+        )  # fmt: skip
+        self.num_envs = self.core.num_envs
+        self.config, self.backend, self.render_mode = (
+            self.core.config,
+            self.core.backend,
+            render_mode,
         )
-        self.core = LandingCore(self.config, self.backend, observe_safe_mask)
         self.single_observation_space = observation_space(self.config, observe_safe_mask)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
