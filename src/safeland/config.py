@@ -31,6 +31,7 @@ __all__ = [
     "EVALUATION_SEED_OFFSET",
     "EVALUATION_SEED_STRIDE",
     "EvaluationConfig",
+    "RandomizationConfig",
 ]
 
 
@@ -65,15 +66,21 @@ EVALUATION_SEED_STRIDE = 1_000_000
 
 @dataclass(frozen=True)
 class SceneConfig:
-    """The built-in ``checkerboard`` scene (thesis 3.3).
+    """The ground the MAV flies over.
 
-    A board of ``cells`` x ``cells`` square cells of ``cell_size`` metres, centred on the
-    origin, green cells safe and red cells unsafe. Outside the board lies unsafe grey ground
-    up to ``margin`` metres, so that a camera at the ceiling sees defined ground everywhere.
+    ``name`` picks it: ``checkerboard`` (thesis 3.3, the default), a procedural family and
+    seed such as ``urban:17``, a scene set such as ``urban:0-99,meadow:0-49`` (each episode
+    draws one of them), ``file`` (an orthophoto named by the ``image`` fields below), or the
+    path of a JSON/YAML file holding those fields (``*.json``, ``*.yaml``, ``*.yml``).
+
+    The checkerboard is a board of ``cells`` x ``cells`` square cells of ``cell_size``
+    metres, centred on the origin, green cells safe and red cells unsafe. Outside the board
+    lies unsafe grey ground up to ``margin`` metres, so that a camera at the ceiling sees
+    defined ground everywhere.
     """
 
     name: str = "checkerboard"
-    """Scene name; ``checkerboard`` is the thesis's scene."""
+    """Scene name; ``checkerboard`` is the thesis's scene, see the class docstring."""
     cells: int = 6
     """Cells per side of the board."""
     cell_size: float = 5.0
@@ -85,8 +92,67 @@ class SceneConfig:
     sees the texture's edge repeated, i.e. more of the same grey."""
     safe_first: bool = True
     """Whether the cell at the board's lower-left corner (min x, min y) is safe (green)."""
+    size: float = 40.0
+    """Side in metres of a procedural family's square ground, centred on the origin (40 m:
+    the 30 m reset area with 5 m on every side, as the checkerboard's margin frames it)."""
+    fence: float | None = 15.0
+    """Half-width in metres of a procedural scene's flyable area (match ``MotionConfig``'s
+    walls): ground beyond it is fenced off, drawn dimmed behind a fence line and unsafe, as the
+    checkerboard's grey margin is; None leaves the whole ground as generated."""
+    footprint: float = 1.0
+    """Side in metres of the touchdown footprint over which a family's elevation criterion
+    (Forster et al., thesis 1.2) averages slope and roughness (the image spans 1.2 m at the
+    0.6 m touchdown height with a 90 degree FOV)."""
+    max_slope_deg: float = 15.0
+    """Steepest mean slope within the footprint that is still safe ground, degrees."""
+    max_roughness: float = 0.05
+    """Largest standard deviation of the height within the footprint that is safe, metres."""
+    image: str | None = None
+    """``file`` scenes: the orthophoto (PNG, JPEG or TIFF), row 0 the northern edge."""
+    safe_mask: str | None = None
+    """``file`` scenes: a mask image of the orthophoto's size, non-zero where safe."""
+    labels: str | None = None
+    """``file`` scenes: a label image of the orthophoto's size (instead of ``safe_mask``);
+    its values are class ids mapped to safe/unsafe by ``classes``."""
+    classes: str | None = None
+    """``file`` scenes: JSON or YAML file mapping each class id of ``labels`` to whether it is
+    safe, e.g. ``{"0": false, "1": true}`` or ``{"grass": {"id": 1, "safe": true}}``."""
+    metres: tuple[float, float] | None = None
+    """``file`` scenes: ground size (width, height) in metres the orthophoto covers, centred
+    on the origin."""
+    cache_size: int = 256
+    """Scene sets: how many generated scenes are kept in memory (about 6 MB each at 40 m and
+    20 texels per metre); the others are regenerated when drawn again."""
 
     def __post_init__(self) -> None:
+        _require(
+            isinstance(self.name, str) and self.name.strip() != "",
+            "SceneConfig.name",
+            "a non-empty string",
+            self.name,
+        )
+        _require(self.size > 0, "SceneConfig.size", "> 0 metres", self.size)
+        _require(self.footprint > 0, "SceneConfig.footprint", "> 0 metres", self.footprint)
+        _require(
+            self.fence is None or self.fence > 0, "SceneConfig.fence", "None or > 0 m", self.fence
+        )
+        _require(
+            0 < self.max_slope_deg < 90,
+            "SceneConfig.max_slope_deg",
+            "in (0, 90) degrees",
+            self.max_slope_deg,
+        )
+        _require(self.max_roughness > 0, "SceneConfig.max_roughness", "> 0 m", self.max_roughness)
+        _require(self.cache_size >= 1, "SceneConfig.cache_size", ">= 1", self.cache_size)
+        if self.metres is not None:
+            m = self.metres
+            ok = (
+                isinstance(m, (tuple, list))
+                and len(m) == 2
+                and all(isinstance(v, (int, float)) and v > 0 for v in m)
+            )
+            _require(ok, "SceneConfig.metres", "(width, height) in metres, both > 0", m)
+            object.__setattr__(self, "metres", (float(m[0]), float(m[1])))
         _require(self.cells >= 1, "SceneConfig.cells", "an integer >= 1", self.cells)
         _require(self.cell_size > 0, "SceneConfig.cell_size", "> 0 metres", self.cell_size)
         _require(
@@ -317,6 +383,39 @@ def reward_preset(name: str) -> RewardConfig:
 
 
 @dataclass(frozen=True)
+class RandomizationConfig:
+    """Domain randomisation of the camera image, all off (0) by default.
+
+    Applied to every rendered frame after rendering, before the agent sees it; the safe mask
+    and the landable fraction l are not changed. Exposure, colour and blur are drawn once per
+    episode from the env's generator, the noise anew for every frame.
+    """
+
+    exposure: float = 0.0
+    """Lighting and exposure: each episode scales the image by 2**e, e uniform in
+    [-exposure, exposure] stops."""
+    colour: float = 0.0
+    """Colour shift: each episode scales each channel by a factor uniform in
+    [1 - colour, 1 + colour]."""
+    noise: float = 0.0
+    """Sensor noise: standard deviation, in grey levels of 0..255, of Gaussian noise added to
+    each pixel of each frame."""
+    blur: float = 0.0
+    """Defocus and motion blur: each episode blurs with a Gaussian whose standard deviation
+    in pixels is uniform in [0, blur]."""
+
+    def __post_init__(self) -> None:
+        for name, hi in (("exposure", 4.0), ("colour", 1.0), ("noise", 128.0), ("blur", 8.0)):
+            value = getattr(self, name)
+            _require(0.0 <= value <= hi, f"RandomizationConfig.{name}", f"in [0, {hi}]", value)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any randomisation is on."""
+        return any(v > 0 for v in (self.exposure, self.colour, self.noise, self.blur))
+
+
+@dataclass(frozen=True)
 class EnvConfig:
     """Everything a :class:`~safeland.envs.LandingEnv` needs."""
 
@@ -325,6 +424,7 @@ class EnvConfig:
     motion: MotionConfig = field(default_factory=MotionConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
     reward: RewardConfig = field(default_factory=lambda: REWARD_PRESETS["early-termination"])
+    randomize: RandomizationConfig = field(default_factory=RandomizationConfig)
 
     def __post_init__(self) -> None:
         for name, cls in (
@@ -333,6 +433,7 @@ class EnvConfig:
             ("motion", MotionConfig),
             ("task", TaskConfig),
             ("reward", RewardConfig),
+            ("randomize", RandomizationConfig),
         ):
             _require(
                 isinstance(getattr(self, name), cls),
@@ -360,7 +461,8 @@ class EnvConfig:
         for section, subs in nested.items():
             if section not in {f.name for f in dataclasses.fields(self)}:
                 raise ConfigError(
-                    f"EnvConfig section must be one of scene, camera, motion, task, reward; "
+                    f"EnvConfig section must be one of scene, camera, motion, task, reward, "
+                    f"randomize; "
                     f"got {section!r}"
                 )
             base = top.get(section, getattr(self, section))
@@ -386,6 +488,7 @@ class EnvConfig:
             "motion": MotionConfig,
             "task": TaskConfig,
             "reward": RewardConfig,
+            "randomize": RandomizationConfig,
         }
         kwargs: dict[str, Any] = {}
         for key, value in data.items():

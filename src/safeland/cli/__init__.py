@@ -21,6 +21,7 @@ COMMANDS: dict[str, str] = {
     "compare": "evaluate several agents on the same episodes; write one comparison table",
     "plot": "draw the figures of an evaluation or comparison directory from its files",
     "check-backend": "fly JustLand episodes through an engine backend from a settings file",
+    "scenes": "list the procedural scene families (name first), optionally draw their images",
     "train": "train PPO (Stable-Baselines3) on the landing task into a run directory",
     "reproduce": "train and evaluate the thesis's four reward configurations; write a report",
 }

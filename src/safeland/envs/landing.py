@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from safeland.backends.base import Backend
 from safeland.config import EnvConfig
-from safeland.envs.core import LandingCore, make_backend, resolve_config
+from safeland.envs.core import build_core
 from safeland.envs.render import top_down_view
 from safeland.sim.motion import NUM_ACTIONS
 from safeland.sim.scene import Scene
@@ -68,7 +68,8 @@ class LandingEnv(gym.Env):
     ## Starting State
     x, y uniform in [-15, 15] m, z uniform in [5, 25] m, yaw a uniform integer number of
     degrees, as the thesis's code draws them. ``reset(options={"pose": (x, y, z, yaw)})``
-    starts from a given pose instead.
+    starts from a given pose instead. Over a scene set (``scene__name="urban:0-99"``) each
+    reset first draws the episode's scene; ``options={"scene": "urban:7"}`` picks it.
 
     ## Episode Termination
     ``terminated`` on touchdown (z < 0.6 m: success if l > 0.8, else an unsafe landing), on a
@@ -106,15 +107,15 @@ class LandingEnv(gym.Env):
         observe_safe_mask: bool = False,
         **overrides: Any,
     ):
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
-        self.config = resolve_config(config, reward, **overrides)
-        self.render_mode = render_mode
-        self.backend = make_backend(backend, self.config, 1, scene=scene, **(backend_kwargs or {}))
-        self.core = LandingCore(self.config, self.backend, observe_safe_mask)
+        self.core = build_core(
+            1, config, reward, render_mode, self.metadata["render_modes"], backend, scene,
+            backend_kwargs, observe_safe_mask, overrides,
+        )  # fmt: skip
+        self.config, self.backend, self.render_mode = (
+            self.core.config,
+            self.core.backend,
+            render_mode,
+        )
         self.observation_space = observation_space(self.config, observe_safe_mask)
         self.action_space = action_space()
         self._track: list[np.ndarray] = []
@@ -124,13 +125,18 @@ class LandingEnv(gym.Env):
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
         pose = (options or {}).get("pose")
-        self.core.reset(np.array([0]), [self.np_random], poses=[pose])
+        scene = (options or {}).get("scene")
+        self.core.reset(
+            np.array([0]), [self.np_random], poses=[pose],
+            scenes=None if scene is None else [scene],
+        )  # fmt: skip
         self._track = [self.backend.poses()[0][0].copy()]
         position, yaw = self.backend.poses()
         info = {
             "position": position[0].copy(),
             "yaw": float(yaw[0]),
             "landable_fraction": float(self.core.landable[0]),
+            "scene": str(self.core.scene_name[0]),
         }
         return self.core.observation(0), info
 

@@ -12,7 +12,7 @@ from gymnasium.vector.utils import batch_space
 
 from safeland.backends.base import Backend
 from safeland.config import EnvConfig
-from safeland.envs.core import LandingCore, make_backend, resolve_config
+from safeland.envs.core import build_core
 from safeland.envs.landing import action_space, observation_space
 from safeland.envs.render import top_down_view
 from safeland.sim.scene import Scene
@@ -55,20 +55,16 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         observe_safe_mask: bool = False,
         **overrides: Any,
     ):
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
-        self.num_envs = int(num_envs)
-        self.config = resolve_config(config, reward, **overrides)
-        self.render_mode = render_mode
-        self.backend = make_backend(
-            backend, self.config, self.num_envs, scene=scene, **(backend_kwargs or {})
+        self.core = build_core(
+            num_envs, config, reward, render_mode, self.metadata["render_modes"], backend, scene,
+            backend_kwargs, observe_safe_mask, overrides,
+        )  # fmt: skip
+        self.num_envs = self.core.num_envs
+        self.config, self.backend, self.render_mode = (
+            self.core.config,
+            self.core.backend,
+            render_mode,
         )
-        self.core = LandingCore(self.config, self.backend, observe_safe_mask)
         self.single_observation_space = observation_space(self.config, observe_safe_mask)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -96,18 +92,24 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         options: dict[str, Any] | None = None,
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Reset every sub-env. ``options={"poses": [(x, y, z, yaw) or None, ...]}`` fixes
-        starting poses."""
+        starting poses, ``options={"scenes": [name or index or None, ...]}`` scenes."""
         super().reset(seed=seed if isinstance(seed, int) else None)
         self._seed(seed)
         poses = (options or {}).get("poses")
         if poses is not None and len(poses) != self.num_envs:
             raise ValueError(f"options['poses'] must hold {self.num_envs} poses, got {len(poses)}")
-        self.core.reset(self._all, self._rngs, poses=poses)
+        scenes = (options or {}).get("scenes")
+        if scenes is not None and len(scenes) != self.num_envs:
+            raise ValueError(
+                f"options['scenes'] must hold {self.num_envs} scenes, got {len(scenes)}"
+            )
+        self.core.reset(self._all, self._rngs, poses=poses, scenes=scenes)
         position, yaw = self.backend.poses()
         info = {
             "position": position.copy(),
             "yaw": yaw.copy(),
             "landable_fraction": self.core.landable.copy(),
+            "scene": self.core.scene_name.copy(),
         }
         return self.core.observation(), info
 
@@ -136,10 +138,15 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         position, yaw = self.backend.poses()
         if scene is None:
             return tuple(np.transpose(im, (1, 2, 0)).copy() for im in self.core.image)
+        scene_of = getattr(self.backend, "scene_of", lambda i: scene)
         return tuple(
             top_down_view(
-                scene, self.config.motion, self.config.camera, position[i : i + 1], float(yaw[i])
-            )
+                scene_of(i),
+                self.config.motion,
+                self.config.camera,
+                position[i : i + 1],
+                float(yaw[i]),
+            )  # fmt: skip
             for i in range(self.num_envs)
         )
 
