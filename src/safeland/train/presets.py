@@ -157,13 +157,14 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
     # Chosen by measurement on a shared 2-core machine: 16 batched envs (the env itself runs
     # at ~43,000 steps/s, so the networks are the cost), a small CNN shared by actor and
     # critic, rollouts of 16 x 128 and 4 epochs of minibatch 512 so updates stay about half
-    # of the time, gamma 0.995 for episodes of ~70-120 steps; the fast reward reached >= 97 %
-    # training success after ~150,000 steps, so 250,000 leaves margin.
+    # of the time, gamma 0.995 for episodes of ~70-120 steps. At 250,000 steps three seeds
+    # scored 50 %, 84 % and 98 % on 50 evaluation episodes (too few for every seed), so the
+    # budget is 400,000 steps (~4.5 min at ~1,500 steps/s here).
     "fast": TrainPreset(
         name="fast",
         reward="fast",
         num_envs=16,
-        total_steps=250_000,
+        total_steps=400_000,
         n_steps=128,
         batch_size=512,
         n_epochs=4,
