@@ -141,10 +141,12 @@ def _render_rows(
             out_safe[j, v, u] = min(a3 * inv255, one)
 
 
-_render_parallel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_rows)
-_render_serial = numba.njit(cache=True, fastmath=True)(_render_rows)
+_render_kernel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_rows)
 PARALLEL_MIN_FRAMES = 8
-"""Batches smaller than this render on one thread: thread start-up would cost more."""
+"""Batches smaller than this render on the calling thread alone (numba threads set to 1):
+waking worker threads costs more than a few 64 x 64 frames, and on a busy machine much more.
+(A separate non-parallel compilation is not used: it ran 6x slower per frame, and a second
+dispatcher over the same function would share its on-disk cache entry.)"""
 
 
 def render(
@@ -189,12 +191,18 @@ def render(
         )
     tx, ty = scene.texel_size
     mip = scene.mip
-    kernel = _render_parallel if k >= PARALLEL_MIN_FRAMES else _render_serial
-    kernel(
-        mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
-        scene.extent[0], scene.extent[3], position, yaw, index, camera.half_tan,
-        out_image, out_safe,
-    )  # fmt: skip
+    threads = numba.get_num_threads()
+    if k < PARALLEL_MIN_FRAMES and threads > 1:
+        numba.set_num_threads(1)
+    try:
+        _render_kernel(
+            mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
+            scene.extent[0], scene.extent[3], position, yaw, index, camera.half_tan,
+            out_image, out_safe,
+        )  # fmt: skip
+    finally:
+        if numba.get_num_threads() != threads:
+            numba.set_num_threads(threads)
     return out_image, out_safe
 
 
