@@ -5,6 +5,8 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml Makefile | cksum | cut -d' ' -f1)
 DEMO_OUT ?= runs/demo
+# `make demo TRAIN=1` trains the fast PPO policy first instead of using the shipped one.
+TRAIN ?=
 
 .PHONY: demo test test-all lint format bench install clean
 
@@ -20,7 +22,7 @@ $(STAMP): pyproject.toml Makefile
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(PY) -m safeland.demo --out $(DEMO_OUT)
+	$(PY) -m safeland.demo --out $(DEMO_OUT) $(if $(TRAIN),--train,)
 
 test: $(STAMP)
 	$(PY) -m pytest -q

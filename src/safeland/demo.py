@@ -3,7 +3,9 @@
 Runs one JustLand episode with a camera-and-map image strip and an animated GIF, so a fresh
 checkout shows the simulator working in seconds; then evaluates the four baselines on the same
 50 evaluation episodes of the checkerboard (batched), writes their comparison table and
-figures, and checks JustLand's measured success rate against the scene's geometry.
+figures, and checks JustLand's measured success rate against the scene's geometry. When
+Stable-Baselines3 is installed, a trained PPO policy (``fast`` preset) lands beside them: the
+one shipped in ``safeland/data/``, or, with ``--train``, one trained here first.
 """
 
 from __future__ import annotations
@@ -48,8 +50,41 @@ def run_episode_strip(out: Path, seed: int = 3, frames: int = 6) -> dict:
     }
 
 
-def run_baselines(out: Path, episodes: int = 50, seed: int = 0) -> list[Path]:
-    """The four baselines on the same evaluation episodes; the table, figures and a GIF."""
+SHIPPED_MODEL = Path(__file__).parent / "data" / "fast-checkerboard-64.zip"
+"""A ``fast``-preset policy trained on the checkerboard (provenance in the ``.json`` beside)."""
+
+
+def policy_for_demo(out: Path, train: bool) -> Path | None:
+    """The PPO model the demo evaluates: trained into ``out`` with ``train``, else shipped.
+
+    None when Stable-Baselines3 is not installed (the demo then shows the baselines only).
+    """
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        print("Stable-Baselines3 not installed: pip install 'safeland[sb3]' to see PPO land")
+        return None
+    if not train:
+        return SHIPPED_MODEL
+    from safeland.train import train as train_run
+    from safeland.train import train_preset
+
+    if (out / "model.zip").is_file():
+        print(f"reusing the policy trained earlier: {out / 'model.zip'}")
+        return out / "model.zip"
+    result = train_run(train_preset("fast"), out, seed=0, resume=(out / "run.json").exists())
+    print(
+        f"trained {result.num_timesteps:,} steps in {result.wall_s:.0f} s "
+        f"({result.steps_per_s:,.0f} steps/s): {result.model_path}"
+    )
+    return result.model_path
+
+
+def run_baselines(
+    out: Path, episodes: int = 50, seed: int = 0, policy: Path | None = None
+) -> list[Path]:
+    """The four baselines (and ``policy``, a saved SB3 model) on the same evaluation episodes;
+    the table, figures and a GIF."""
     from safeland.agents import make_agent
     from safeland.config import EnvConfig, EvaluationConfig
     from safeland.evaluation import compare
@@ -60,8 +95,11 @@ def run_baselines(out: Path, episodes: int = 50, seed: int = 0) -> list[Path]:
 
     cfg = EnvConfig()
     names = ("random", "random-down", "just-land", "explicit-lsd")
+    agents = [make_agent(n, cfg) for n in names]
+    if policy is not None:
+        agents.append(make_agent(policy, cfg))
     results, tables = compare(
-        [make_agent(n, cfg) for n in names],
+        agents,
         out,
         cfg,
         EvaluationConfig(episodes=episodes, seed=seed),
@@ -69,7 +107,7 @@ def run_baselines(out: Path, episodes: int = 50, seed: int = 0) -> list[Path]:
     )
     print(markdown_table([r.summary() for r in results]), end="")
     seconds = sum(r.elapsed_s for r in results)
-    print(f"{len(names)} agents x {episodes} episodes in {seconds:.1f} s")
+    print(f"{len(agents)} agents x {episodes} episodes in {seconds:.1f} s")
     rate, se = just_land_success_rate(cfg, make_scene(cfg.scene))
     just = results[names.index("just-land")].summary()
     lo, hi = just["ci95"]
@@ -96,7 +134,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--episodes", type=int, default=50, help="evaluation episodes per baseline (default 50)"
     )
+    parser.add_argument(
+        "--train",
+        action="store_true",
+        help="train a fast-preset PPO policy first (about 5 minutes on 2 cores) instead of "
+        "evaluating the shipped one",
+    )
     args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
     result = run_episode_strip(args.out)
     print(
         f"JustLand episode: {result['outcome']} after {result['steps']} steps, "
@@ -104,7 +150,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"episode strip: {args.out / 'episode_strip.png'}")
     print(f"episode video: {args.out / 'episode.gif'}")
-    table, bars, per_agent, video = run_baselines(args.out / "baselines", episodes=args.episodes)
+    policy = policy_for_demo(args.out / "train", args.train)
+    table, bars, per_agent, video = run_baselines(
+        args.out / "baselines", episodes=args.episodes, policy=policy
+    )
     print(f"baseline table: {table}")
     print(f"success bars with 95 % intervals: {bars}")
     print(f"reward surfaces, rewards per step: {per_agent}")
