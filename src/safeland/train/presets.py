@@ -159,7 +159,8 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
     # critic, rollouts of 16 x 128 and 4 epochs of minibatch 512 so updates stay about half
     # of the time, gamma 0.995 for episodes of ~70-120 steps. At 250,000 steps three seeds
     # scored 50 %, 84 % and 98 % on 50 evaluation episodes (too few for every seed), so the
-    # budget is 400,000 steps (~4.5 min at ~1,500 steps/s here).
+    # budget is 400,000 steps (~4.5 min at ~1,500 steps/s on the shared machine, ~3.6 min at
+    # ~1,830 steps/s idle).
     "fast": TrainPreset(
         name="fast",
         reward="fast",
@@ -182,8 +183,11 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
         encoder="cnn",
         cnn_channels=(16, 32, 32),
         image_features=128,
-        torch_threads=1,  # measured: 1,363 steps/s with 1 thread, 94 with 2 (shared machine)
-        numba_threads=1,
+        # Measured on the idle 2-core machine, 40,960 steps from scratch: 1 torch + 1 numba
+        # thread 1,138 steps/s, 2 + 1 1,698, 2 + 2 1,832. (On a machine shared with other
+        # jobs one thread each was faster: 1,363 against 94 steps/s.)
+        torch_threads=2,
+        numba_threads=2,
         checkpoint_every=100_000,
     ),
 }
