@@ -20,6 +20,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help=f"reward preset, one of {', '.join(REWARD_PRESETS)} (default: the preset's)",
     )
+    parser.add_argument(
+        "--scene",
+        default=None,
+        help="scene or scene set to train on, e.g. checkerboard, urban:17 or "
+        "meadow:0-49,urban:0-49 (default checkerboard); each episode draws one",
+    )
     parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     parser.add_argument("--out", required=True, help="run directory (created; must not hold a run)")
     parser.add_argument(
@@ -44,6 +50,13 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--reward must be one of {sorted(REWARD_PRESETS)}, got {args.reward!r}")
     if args.total_steps is not None and args.total_steps < 1:
         raise ConfigError(f"--total-steps must be an integer >= 1, got {args.total_steps}")
+    config = None
+    if args.scene is not None:
+        from safeland.config import EnvConfig
+        from safeland.sim.scenes.spec import parse_scene_set
+
+        parse_scene_set(args.scene)  # raises naming the allowed forms
+        config = EnvConfig().replace(scene__name=args.scene)
     from safeland.train.run import train
 
     result = train(
@@ -53,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         total_steps=args.total_steps,
         resume=args.resume,
+        config=config,
         mobilenet_weights=args.mobilenet_weights,
         progress=not args.no_progress,
         command=["safeland", "train", *sys.argv[2:]] if sys.argv[1:2] == ["train"] else None,
