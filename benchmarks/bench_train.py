@@ -1,6 +1,7 @@
 """Train the ``fast`` preset on the checkerboard at 64 x 64 for several seeds; print, per seed,
-the success rate over 50 evaluation episodes (Wilson 95 % interval), the wall time, the CPU
-time and the end-to-end env steps/s (rollouts plus updates).
+the success rate over 50 evaluation episodes (the ``safeland evaluate`` protocol; seed 0 flies
+the same episodes as the README's baseline table) with its Wilson 95 % interval, the wall
+time, the CPU time and the end-to-end env steps/s (rollouts plus updates).
 
     PYTHONPATH=src python benchmarks/bench_train.py --seeds 0 1 2 --out runs/bench-fast
 
@@ -13,46 +14,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from safeland.config import EnvConfig
-from safeland.envs.vector import LandingVectorEnv
+from safeland.agents.sb3 import load_sb3_agent
+from safeland.config import EnvConfig, EvaluationConfig
+from safeland.evaluation import evaluate
 from safeland.train.presets import train_preset
-from safeland.train.run import load_checkpoint, train
+from safeland.train.run import train
 
 THESIS_STEPS_PER_S = 15_000 / (8 * 3600)
-
-
-def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion."""
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return centre - half, centre + half
-
-
-def success_over(model, episodes: int, seed: int) -> tuple[int, dict[str, int]]:
-    """Deterministic policy on ``episodes`` episodes (no early termination), one batch."""
-    env = LandingVectorEnv(episodes, config=EnvConfig().replace(reward="fast"))
-    obs, _ = env.reset(seed=seed)
-    done = np.zeros(episodes, dtype=bool)
-    outcomes: dict[str, int] = {}
-    wins = 0
-    while not done.all():
-        actions, _ = model.predict(obs, deterministic=True)
-        obs, _, term, trunc, info = env.step(actions)
-        ended = ~done & (term | trunc)
-        wins += int(info["is_success"][ended].sum())
-        for o in info["outcome"][ended]:
-            outcomes[str(o)] = outcomes.get(str(o), 0) + 1
-        done |= ended
-    return wins, outcomes
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -61,18 +35,30 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("runs/bench-fast"))
     parser.add_argument("--total-steps", type=int, default=None)
     parser.add_argument("--episodes", type=int, default=50)
-    parser.add_argument("--eval-seed", type=int, default=10_000)
+    parser.add_argument(
+        "--eval-seed",
+        type=int,
+        default=0,
+        help="evaluation seed (as safeland evaluate --seed; 0: the README baselines' episodes)",
+    )
     args = parser.parse_args(argv)
     preset = train_preset("fast")
     rows = []
     for seed in args.seeds:
         out = args.out / f"seed{seed}"
+        print(f"training seed {seed} into {out} ...", file=sys.stderr, flush=True)
         cpu0 = time.process_time()
         result = train(preset, out, seed=seed, total_steps=args.total_steps, progress=False)
         cpu = time.process_time() - cpu0
-        model = load_checkpoint(result.model_path)
-        wins, outcomes = success_over(model, args.episodes, args.eval_seed)
-        lo, hi = wilson(wins, args.episodes)
+        evaluation = EvaluationConfig(episodes=args.episodes, seed=args.eval_seed)
+        summary = evaluate(
+            load_sb3_agent(result.model_path),
+            EnvConfig().replace(reward="fast"),
+            evaluation,
+            progress=False,
+        ).summary()
+        wins, (lo, hi) = summary["successes"], summary["ci95"]
+        outcomes = {k: v for k, v in summary["outcomes"].items() if v}
         row = {
             "seed": seed,
             "success": wins / args.episodes,
