@@ -154,21 +154,23 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
         numba_threads=1,
         checkpoint_every=5_000,
     ),
-    # Chosen by measurement on a shared 2-core machine: 16 batched envs (the env itself runs
-    # at ~43,000 steps/s, so the networks are the cost), a small CNN shared by actor and
-    # critic, rollouts of 16 x 128 and 4 epochs of minibatch 512 so updates stay about half
-    # of the time, gamma 0.995 for episodes of ~70-120 steps. At 250,000 steps three seeds
-    # scored 50 %, 84 % and 98 % on 50 evaluation episodes (too few for every seed), so the
-    # budget is 400,000 steps (~4.5 min at ~1,500 steps/s on the shared machine, ~3.6 min at
-    # ~1,830 steps/s idle).
+    # Chosen by measurement on the 2-core machine. The env itself runs at ~43,000 steps/s at
+    # 16 envs, so the networks are the cost: a small CNN shared by actor and critic, rollouts
+    # of 32 envs x 64 steps (one policy call serves 32 envs) and 3 epochs of minibatch 512
+    # (12 gradient steps per 2,048 samples), gamma 0.995 for episodes of ~70-120 steps.
+    # Idle machine, 30,720 steps, end to end: 16 envs x 128 with 4 epochs ran 2,055-2,316
+    # steps/s (3 seeds to 400,000 steps: 100 %, 100 % at 1,803-2,096 steps/s), 32 x 64 with
+    # 3 epochs 2,796-2,822; to 400,000 steps the latter scored 50/50 on 3 seeds in 141-150 s
+    # (2,682-2,851 steps/s). (At 250,000 steps the 16 x 128 setup scored 50 %, 84 %, 98 %:
+    # hence the 400,000-step budget.)
     "fast": TrainPreset(
         name="fast",
         reward="fast",
-        num_envs=16,
+        num_envs=32,
         total_steps=400_000,
-        n_steps=128,
+        n_steps=64,
         batch_size=512,
-        n_epochs=4,
+        n_epochs=3,
         learning_rate=5e-4,
         gamma=0.995,
         gae_lambda=0.95,
