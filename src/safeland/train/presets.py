@@ -159,7 +159,7 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
     # of 32 envs x 64 steps (one policy call serves 32 envs) and 3 epochs of minibatch 512
     # (12 gradient steps per 2,048 samples), gamma 0.995 for episodes of ~70-120 steps.
     # Idle machine, 30,720 steps, end to end: 16 envs x 128 with 4 epochs ran 2,055-2,316
-    # steps/s (3 seeds to 400,000 steps: 100 %, 100 % at 1,803-2,096 steps/s), 32 x 64 with
+    # steps/s (2 seeds to 400,000 steps: 100 %, 100 % at 1,803-2,096 steps/s), 32 x 64 with
     # 3 epochs 2,796-2,822; to 400,000 steps the latter scored 50/50 on 3 seeds in 141-150 s
     # (2,682-2,851 steps/s). (At 250,000 steps the 16 x 128 setup scored 50 %, 84 %, 98 %:
     # hence the 400,000-step budget.)
