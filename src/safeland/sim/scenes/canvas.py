@@ -290,3 +290,42 @@ def fill(layer: np.ndarray, shape, value) -> None:
         return
     rs, cs, inside = shape[0], shape[1], shape[2]
     layer[rs, cs][inside] = value
+
+
+def tree(
+    rng: np.random.Generator,
+    canvas: Canvas,
+    rgb: np.ndarray,
+    unsafe: np.ndarray,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    cx: float,
+    cy: float,
+    r: float,
+    sun: np.ndarray,
+    wobble: tuple[float, float],
+    clump: tuple[float, float, float, float],
+    tone: tuple[list[float], list[float]],
+) -> None:
+    """Draw a tree at ``(cx, cy)`` of crown radius ``r``: first its shadow on the ground,
+    away from ``sun`` (darkened, still safe ground), then its sunlit crown (unsafe).
+
+    ``wobble`` is the (shadow, crown) outline wobble of :meth:`Canvas.blob`; ``clump``
+    ``(amplitude, fx, fy, fz)`` the foliage ripple ``1 + a sin(fx dx + 3 cos(fy dy))
+    cos(fz dy)``; ``tone`` the (low, high) RGB range the crown's colour is drawn from.
+    """
+    shadow = canvas.blob(rng, cx - sun[0] * r, cy - sun[1] * r, r, wobble[0])
+    if shadow is not None:
+        rs, cs, inside = shadow
+        rgb[rs, cs][inside] *= np.float32(0.55)
+    crown = canvas.blob(rng, cx, cy, r, wobble[1])
+    if crown is None:
+        return
+    rs, cs, inside = crown
+    dx, dy = (xs[:, cs] - cx) / r, (ys[rs, :] - cy) / r
+    lit = np.clip(0.75 + 0.35 * (dx * sun[0] + dy * sun[1]), 0.3, 1.2)
+    a, fx, fy, fz = clump
+    ripple = 1.0 + a * np.sin(dx * fx + 3 * np.cos(dy * fy)) * np.cos(dy * fz)
+    colour = np.array(rng.uniform(tone[0], tone[1]), np.float32)
+    rgb[rs, cs][inside] = (colour * (lit * ripple)[..., None])[inside]
+    unsafe[rs, cs] |= inside

@@ -16,6 +16,7 @@ from safeland.sim.scenes.canvas import (
     fractal_noise,
     hillshade,
     shade,
+    tree,
 )
 from safeland.sim.scenes.family import FamilyParams, FamilyScene
 
@@ -104,20 +105,10 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
     for _ in range(rng.integers(4, 14)):
         cx, cy = rng.uniform(-19, 19, 2)
         r = rng.uniform(1.3, 3.8)
-        shadow = canvas.blob(rng, cx - sun[0] * r, cy - sun[1] * r, r, 0.25)
-        if shadow is not None:
-            rs, cs, inside = shadow
-            rgb[rs, cs][inside] *= np.float32(0.55)
-        crown = canvas.blob(rng, cx, cy, r, wobble=0.35)
-        if crown is None:
-            continue
-        rs, cs, inside = crown
-        dx, dy = (xs[:, cs] - cx) / r, (ys[rs, :] - cy) / r
-        lit = np.clip(0.75 + 0.35 * (dx * sun[0] + dy * sun[1]), 0.3, 1.2)
-        clump = 1.0 + 0.25 * np.sin(dx * 11.0 + 3 * np.cos(dy * 9.0)) * np.cos(dy * 12.0)
-        tone = np.array(rng.uniform([25, 60, 25], [50, 95, 45]), np.float32)
-        rgb[rs, cs][inside] = (tone * (lit * clump)[..., None])[inside]
-        unsafe[rs, cs] |= inside
+        tree(
+            rng, canvas, rgb, unsafe, xs, ys, cx, cy, r, sun, wobble=(0.25, 0.35),
+            clump=(0.25, 11.0, 9.0, 12.0), tone=([25, 60, 25], [50, 95, 45]),
+        )  # fmt: skip
 
     # Flowers: sparse bright dots on the grass (safe clutter).
     dots = rng.random((n, n)) < 0.004 * np.clip(fractal_noise(rng, canvas, 5.0, 2), 0, 2)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from safeland.sim.scenes.canvas import Canvas, fill, fractal_noise
+from safeland.sim.scenes.canvas import Canvas, fill, fractal_noise, tree
 from safeland.sim.scenes.family import FamilyParams, FamilyScene
 
 DESCRIPTION = (
@@ -44,20 +44,11 @@ def _grass(rng, fine):
 
 
 def _tree(rng, canvas, rgb, unsafe, xs, ys, cx, cy, r):
-    shadow = canvas.blob(rng, cx - _SUN[0] * r, cy - _SUN[1] * r, r, 0.2)
-    if shadow is not None:
-        rs, cs, inside = shadow
-        rgb[rs, cs][inside] *= np.float32(0.55)
-    crown = canvas.blob(rng, cx, cy, r, 0.3)
-    if crown is None:
-        return
-    rs, cs, inside = crown
-    dx, dy = (xs[:, cs] - cx) / r, (ys[rs, :] - cy) / r
-    lit = np.clip(0.75 + 0.35 * (dx * _SUN[0] + dy * _SUN[1]), 0.3, 1.2)
-    clump = 1.0 + 0.2 * np.sin(dx * 10.0 + 3 * np.cos(dy * 8.0)) * np.cos(dy * 11.0)
-    tone = np.array(rng.uniform([30, 65, 28], [55, 100, 50]), np.float32)
-    rgb[rs, cs][inside] = (tone * (lit * clump)[..., None])[inside]
-    unsafe[rs, cs] |= inside
+    """A street or park tree: :func:`~safeland.sim.scenes.canvas.tree` in urban style."""
+    tree(
+        rng, canvas, rgb, unsafe, xs, ys, cx, cy, r, _SUN, wobble=(0.2, 0.3),
+        clump=(0.2, 10.0, 8.0, 11.0), tone=([30, 65, 28], [55, 100, 50]),
+    )  # fmt: skip
 
 
 def _car(rng, canvas, rgb, unsafe, cx, cy, angle):
