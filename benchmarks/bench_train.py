@@ -73,7 +73,10 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
         print(json.dumps(row), flush=True)
     print()
-    print("| seed | success (50 episodes) | Wilson 95 % | wall time | CPU time | env steps/s |")
+    print(
+        f"| seed | success ({args.episodes} episodes) | Wilson 95 % | wall time | CPU time "
+        "| env steps/s |"
+    )
     print("|---:|---:|---|---:|---:|---:|")
     for r in rows:
         print(
