@@ -97,3 +97,70 @@ def test_cli_rejects_bad_names(tmp_path, capsys):
     assert main(["train", "--reward", "nope", "--out", str(tmp_path / "b")]) == 2
     assert "early-termination" in capsys.readouterr().err
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_linear_lr_schedule_decays_to_zero(tmp_path):
+    from stable_baselines3 import PPO
+
+    result = train(TINY.replace(lr_schedule="linear"), tmp_path / "run", total_steps=128,
+                   progress=False)  # fmt: skip
+    model = PPO.load(result.model_path)
+    assert model.lr_schedule(1.0) == pytest.approx(TINY.learning_rate)
+    assert model.lr_schedule(0.5) == pytest.approx(TINY.learning_rate / 2)
+    assert model.lr_schedule(0.0) == 0.0
+    lr_now = model.policy.optimizer.param_groups[0]["lr"]
+    assert lr_now < TINY.learning_rate / 2  # the last update ran with a decayed rate
+
+
+def test_init_from_copies_the_weights(tmp_path):
+    import torch
+
+    from safeland.config import EnvConfig
+    from safeland.train.run import build_model, initialise_from, make_training_env
+
+    source = train(TINY, tmp_path / "a", seed=5, total_steps=64, progress=False)
+    env = make_training_env(EnvConfig().replace(reward="fast"), TINY.num_envs, seed=9)
+    model = build_model(TINY, env, seed=9)
+    note = initialise_from(model, source.model_path)
+    theirs = load_checkpoint(source.model_path).policy.state_dict()
+    for key, value in model.policy.state_dict().items():
+        assert torch.equal(value, theirs[key]), key
+    assert note["num_timesteps"] == 64 and len(note["sha256"]) == 64
+    env.close()
+
+    result = train(TINY, tmp_path / "b", init_from=source.model_path, total_steps=64,
+                   progress=False)  # fmt: skip
+    record = json.loads((tmp_path / "b" / "run.json").read_text())
+    assert record["init_from"]["path"] == str(source.model_path)
+    assert result.num_timesteps == 64  # the step count starts at 0
+
+
+def test_init_from_another_architecture_fails_and_writes_nothing(tmp_path):
+    source = train(TINY, tmp_path / "a", total_steps=64, progress=False)
+    out = tmp_path / "b"
+    with pytest.raises(CheckpointError, match="another architecture.*cnn_channels"):
+        train(TINY.replace(cnn_channels=(4, 8, 16)), out, init_from=source.model_path,
+              total_steps=64, progress=False)  # fmt: skip
+    assert not out.exists()
+    with pytest.raises(CheckpointError, match="missing.zip"):
+        train(TINY, out, init_from=tmp_path / "missing.zip", total_steps=64, progress=False)
+    assert not out.exists()
+    with pytest.raises(ValueError, match="--resume"):
+        train(TINY, tmp_path / "a", resume=True, init_from=source.model_path, progress=False)
+
+
+def test_cli_hp_overrides_are_recorded_and_checked(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["train", "--out", str(out), "--total-steps", "64", "--no-progress",
+            "--hp", "num_envs=4", "--hp", "n_steps=16", "--hp", "batch_size=32",
+            "--hp", "cnn_channels=4,8,8", "--hp", "image_features=16", "--hp",
+            "lr_schedule=linear"]  # fmt: skip
+    assert main(args) == 0
+    record = json.loads((out / "run.json").read_text())
+    assert record["preset"]["lr_schedule"] == "linear"
+    assert record["preset"]["cnn_channels"] == [4, 8, 8]
+    assert main(["train", "--out", str(tmp_path / "x"), "--hp", "gamma=2"]) == 2
+    assert "TrainPreset.gamma" in capsys.readouterr().err
+    assert main(["train", "--out", str(out), "--resume", "--hp", "ent_coef=0"]) == 2
+    assert "--hp cannot change a run being resumed" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from safeland.config import REWARD_PRESETS, ConfigError
-from safeland.train.presets import TRAIN_PRESETS, train_preset
+from safeland.train.presets import TRAIN_PRESETS, parse_overrides, train_preset
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,6 +37,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="continue the interrupted run in --out from its last checkpoint",
     )
     parser.add_argument(
+        "--hp",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override one field of the preset, e.g. --hp lr_schedule=linear --hp "
+        "ent_coef=0.005 --hp cnn_channels=32,64,64 (repeatable; recorded in run.json)",
+    )
+    parser.add_argument(
+        "--init-from",
+        default=None,
+        metavar="MODEL.zip",
+        help="start from the weights of a saved model of the same architecture "
+        "(fine-tuning) instead of a random initialisation",
+    )
+    parser.add_argument(
         "--mobilenet-weights",
         default=None,
         help="state_dict file of torchvision's mobilenet_v2 ImageNet weights (thesis preset)",
@@ -46,6 +61,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     preset = train_preset(args.preset)
+    if args.hp:
+        if args.resume:
+            raise ConfigError("--hp cannot change a run being resumed (its preset is recorded)")
+        preset = preset.replace(**parse_overrides(args.hp))
+    if args.init_from is not None and args.resume:
+        raise ConfigError("--init-from starts a new run; it cannot be combined with --resume")
     if args.reward is not None and args.reward not in REWARD_PRESETS:
         raise ConfigError(f"--reward must be one of {sorted(REWARD_PRESETS)}, got {args.reward!r}")
     if args.total_steps is not None and args.total_steps < 1:
@@ -68,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         resume=args.resume,
         config=config,
         mobilenet_weights=args.mobilenet_weights,
+        init_from=args.init_from,
         progress=not args.no_progress,
         command=["safeland", "train", *sys.argv[2:]] if sys.argv[1:2] == ["train"] else None,
     )

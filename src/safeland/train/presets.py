@@ -16,10 +16,19 @@ from typing import Any
 
 from safeland.config import REWARD_PRESETS, ConfigError
 
-__all__ = ["TrainPreset", "TRAIN_PRESETS", "train_preset", "ENCODERS", "ACTIVATIONS"]
+__all__ = [
+    "TrainPreset",
+    "TRAIN_PRESETS",
+    "train_preset",
+    "parse_overrides",
+    "ENCODERS",
+    "ACTIVATIONS",
+    "LR_SCHEDULES",
+]
 
 ENCODERS = ("cnn", "mobilenet-v2")
 ACTIVATIONS = ("tanh", "relu", "leaky-relu")
+LR_SCHEDULES = ("constant", "linear")
 
 
 def _require(ok: bool, name: str, allowed: str, value: Any) -> None:
@@ -46,7 +55,7 @@ class TrainPreset:
     n_epochs: int
     """Passes over each rollout."""
     learning_rate: float
-    """Adam learning rate (constant)."""
+    """Adam learning rate (the start of :attr:`lr_schedule`)."""
     gamma: float
     """Discount factor."""
     gae_lambda: float
@@ -84,6 +93,10 @@ class TrainPreset:
     checkpoint_every: int
     """Write a checkpoint after the first PPO iteration that reaches each multiple of this
     many env steps (0: only at the end)."""
+    lr_schedule: str = "constant"
+    """``constant``: :attr:`learning_rate` throughout; ``linear``: from :attr:`learning_rate`
+    at step 0 down to 0 at the run's budget (SB3's progress-remaining schedule, so a resumed
+    run continues it; extending the budget on resume stretches it)."""
 
     def __post_init__(self) -> None:
         _require(
@@ -109,6 +122,12 @@ class TrainPreset:
         _require(self.torch_threads >= 0, "torch_threads", "an integer >= 0", self.torch_threads)
         _require(self.numba_threads >= 0, "numba_threads", "an integer >= 0", self.numba_threads)
         _require(self.checkpoint_every >= 0, "checkpoint_every", ">= 0", self.checkpoint_every)
+        _require(
+            self.lr_schedule in LR_SCHEDULES,
+            "lr_schedule",
+            f"one of {LR_SCHEDULES}",
+            self.lr_schedule,
+        )
 
     def replace(self, **changes: Any) -> TrainPreset:
         """A copy with fields changed (validated again); unknown fields raise ConfigError."""
@@ -194,6 +213,49 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
     ),
 }
 """Training presets by name."""
+
+
+def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``["FIELD=VALUE", ...]`` (``safeland train --hp``) -> ``{field: value}`` for
+    :meth:`TrainPreset.replace`, each value converted to the field's type.
+
+    Numbers, booleans (``true``/``false``), strings and comma-separated tuples
+    (``cnn_channels=32,64,64``) are accepted; a malformed item, an unknown field or a value
+    of the wrong type raises :class:`ConfigError` naming the field and what it allows.
+    """
+    fields = {f.name: f for f in dataclasses.fields(TrainPreset)}
+    out: dict[str, Any] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        name, text = name.strip(), text.strip()
+        if not sep or not name or not text:
+            raise ConfigError(f"--hp takes FIELD=VALUE, got {item!r}")
+        if name not in fields or name == "name":
+            allowed = sorted(set(fields) - {"name"})
+            raise ConfigError(f"--hp: TrainPreset has no field {name!r}; fields are {allowed}")
+        sample = getattr(TRAIN_PRESETS["fast"], name)
+        try:
+            if isinstance(sample, bool):
+                if text.lower() not in ("true", "false"):
+                    raise ValueError(text)
+                value: Any = text.lower() == "true"
+            elif isinstance(sample, int):
+                value = int(text.replace("_", ""))
+            elif isinstance(sample, float):
+                value = float(text)
+            elif isinstance(sample, tuple):
+                value = tuple(int(v) for v in text.split(",") if v.strip())
+            else:
+                value = text
+        except ValueError:
+            kind = (
+                "a comma-separated list of integers"
+                if isinstance(sample, tuple)
+                else (type(sample).__name__)
+            )
+            raise ConfigError(f"--hp {name} must be {kind}, got {text!r}") from None
+        out[name] = value
+    return out
 
 
 def train_preset(name: str) -> TrainPreset:

@@ -175,11 +175,17 @@ def build_model(
 ):
     """An SB3 ``PPO`` with ``preset``'s hyperparameters on ``env`` (no fork of SB3)."""
     from stable_baselines3 import PPO
+    from stable_baselines3.common.utils import LinearSchedule
 
+    learning_rate = (
+        LinearSchedule(preset.learning_rate, 0.0, 1.0)
+        if preset.lr_schedule == "linear"
+        else preset.learning_rate
+    )
     return PPO(
         "MultiInputPolicy",
         env,
-        learning_rate=preset.learning_rate,
+        learning_rate=learning_rate,
         n_steps=preset.n_steps,
         batch_size=preset.batch_size,
         n_epochs=preset.n_epochs,
@@ -226,6 +232,40 @@ def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
         ) from exc
 
 
+def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
+    """Copy the policy (and Adam state) of the SB3 zip at ``path`` into ``model``, a new model
+    of the same architecture: a warm start (fine-tuning). Returns what ``run.json`` records.
+
+    Raises :class:`CheckpointError` naming ``path`` if it is missing, not an SB3 zip, or holds
+    a network of another shape (naming the first parameters that differ).
+    """
+    import hashlib
+
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    path = Path(path)
+    source = load_checkpoint(path)  # validates the file, naming it
+    theirs = source.policy.state_dict()
+    ours = model.policy.state_dict()
+    differ = sorted(
+        k for k in set(theirs) | set(ours)
+        if k not in theirs or k not in ours or theirs[k].shape != ours[k].shape
+    )  # fmt: skip
+    if differ:
+        raise CheckpointError(
+            f"--init-from {str(path)!r} holds a network of another architecture than the "
+            f"preset's (parameters that differ: {differ[:4]}); train with the same preset "
+            f"fields (cnn_channels, image_features, pi_layers, vf_layers, encoder)"
+        )
+    _, params, _ = load_from_zip_file(path, device="cpu", load_data=False)
+    model.set_parameters(params, exact_match=True, device="cpu")
+    return {
+        "path": str(path),
+        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+        "num_timesteps": int(source.num_timesteps),
+    }
+
+
 def _write_json(path: Path, doc: dict) -> None:
     from safeland.train.callbacks import atomic_save
 
@@ -253,6 +293,7 @@ def train(
     resume: bool = False,
     config: EnvConfig | None = None,
     mobilenet_weights: str | None = None,
+    init_from: str | Path | None = None,
     progress: bool = True,
     command: list[str] | None = None,
 ) -> TrainResult:
@@ -262,6 +303,9 @@ def train(
     preset's budget. Without ``resume``, ``out`` must not already hold a run (nothing there is
     overwritten); with it, training continues from ``out/checkpoint.zip`` with the run's
     recorded preset, reward, seed and config, up to the recorded (or the new) budget.
+    ``init_from`` (new runs only) starts from the weights of a saved model of the same
+    architecture (:func:`initialise_from`) instead of a random initialisation; the step count
+    and any schedule start at 0.
     """
     _require_sb3()
     import torch
@@ -269,6 +313,8 @@ def train(
     from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
 
     out = Path(out)
+    if resume and init_from is not None:
+        raise ValueError("--init-from starts a new run; it cannot be combined with --resume")
     if resume:
         record = _read_run(out)
         preset = TrainPreset(
@@ -294,7 +340,6 @@ def train(
         encoder, encoder_note = resolve_encoder(preset, mobilenet_weights)
         if preset.encoder != encoder:
             print(f"safeland train: {encoder_note}", file=sys.stderr)
-        out.mkdir(parents=True, exist_ok=True)
         record = {
             "preset": preset.to_dict(),
             "reward": reward,
@@ -313,7 +358,6 @@ def train(
             "checkpoint_steps": None,
             "finished": None,
         }
-        _write_json(out / RUN_FILE, record)
 
     if preset.torch_threads:
         torch.set_num_threads(preset.torch_threads)
@@ -331,6 +375,14 @@ def train(
         model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
     else:
         model = build_model(preset, env, seed, tb, encoder, mobilenet_weights)
+        if init_from is not None:
+            try:
+                record["init_from"] = initialise_from(model, init_from)
+            except BaseException:
+                env.close()
+                raise
+        out.mkdir(parents=True, exist_ok=True)  # only now: a failed start writes nothing
+        _write_json(out / RUN_FILE, record)
     start_steps = int(model.num_timesteps)
     if start_steps >= budget and resume and (out / MODEL).exists():
         raise ValueError(
