@@ -19,3 +19,12 @@ def test_shipped_fast_model_lands_and_records_its_provenance():
     agent = make_agent(DATA / meta["model"])
     result = evaluate(agent, EnvConfig(), EvaluationConfig(episodes=10, seed=1), progress=False)
     assert result.summary()["success_rate"] >= 0.9
+
+
+def test_shipped_scenes_model_lands_on_held_out_urban_scenes():
+    meta = json.loads((DATA / "fast-scenes-64.json").read_text())
+    assert meta["train_scenes"] == "meadow:0-79,urban:0-79,construction:0-79"
+    agent = make_agent(DATA / meta["model"])
+    config = EnvConfig().replace(scene__name="urban:1000-1049")  # disjoint from training
+    result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
+    assert result.summary()["success_rate"] >= 0.7  # 0.9 measured; just-land: 13 of 50
