@@ -108,3 +108,41 @@ def test_require_names_the_field_what_is_allowed_and_the_value():
         require(False, "X.y", "> 0 metres", -1.5)
     with pytest.raises(ConfigError, match=r"^X\.name must be one of \['a'\], got 'b'$"):
         require(False, "X.name", "one of ['a']", "b")
+
+
+def test_parse_env_overrides_converts_to_the_field_types():
+    from safeland.config import parse_env_overrides
+
+    got = parse_env_overrides(
+        ["scene__cache_size=512", "randomize__noise=4", "motion__x_range=-10,10",
+         "scene__safe_first=false", "scene__image=ortho.png", "camera__fov_deg=60"]
+    )  # fmt: skip
+    assert got == {
+        "scene__cache_size": 512,
+        "randomize__noise": 4.0,
+        "motion__x_range": (-10.0, 10.0),
+        "scene__safe_first": False,
+        "scene__image": "ortho.png",
+        "camera__fov_deg": 60.0,
+    }
+    cfg = EnvConfig().replace(**{k: v for k, v in got.items() if k != "scene__image"})
+    assert cfg.scene.cache_size == 512 and cfg.motion.x_range == (-10.0, 10.0)
+
+
+@pytest.mark.parametrize(
+    "item,match",
+    [
+        ("scene__cache_size", "SECTION__FIELD=VALUE"),
+        ("cache_size=3", "SECTION__FIELD=VALUE"),
+        ("world__size=3", "section must be one of .*scene"),
+        ("scene__cach=3", "SceneConfig has no field 'cach'.*cache_size"),
+        ("randomize__noise=loud", "randomize__noise must be float"),
+        ("motion__x_range=a,b", "x_range must be a comma-separated list of numbers"),
+        ("scene__safe_first=yes", "safe_first must be bool"),
+    ],
+)
+def test_parse_env_overrides_rejects_bad_items(item, match):
+    from safeland.config import parse_env_overrides
+
+    with pytest.raises(ConfigError, match=match):
+        parse_env_overrides([item])

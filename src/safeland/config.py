@@ -32,6 +32,8 @@ __all__ = [
     "EVALUATION_SEED_STRIDE",
     "EvaluationConfig",
     "RandomizationConfig",
+    "value_like",
+    "parse_env_overrides",
 ]
 
 
@@ -47,6 +49,70 @@ def require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
 
 
 _require = require
+
+
+def value_like(sample: Any, text: str, label: str) -> Any:
+    """``text`` (from a command line) as a value of ``sample``'s type, for field ``label``.
+
+    bool: ``true``/``false``; int (``1_000`` allowed); float; tuple: comma-separated items of
+    its first item's type; None (an unset optional path): the text, or None for ``none``;
+    anything else: the text. A value that does not parse raises :class:`ConfigError` naming
+    ``label`` and the expected form.
+    """
+    text = text.strip()
+    if isinstance(sample, tuple):
+        item = sample[0] if sample else 0.0
+        parts = [t for t in text.split(",") if t.strip()]
+        try:
+            return tuple(value_like(item, t, label) for t in parts)
+        except ConfigError:
+            kind = "integers" if isinstance(item, int) else "numbers"
+            raise ConfigError(
+                f"{label} must be a comma-separated list of {kind}, got {text!r}"
+            ) from None
+    try:
+        if isinstance(sample, bool):
+            if text.lower() not in ("true", "false"):
+                raise ValueError(text)
+            return text.lower() == "true"
+        if isinstance(sample, int):
+            return int(text.replace("_", ""))
+        if isinstance(sample, float):
+            return float(text.replace("_", ""))
+    except ValueError:
+        raise ConfigError(f"{label} must be {type(sample).__name__}, got {text!r}") from None
+    if sample is None and text.lower() == "none":
+        return None
+    return text
+
+
+def parse_env_overrides(items: list[str] | tuple[str, ...], base: EnvConfig | None = None) -> dict:
+    """``["section__field=VALUE", ...]`` (the CLI's ``--env``) -> keyword arguments of
+    :meth:`EnvConfig.replace`, each value converted to the type the field has in ``base``
+    (default ``EnvConfig()``), e.g. ``scene__cache_size=512`` or ``randomize__noise=4``.
+
+    A malformed item, an unknown section or field, or a value of the wrong type raises
+    :class:`ConfigError` naming it and what is allowed.
+    """
+    base = base if base is not None else EnvConfig()
+    sections = [f.name for f in dataclasses.fields(EnvConfig)]
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        section, _, name = key.partition("__")
+        if not sep or not name or not text.strip():
+            raise ConfigError(f"--env takes SECTION__FIELD=VALUE (e.g. scene__cache_size=512), "
+                              f"got {item!r}")  # fmt: skip
+        if section not in sections:
+            raise ConfigError(f"--env section must be one of {sections}, got {section!r}")
+        sub = getattr(base, section)
+        valid = sorted(f.name for f in dataclasses.fields(sub))
+        if name not in valid:
+            raise ConfigError(f"--env: {type(sub).__name__} has no field {name!r}; fields are "
+                              f"{valid}")  # fmt: skip
+        out[key] = value_like(getattr(sub, name), text, f"--env {key}")
+    return out
 
 
 ACTION_FRAMES = ("body", "world")

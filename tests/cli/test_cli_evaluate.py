@@ -36,6 +36,8 @@ def test_evaluate_writes_results_and_refuses_to_overwrite(tmp_path, capsys):
         (["--agent", "nope.zip"], "'nope.zip' does not exist"),
         (["--agent", "random", "--scene", "moon"], "SceneConfig.name must be one of"),
         (["--agent", "random", "--config", "missing.json"], "--config file 'missing.json'"),
+        (["--agent", "random", "--env", "camera__fov_deg=200"], "CameraConfig.fov_deg"),
+        (["--agent", "random", "--env", "camera__fov=60"], "CameraConfig has no field 'fov'"),
     ],
 )
 def test_bad_input_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, argv, message):
@@ -62,3 +64,17 @@ def test_config_file_from_a_previous_evaluation(tmp_path, capsys):
     assert json.loads((tmp_path / "b" / "summary.json").read_text())["reward"] == (
         "fov-height-100-100"
     )
+
+
+def test_env_override_applies_after_the_config_file(tmp_path, capsys):
+    first = tmp_path / "a"
+    _run(capsys, "evaluate", "--agent", "just-land", "--episodes", "2", "--out", str(first),
+         "--env", "randomize__noise=4", "--no-progress")  # fmt: skip
+    config = json.loads((first / "config.json").read_text())
+    assert config["env"]["randomize"]["noise"] == 4.0
+    code, _, _ = _run(capsys, "evaluate", "--agent", "just-land", "--episodes", "2",
+                      "--out", str(tmp_path / "b"), "--config", str(first / "config.json"),
+                      "--env", "randomize__blur=1.5", "--no-progress")  # fmt: skip
+    assert code == 0
+    randomize = json.loads((tmp_path / "b" / "config.json").read_text())["env"]["randomize"]
+    assert randomize["noise"] == 4.0 and randomize["blur"] == 1.5

@@ -23,3 +23,22 @@ def test_train_on_a_scene_set_records_it(tmp_path):
     record = json.loads((out / "run.json").read_text())
     assert record["env_config"]["scene"]["name"] == "meadow:0-1"
     assert (out / "model.zip").is_file()
+
+
+def test_train_env_overrides_are_recorded_and_checked(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["train", "--out", str(out), "--total-steps", "64", "--no-progress",
+                 "--hp", "num_envs=4", "--hp", "n_steps=16", "--hp", "batch_size=32",
+                 "--env", "scene__cache_size=8", "--env", "randomize__noise=4",
+                 "--scene", "meadow:0-1"])  # fmt: skip
+    assert code == 0
+    record = json.loads((out / "run.json").read_text())
+    assert record["env_config"]["scene"]["cache_size"] == 8
+    assert record["env_config"]["randomize"]["noise"] == 4.0
+    assert record["env_config"]["scene"]["name"] == "meadow:0-1"
+    bad = tmp_path / "bad"
+    assert main(["train", "--out", str(bad), "--env", "scene__cache_size=0"]) == 2
+    assert "SceneConfig.cache_size" in capsys.readouterr().err
+    assert main(["train", "--out", str(out), "--resume", "--env", "randomize__noise=1"]) == 2
+    assert "--env cannot change a run being resumed" in capsys.readouterr().err
+    assert not bad.exists()

@@ -12,6 +12,7 @@ from safeland.config import (
     REWARD_PRESETS,
     EnvConfig,
     EvaluationConfig,
+    parse_env_overrides,
 )
 
 DEFAULTS = EvaluationConfig()
@@ -77,6 +78,14 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
         help="JSON file of an EnvConfig (EnvConfig.to_dict()), or an evaluation directory's "
         "config.json, to evaluate in the configuration an agent was trained with",
     )
+    parser.add_argument(
+        "--env",
+        action="append",
+        default=[],
+        metavar="SECTION__FIELD=VALUE",
+        help="set one env config field, e.g. --env randomize__noise=4 --env camera__fov_deg=60 "
+        "(repeatable; applied after --config)",
+    )
     _add_int_argument(
         parser, "--num-envs", 1, DEFAULTS.num_envs, "episodes flown at once in the batched env"
     )
@@ -110,7 +119,7 @@ def env_config(args: argparse.Namespace) -> EnvConfig:
         except json.JSONDecodeError as exc:
             raise ValueError(f"--config file {str(args.config)!r} is not JSON: {exc}") from None
         cfg = EnvConfig.from_dict(data.get("env", data))
-    changes = {}
+    changes = parse_env_overrides(getattr(args, "env", None) or [], cfg)
     if args.scene is not None:
         changes["scene__name"] = args.scene
     if args.reward is not None:

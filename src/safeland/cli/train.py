@@ -45,6 +45,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "ent_coef=0.005 --hp cnn_channels=32,64,64 (repeatable; recorded in run.json)",
     )
     parser.add_argument(
+        "--env",
+        action="append",
+        default=[],
+        metavar="SECTION__FIELD=VALUE",
+        help="set one env config field, e.g. --env scene__cache_size=512 --env "
+        "randomize__noise=4 (repeatable; recorded in run.json)",
+    )
+    parser.add_argument(
         "--init-from",
         default=None,
         metavar="MODEL.zip",
@@ -71,13 +79,18 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--reward must be one of {sorted(REWARD_PRESETS)}, got {args.reward!r}")
     if args.total_steps is not None and args.total_steps < 1:
         raise ConfigError(f"--total-steps must be an integer >= 1, got {args.total_steps}")
+    if args.env and args.resume:
+        raise ConfigError("--env cannot change a run being resumed (its config is recorded)")
     config = None
-    if args.scene is not None:
-        from safeland.config import EnvConfig
+    if args.scene is not None or args.env:
+        from safeland.config import EnvConfig, parse_env_overrides
         from safeland.sim.scenes.spec import parse_scene_set
 
-        parse_scene_set(args.scene)  # raises naming the allowed forms
-        config = EnvConfig().replace(scene__name=args.scene)
+        changes = parse_env_overrides(args.env)
+        if args.scene is not None:
+            parse_scene_set(args.scene)  # raises naming the allowed forms
+            changes["scene__name"] = args.scene
+        config = EnvConfig().replace(**changes)
     from safeland.train.run import train
 
     result = train(

@@ -14,7 +14,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from safeland.config import REWARD_PRESETS, ConfigError
+from safeland.config import REWARD_PRESETS, ConfigError, value_like
 
 __all__ = [
     "TrainPreset",
@@ -234,27 +234,7 @@ def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
             allowed = sorted(set(fields) - {"name"})
             raise ConfigError(f"--hp: TrainPreset has no field {name!r}; fields are {allowed}")
         sample = getattr(TRAIN_PRESETS["fast"], name)
-        try:
-            if isinstance(sample, bool):
-                if text.lower() not in ("true", "false"):
-                    raise ValueError(text)
-                value: Any = text.lower() == "true"
-            elif isinstance(sample, int):
-                value = int(text.replace("_", ""))
-            elif isinstance(sample, float):
-                value = float(text)
-            elif isinstance(sample, tuple):
-                value = tuple(int(v) for v in text.split(",") if v.strip())
-            else:
-                value = text
-        except ValueError:
-            kind = (
-                "a comma-separated list of integers"
-                if isinstance(sample, tuple)
-                else (type(sample).__name__)
-            )
-            raise ConfigError(f"--hp {name} must be {kind}, got {text!r}") from None
-        out[name] = value
+        out[name] = value_like(sample, text, f"--hp {name}")
     return out
 
 
