@@ -59,10 +59,8 @@ def _train_or_reuse(preset, out: Path, **kwargs) -> dict:
     }
 
 
-def _evaluate(agent_spec: str, family: str, args, train_scenes: str | None) -> dict:
-    scene = f"{family}:{args.eval_scenes}"
-    if train_scenes is not None:
-        check_disjoint(train_scenes, scene)  # the held-out protocol, as --train-scenes
+def _evaluate(agent_spec: str, family: str, args) -> dict:
+    scene = f"{family}:{args.eval_scenes}"  # disjoint from training: checked once in main()
     summary = evaluate(
         make_agent(agent_spec),
         EnvConfig().replace(scene__name=scene, reward="fast"),
@@ -89,7 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     trained = {name.split(":")[0] for name in parse_scene_set(args.train_scenes)}
     for family in args.families:
-        check_disjoint(args.train_scenes, f"{family}:{args.eval_scenes}")  # fail before training
+        # the held-out protocol (as --train-scenes), checked before any training
+        check_disjoint(args.train_scenes, f"{family}:{args.eval_scenes}")
 
     models: list[tuple[str, dict]] = [(m, {"model": m}) for m in args.models]
     if not args.models:
@@ -109,15 +108,15 @@ def main(argv: list[str] | None = None) -> int:
             models.append((f"PPO fast seed {seed}, {_steps(base['steps'])} steps", base))
             models.append((f"PPO fast seed {seed}, + {_steps(tuned['steps'])} fine-tuning",
                            tuned))  # fmt: skip
-    agents = [(label, info["model"], args.train_scenes) for label, info in models]
+    agents = [(label, info["model"]) for label, info in models]
     if not args.no_baselines:
-        agents += [(b, b, None) for b in BASELINES]
+        agents += [(b, b) for b in BASELINES]
 
     rows = []
-    for label, spec, train_scenes in agents:
+    for label, spec in agents:
         row = {"agent": label, "families": {}}
         for family in args.families:
-            row["families"][family] = _evaluate(spec, family, args, train_scenes)
+            row["families"][family] = _evaluate(spec, family, args)
             print(json.dumps({"agent": label, "family": family, **row["families"][family]}),
                   flush=True)  # fmt: skip
         rows.append(row)

@@ -126,6 +126,11 @@ def test_init_from_copies_the_weights(tmp_path):
     for key, value in model.policy.state_dict().items():
         assert torch.equal(value, theirs[key]), key
     assert note["num_timesteps"] == 64 and len(note["sha256"]) == 64
+    their_adam = load_checkpoint(source.model_path).policy.optimizer.state_dict()["state"]
+    our_adam = model.policy.optimizer.state_dict()["state"]
+    assert their_adam.keys() == our_adam.keys() and their_adam
+    for k in their_adam:
+        assert torch.equal(our_adam[k]["exp_avg"], their_adam[k]["exp_avg"])
     env.close()
 
     result = train(TINY, tmp_path / "b", init_from=source.model_path, total_steps=64,

@@ -119,7 +119,7 @@ def env_config(args: argparse.Namespace) -> EnvConfig:
         except json.JSONDecodeError as exc:
             raise ValueError(f"--config file {str(args.config)!r} is not JSON: {exc}") from None
         cfg = EnvConfig.from_dict(data.get("env", data))
-    changes = parse_env_overrides(getattr(args, "env", None) or [], cfg)
+    changes = parse_env_overrides(args.env, cfg)
     if args.scene is not None:
         changes["scene__name"] = args.scene
     if args.reward is not None:

@@ -73,8 +73,6 @@ def run(args: argparse.Namespace) -> int:
         if args.resume:
             raise ConfigError("--hp cannot change a run being resumed (its preset is recorded)")
         preset = preset.replace(**parse_overrides(args.hp))
-    if args.init_from is not None and args.resume:
-        raise ConfigError("--init-from starts a new run; it cannot be combined with --resume")
     if args.reward is not None and args.reward not in REWARD_PRESETS:
         raise ConfigError(f"--reward must be one of {sorted(REWARD_PRESETS)}, got {args.reward!r}")
     if args.total_steps is not None and args.total_steps < 1:

@@ -223,7 +223,7 @@ def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
     (``cnn_channels=32,64,64``) are accepted; a malformed item, an unknown field or a value
     of the wrong type raises :class:`ConfigError` naming the field and what it allows.
     """
-    fields = {f.name: f for f in dataclasses.fields(TrainPreset)}
+    fields = {f.name for f in dataclasses.fields(TrainPreset)}
     out: dict[str, Any] = {}
     for item in items:
         name, sep, text = item.partition("=")
@@ -231,7 +231,7 @@ def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
         if not sep or not name or not text:
             raise ConfigError(f"--hp takes FIELD=VALUE, got {item!r}")
         if name not in fields or name == "name":
-            allowed = sorted(set(fields) - {"name"})
+            allowed = sorted(fields - {"name"})
             raise ConfigError(f"--hp: TrainPreset has no field {name!r}; fields are {allowed}")
         sample = getattr(TRAIN_PRESETS["fast"], name)
         out[name] = value_like(sample, text, f"--hp {name}")

@@ -241,8 +241,6 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
     """
     import hashlib
 
-    from stable_baselines3.common.save_util import load_from_zip_file
-
     path = Path(path)
     source = load_checkpoint(path)  # validates the file, naming it
     theirs = source.policy.state_dict()
@@ -257,8 +255,8 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
             f"preset's (parameters that differ: {differ[:4]}); train with the same preset "
             f"fields (cnn_channels, image_features, pi_layers, vf_layers, encoder)"
         )
-    _, params, _ = load_from_zip_file(path, device="cpu", load_data=False)
-    model.set_parameters(params, exact_match=True, device="cpu")
+    model.policy.load_state_dict(theirs)
+    model.policy.optimizer.load_state_dict(source.policy.optimizer.state_dict())
     return {
         "path": str(path),
         "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
