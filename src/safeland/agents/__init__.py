@@ -39,7 +39,8 @@ AGENTS: dict[str, type[Agent]] = {
 def make_agent(
     spec: str | Path, config: EnvConfig | None = None, algorithm: str | None = None
 ) -> Any:
-    """The agent ``spec`` names: a key of :data:`AGENTS` or the path of a saved SB3 ``.zip``.
+    """The agent ``spec`` names: a key of :data:`AGENTS`, the path of a saved SB3 ``.zip``,
+    or ``explicit-learned:FILE.pt`` (the explicit-lsd planner on the segmenter ``FILE.pt``).
 
     Raises ValueError naming the allowed names, FileNotFoundError for a missing model file.
     """
@@ -48,11 +49,15 @@ def make_agent(
     if text in AGENTS:
         cls = AGENTS[text]
         return cls.from_config(config) if hasattr(cls, "from_config") else cls()
+    if text.startswith("explicit-learned:"):
+        from safeland.agents.explicit_learned import ExplicitLearnedAgent
+
+        return ExplicitLearnedAgent.from_file(text.partition(":")[2], config)
     if text.endswith(".zip") or Path(text).is_file():
         from safeland.agents.sb3 import load_sb3_agent
 
         return load_sb3_agent(text, algorithm=algorithm)
     raise ValueError(
-        f"agent must be one of {sorted(AGENTS)} or the path of a saved Stable-Baselines3 "
-        f"model (.zip), got {text!r}"
+        f"agent must be one of {sorted(AGENTS)}, explicit-learned:FILE.pt or the path of a "
+        f"saved Stable-Baselines3 model (.zip), got {text!r}"
     )

@@ -23,6 +23,7 @@ COMMANDS: dict[str, str] = {
     "check-backend": "fly JustLand episodes through an engine backend from a settings file",
     "scenes": "list the procedural scene families (name first), optionally draw their images",
     "train": "train PPO (Stable-Baselines3) on the landing task into a run directory",
+    "train-segmenter": "train a learned landing-site detector on rendered views and masks",
     "reproduce": "train and evaluate the thesis's four reward configurations; write a report",
 }
 

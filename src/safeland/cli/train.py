@@ -64,6 +64,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="state_dict file of torchvision's mobilenet_v2 ImageNet weights (thesis preset)",
     )
+    parser.add_argument(
+        "--segmenter",
+        default=None,
+        metavar="FILE.pt",
+        help="learned landing-site detector (from safeland train-segmenter) that encoder "
+        "'segmenter' freezes under its trainable head",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -100,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         resume=args.resume,
         config=config,
         mobilenet_weights=args.mobilenet_weights,
+        segmenter=args.segmenter,
         init_from=args.init_from,
         progress=not args.no_progress,
         command=["safeland", "train", *sys.argv[2:]] if sys.argv[1:2] == ["train"] else None,

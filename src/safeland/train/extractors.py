@@ -28,7 +28,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
         "safeland.train needs torch and Stable-Baselines3: pip install 'safeland[sb3]'"
     ) from exc
 
-__all__ = ["SmallCNN", "MobileNetV2Features", "mobilenet_unavailable_reason"]
+__all__ = ["SmallCNN", "MobileNetV2Features", "SegmenterFeatures", "mobilenet_unavailable_reason"]
 
 
 class _AltitudeScale(nn.Module):
@@ -130,3 +130,100 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         with torch.no_grad():
             f = self.features((image - self.mean) / self.std)
         return torch.cat([self.altitude(observations["altitude"]), f.flatten(1)], dim=1)
+
+
+class SegmenterFeatures(BaseFeaturesExtractor):
+    """A frozen learned landing-site detector under a small trainable head.
+
+    The image and altitude go through a :class:`~safeland.train.segmenter.SafeGroundNet`
+    (trained beforehand by ``safeland train-segmenter`` on rendered views and their safe
+    masks; frozen here), whose predicted safe probability per 4 x 4-pixel cell feeds two
+    trainable convolutions and a linear layer; the scaled altitude is appended. So PPO learns
+    where to fly on a detector learned from dense supervision, and the policy still sees
+    images and altitude only. The detector's weights are part of the policy's parameters
+    (saved in the model file); :meth:`load_detector` fills them from a segmenter file before
+    training.
+
+    The detector is frozen and deterministic, so its output for an image is memoised: PPO's
+    update epochs see the rollout's images again, and recomputing the detector for them
+    would cost more than the rest of the update.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        arch: dict | None = None,
+        head_channels: tuple[int, int] = (16, 32),
+        image_features: int = 128,
+        memo_size: int = 16384,
+    ):
+        from safeland.train.segmenter import SafeGroundNet, SegmenterArch
+
+        fields = dict(arch or {})
+        if "dilations" in fields:
+            fields["dilations"] = tuple(fields["dilations"])
+        c, h, w = observation_space["image"].shape
+        super().__init__(observation_space, features_dim=image_features + 1)
+        self.detector = SafeGroundNet(SegmenterArch(**fields))
+        for p in self.detector.parameters():
+            p.requires_grad_(False)
+        c1, c2 = head_channels
+        self.head = nn.Sequential(
+            nn.Conv2d(1, c1, 3, padding=1),
+            nn.ReLU(),
+            nn.Conv2d(c1, c2, 3, stride=2, padding=1),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            n_flat = self.head(torch.zeros(1, 1, h // 4, w // 4)).shape[1]
+        self.linear = nn.Sequential(nn.Linear(n_flat, image_features), nn.ReLU())
+        self.altitude = _AltitudeScale(float(observation_space["altitude"].high[0]))
+        self._memo: dict[bytes, torch.Tensor] = {}  # 16-byte digest -> (H/4, W/4)
+        self._memo_size = int(memo_size)
+
+    def load_detector(self, path: str | Path) -> dict:
+        """Copy the weights of the segmenter file ``path`` into the frozen detector; returns
+        the file's meta. Its architecture must be this extractor's."""
+        from safeland.train.segmenter import SegmenterFileError, load_segmenter
+
+        net, meta = load_segmenter(path)
+        if net.arch != self.detector.arch:
+            raise SegmenterFileError(
+                f"segmenter file {str(path)!r}: 'arch' {net.arch} differs from the policy's "
+                f"{self.detector.arch}"
+            )
+        self.detector.load_state_dict(net.state_dict())
+        self._memo.clear()
+        return meta
+
+    def safe_probability(self, image: torch.Tensor, altitude: torch.Tensor) -> torch.Tensor:
+        """The detector's safe probability per cell ``(B, 1, H/4, W/4)``, memoised by a
+        digest of each image's and altitude's bytes."""
+        import hashlib
+
+        img, alt = image.numpy(), altitude.numpy()
+        keys = [
+            hashlib.blake2b(img[i].tobytes() + alt[i].tobytes(), digest_size=16).digest()
+            for i in range(img.shape[0])
+        ]
+        missing = [i for i, k in enumerate(keys) if k not in self._memo]
+        if missing:
+            idx = torch.as_tensor(missing)
+            with torch.no_grad():
+                p = torch.sigmoid(self.detector(image[idx], altitude[idx]))
+            if len(self._memo) + len(missing) > self._memo_size:
+                self._memo.clear()
+            for j, i in enumerate(missing):
+                self._memo[keys[i]] = p[j]
+        return torch.stack([self._memo[k] for k in keys])[:, None]
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        image, altitude = observations["image"], observations["altitude"]
+        if image.requires_grad or image.device.type != "cpu":
+            with torch.no_grad():
+                p = torch.sigmoid(self.detector(image, altitude))[:, None]
+        else:
+            p = self.safe_probability(image, altitude)
+        features = self.linear(self.head(p))
+        return torch.cat([features, self.altitude(altitude)], dim=1)

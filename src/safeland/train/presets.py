@@ -26,7 +26,7 @@ __all__ = [
     "LR_SCHEDULES",
 ]
 
-ENCODERS = ("cnn", "mobilenet-v2")
+ENCODERS = ("cnn", "mobilenet-v2", "segmenter")
 ACTIVATIONS = ("tanh", "relu", "leaky-relu")
 LR_SCHEDULES = ("constant", "linear")
 
@@ -79,7 +79,9 @@ class TrainPreset:
     encoder: str
     """Image encoder: ``cnn`` (the trainable :class:`~safeland.train.extractors.SmallCNN`) or
     ``mobilenet-v2`` (frozen ImageNet MobileNetV2; falls back to ``cnn`` when torchvision or
-    its weights are missing, and the run records which one ran)."""
+    its weights are missing, and the run records which one ran) or ``segmenter`` (a frozen
+    learned landing-site detector from ``safeland train-segmenter`` under a trainable head,
+    :class:`~safeland.train.extractors.SegmenterFeatures`; needs ``--segmenter FILE``)."""
     cnn_channels: tuple[int, int, int]
     """Output channels of the CNN's three convolutions."""
     image_features: int

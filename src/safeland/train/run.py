@@ -15,6 +15,7 @@ thesis trained with it; evaluation never uses it.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import platform
 import subprocess
@@ -129,8 +130,23 @@ def make_training_env(config: EnvConfig, num_envs: int, seed: int):
     return vec
 
 
-def resolve_encoder(preset: TrainPreset, mobilenet_weights: str | None) -> tuple[str, str]:
-    """``(encoder that will run, why)``: MobileNetV2 falls back to the CNN when unavailable."""
+def resolve_encoder(
+    preset: TrainPreset, mobilenet_weights: str | None, segmenter: str | None = None
+) -> tuple[str, str]:
+    """``(encoder that will run, why)``: MobileNetV2 falls back to the CNN when unavailable;
+    the segmenter encoder has no fallback (a policy without its detector is another method)."""
+    if preset.encoder == "segmenter":
+        if segmenter is None:
+            raise ValueError(
+                "encoder 'segmenter' needs a detector: pass --segmenter FILE (made by "
+                "safeland train-segmenter)"
+            )
+        return "segmenter", f"frozen learned landing-site detector from {segmenter}"
+    if segmenter is not None:
+        raise ValueError(
+            f"--segmenter is used only by encoder 'segmenter'; this preset's encoder is "
+            f"{preset.encoder!r} (add --hp encoder=segmenter)"
+        )
     if preset.encoder == "mobilenet-v2":
         from safeland.train.extractors import mobilenet_unavailable_reason
 
@@ -141,15 +157,27 @@ def resolve_encoder(preset: TrainPreset, mobilenet_weights: str | None) -> tuple
     return "cnn", "trainable CNN encoder (preset)"
 
 
-def policy_kwargs(preset: TrainPreset, encoder: str, mobilenet_weights: str | None) -> dict:
-    """SB3 ``policy_kwargs`` of ``preset``: features extractor, actor/critic MLPs, activation."""
+def policy_kwargs(
+    preset: TrainPreset,
+    encoder: str,
+    mobilenet_weights: str | None,
+    segmenter_arch: dict | None = None,
+) -> dict:
+    """SB3 ``policy_kwargs`` of ``preset``: features extractor, actor/critic MLPs, activation.
+    ``segmenter_arch`` is the detector's architecture (the ``arch`` of its file)."""
     from torch import nn
 
-    from safeland.train.extractors import MobileNetV2Features, SmallCNN
+    from safeland.train.extractors import MobileNetV2Features, SegmenterFeatures, SmallCNN
 
     activation = {"tanh": nn.Tanh, "relu": nn.ReLU, "leaky-relu": nn.LeakyReLU}[preset.activation]
     if encoder == "mobilenet-v2":
         extractor, extractor_kwargs = MobileNetV2Features, {"weights_path": mobilenet_weights}
+    elif encoder == "segmenter":
+        extractor = SegmenterFeatures
+        extractor_kwargs = {
+            "arch": dict(segmenter_arch or {}),
+            "image_features": preset.image_features,
+        }
     else:
         extractor = SmallCNN
         extractor_kwargs = {
@@ -172,17 +200,27 @@ def build_model(
     tensorboard_log: str | None = None,
     encoder: str = "cnn",
     mobilenet_weights: str | None = None,
+    segmenter: str | None = None,
 ):
-    """An SB3 ``PPO`` with ``preset``'s hyperparameters on ``env`` (no fork of SB3)."""
+    """An SB3 ``PPO`` with ``preset``'s hyperparameters on ``env`` (no fork of SB3).
+
+    With encoder ``segmenter``, the detector's weights are copied from the file
+    ``segmenter`` into every :class:`~safeland.train.extractors.SegmenterFeatures`."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.utils import LinearSchedule
 
+    arch = None
+    if encoder == "segmenter":
+        from safeland.train.segmenter import load_segmenter
+
+        net, _ = load_segmenter(segmenter)
+        arch = {**dataclasses.asdict(net.arch), "dilations": list(net.arch.dilations)}
     learning_rate = (
         LinearSchedule(preset.learning_rate, 0.0, 1.0)
         if preset.lr_schedule == "linear"
         else preset.learning_rate
     )
-    return PPO(
+    model = PPO(
         "MultiInputPolicy",
         env,
         learning_rate=learning_rate,
@@ -195,12 +233,19 @@ def build_model(
         ent_coef=preset.ent_coef,
         vf_coef=preset.vf_coef,
         max_grad_norm=preset.max_grad_norm,
-        policy_kwargs=policy_kwargs(preset, encoder, mobilenet_weights),
+        policy_kwargs=policy_kwargs(preset, encoder, mobilenet_weights, arch),
         tensorboard_log=tensorboard_log,
         seed=seed,
         device="cpu",
         verbose=0,
     )
+    if encoder == "segmenter":
+        from safeland.train.extractors import SegmenterFeatures
+
+        for module in model.policy.modules():
+            if isinstance(module, SegmenterFeatures):
+                module.load_detector(segmenter)
+    return model
 
 
 def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
@@ -264,6 +309,20 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
     }
 
 
+def _segmenter_record(segmenter: str | None) -> dict[str, Any]:
+    """run.json entries of the detector a segmenter-encoder run starts from."""
+    if segmenter is None:
+        return {}
+    from safeland.train.segmenter import file_sha256, load_segmenter
+
+    _, meta = load_segmenter(segmenter)
+    return {
+        "segmenter": segmenter,
+        "segmenter_sha256": file_sha256(segmenter),
+        "segmenter_meta": meta,
+    }
+
+
 def _write_json(path: Path, doc: dict) -> None:
     from safeland.train.callbacks import atomic_save
 
@@ -291,6 +350,7 @@ def train(
     resume: bool = False,
     config: EnvConfig | None = None,
     mobilenet_weights: str | None = None,
+    segmenter: str | Path | None = None,
     init_from: str | Path | None = None,
     progress: bool = True,
     command: list[str] | None = None,
@@ -324,6 +384,7 @@ def train(
         budget = int(total_steps if total_steps is not None else record["total_steps"])
         encoder = record["encoder"]
         mobilenet_weights = record.get("mobilenet_weights")
+        segmenter = None  # the detector's weights are in the checkpoint
     else:
         if (out / RUN_FILE).exists():
             raise FileExistsError(
@@ -335,7 +396,8 @@ def train(
         budget = int(total_steps if total_steps is not None else preset.total_steps)
         if budget < 1:
             raise ValueError(f"--total-steps must be >= 1, got {budget}")
-        encoder, encoder_note = resolve_encoder(preset, mobilenet_weights)
+        segmenter = str(segmenter) if segmenter is not None else None
+        encoder, encoder_note = resolve_encoder(preset, mobilenet_weights, segmenter)
         if preset.encoder != encoder:
             print(f"safeland train: {encoder_note}", file=sys.stderr)
         record = {
@@ -347,6 +409,7 @@ def train(
             "encoder": encoder,
             "encoder_note": encoder_note,
             "mobilenet_weights": mobilenet_weights,
+            **_segmenter_record(segmenter),
             "versions": package_versions(),
             "git": git_commit(),
             "command": command if command is not None else sys.argv,
@@ -372,7 +435,7 @@ def train(
     if resume:
         model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
     else:
-        model = build_model(preset, env, seed, tb, encoder, mobilenet_weights)
+        model = build_model(preset, env, seed, tb, encoder, mobilenet_weights, segmenter)
         if init_from is not None:
             try:
                 record["init_from"] = initialise_from(model, init_from)

@@ -1,0 +1,60 @@
+"""``explicit-learned``: the explicit-lsd planner on a learned landing-site detector's mask.
+
+:class:`~safeland.agents.explicit_lsd.ExplicitLSDAgent` plans on the ground-truth safe mask of
+its view, an upper reference no deployed MAV has. This agent gives the same planner the mask
+predicted from the camera image and altitude by a
+:class:`~safeland.train.segmenter.SafeGroundNet` (``safeland train-segmenter``): the fair form
+of the thesis's "explicit" alternative (thesis 1.2), with the same inputs as a learned policy
+and no ground truth at test time.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from safeland.agents.explicit_lsd import ExplicitLSDAgent
+from safeland.config import CameraConfig, EnvConfig, MotionConfig
+
+__all__ = ["ExplicitLearnedAgent"]
+
+
+class ExplicitLearnedAgent(ExplicitLSDAgent):
+    """Plan like explicit-lsd on the detector's predicted safe probability per 4 x 4-pixel
+    cell (a cell counts as safe at probability >= ``safe_level``)."""
+
+    name = "explicit-learned"
+    needs_safe_mask = False
+
+    def __init__(
+        self,
+        segmenter: str | Path,
+        camera: CameraConfig | None = None,
+        motion: MotionConfig | None = None,
+        safe_level: float = 0.5,
+        seed: int | None = None,
+    ):
+        super().__init__(camera=camera, motion=motion, safe_level=safe_level, seed=seed)
+        from safeland.train.segmenter import load_segmenter
+
+        self.segmenter_path = str(segmenter)
+        self.net, self.meta = load_segmenter(segmenter)
+        cam = self.camera
+        if cam.width % 4 or cam.height % 4:
+            raise ValueError(
+                f"explicit-learned needs camera width and height divisible by 4, got "
+                f"{cam.width} x {cam.height}"
+            )
+
+    @classmethod
+    def from_file(
+        cls, segmenter: str | Path, config: EnvConfig, seed: int | None = None
+    ) -> ExplicitLearnedAgent:
+        return cls(segmenter, camera=config.camera, motion=config.motion, seed=seed)
+
+    def act(self, observation, n):
+        image = np.asarray(observation["image"])
+        altitude = np.asarray(observation["altitude"], dtype=np.float32).reshape(n)
+        predicted = self.net.predict_safe(image, altitude)
+        return super().act({"safe_mask": predicted, "altitude": altitude.reshape(n, 1)}, n)

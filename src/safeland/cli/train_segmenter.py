@@ -1,0 +1,105 @@
+"""``safeland train-segmenter``: train a learned landing-site detector on rendered views."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--scene",
+        required=True,
+        help="training scene set, e.g. meadow:0-79,urban:0-79 (views are rendered from these)",
+    )
+    parser.add_argument("--out", required=True, help="segmenter file to write (.pt)")
+    parser.add_argument("--steps", type=int, default=None, help="gradient steps (default 3000)")
+    parser.add_argument("--batch-size", type=int, default=None, help="views per step (default 128)")
+    parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    parser.add_argument(
+        "--eval-scene",
+        default=None,
+        help="scene set to report cell accuracy on after training (must share no scene "
+        "with --scene), e.g. urban:1000-1009",
+    )
+    parser.add_argument(
+        "--env",
+        action="append",
+        default=[],
+        metavar="SECTION__FIELD=VALUE",
+        help="env config field for camera, motion and scene settings, e.g. "
+        "camera__width=32 (repeatable)",
+    )
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    parser.add_argument("--no-progress", action="store_true", help="no progress line")
+
+
+def run(args: argparse.Namespace) -> int:
+    from safeland.config import EnvConfig, parse_env_overrides
+    from safeland.sim.scenes.spec import SceneCollection, check_disjoint, parse_scene_set
+    from safeland.train.segmenter import (
+        SegmenterArch,
+        SegmenterTraining,
+        evaluate_segmenter,
+        file_sha256,
+        save_segmenter,
+        train_segmenter,
+    )
+
+    out = Path(args.out)
+    if out.exists() and not args.overwrite:
+        raise FileExistsError(f"--out {str(out)!r} exists; pass --overwrite to replace it")
+    if out.suffix != ".pt":
+        raise ValueError(f"--out must name a .pt file, got {str(out)!r}")
+    changes = {}
+    if args.steps is not None:
+        changes["steps"] = args.steps
+    if args.batch_size is not None:
+        changes["batch_size"] = args.batch_size
+    training = SegmenterTraining(**changes)
+    train_set = parse_scene_set(args.scene)
+    if args.eval_scene is not None:
+        check_disjoint(train_set, args.eval_scene)
+    config = EnvConfig().replace(**parse_env_overrides(args.env))
+    scene_config = config.scene
+    scenes = SceneCollection(train_set, scene_config)
+    print(f"safeland train-segmenter: generating {len(scenes)} scenes", file=sys.stderr)
+    materialised = [scenes[i] for i in range(len(scenes))]
+    net, record = train_segmenter(
+        materialised,
+        camera=config.camera,
+        motion=config.motion,
+        arch=SegmenterArch(ceiling=float(config.motion.ceiling)),
+        training=training,
+        seed=args.seed,
+        progress=not args.no_progress,
+    )
+    record["train_scenes"] = train_set.spec or ",".join(train_set.names)
+    record["camera"] = {
+        "width": config.camera.width,
+        "height": config.camera.height,
+        "fov_deg": config.camera.fov_deg,
+    }
+    from safeland.train.run import git_commit
+
+    record["git"] = git_commit()
+    record["command"] = ["safeland", "train-segmenter", *sys.argv[2:]]
+    if args.eval_scene is not None:
+        ev = SceneCollection(args.eval_scene, scene_config)
+        record["evaluation"] = {
+            "scenes": args.eval_scene,
+            **evaluate_segmenter(
+                net, [ev[i] for i in range(len(ev))], camera=config.camera, motion=config.motion
+            ),
+        }
+    save_segmenter(net, out, record)
+    ev_text = ""
+    if "evaluation" in record:
+        e = record["evaluation"]
+        ev_text = f"; cell accuracy {e['cell_accuracy']:.3f} on {e['scenes']}"
+    print(
+        f"trained {record['steps']} steps ({record['views']:,} views) in {record['wall_s']:.0f} s"
+        f"{ev_text}; segmenter: {out} (sha256 {file_sha256(out)[:12]})"
+    )
+    return 0

@@ -1,0 +1,432 @@
+"""A learned landing-site detector: a network that segments safe ground in camera views.
+
+The simulator knows the safe mask of every view; the thesis's agent could not use it
+(thesis 1.1: the landing site is never given), but training may, as long as what is deployed
+sees images and altitude only. :class:`SafeGroundNet` is trained by supervised learning on
+views rendered from training scenes at random poses, with domain randomisation, to predict
+the safe fraction of each 4 x 4-pixel cell of the view. It then serves two agents:
+
+- ``explicit-learned`` (:class:`safeland.agents.explicit_learned.ExplicitLearnedAgent`): the
+  explicit-lsd planner (Forster et al., thesis 1.2) on the predicted mask instead of the
+  ground truth: the fair form of the thesis's "explicit" alternative (same inputs as a
+  learned policy);
+- a frozen image encoder for PPO (:class:`safeland.train.extractors.SegmenterFeatures`), so
+  that reinforcement learning only learns where to fly on top of a detector that was
+  learned from dense supervision.
+
+A segmenter file is a ``torch.save`` of plain tensors, numbers and strings (format
+:data:`SEGMENTER_FORMAT`), read back with ``torch.load(weights_only=True)``: loading one never
+runs code, and its architecture fields are checked and bounded before anything is built.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from safeland.config import CameraConfig, ConfigError, MotionConfig, RandomizationConfig
+
+try:
+    import torch
+    from torch import nn
+except ImportError as exc:  # pragma: no cover - exercised only without the extra
+    raise ImportError("safeland.train.segmenter needs torch: pip install 'safeland[sb3]'") from exc
+
+__all__ = [
+    "SEGMENTER_FORMAT",
+    "SegmenterArch",
+    "SegmenterTraining",
+    "SafeGroundNet",
+    "sample_views",
+    "cell_targets",
+    "train_segmenter",
+    "evaluate_segmenter",
+    "save_segmenter",
+    "load_segmenter",
+    "SegmenterFileError",
+]
+
+SEGMENTER_FORMAT = "safeland-segmenter/1"
+"""The ``format`` entry of a segmenter file."""
+
+CELL = 4
+"""Pixels per side of one predicted cell: the mask is predicted at 1/4 of the resolution."""
+
+
+class SegmenterFileError(ValueError):
+    """A segmenter file that cannot be read; the message names the file and the entry."""
+
+
+@dataclass(frozen=True)
+class SegmenterArch:
+    """Shape of :class:`SafeGroundNet`: every field is stored in the file and bounded."""
+
+    stem: int = 16
+    """Channels of the first (stride-2) convolution."""
+    width: int = 32
+    """Channels of the trunk at 1/4 resolution."""
+    dilations: tuple[int, ...] = (1, 2, 4, 8)
+    """Dilation of each residual 3 x 3 layer of the trunk: 1, 2, 4, 8 give a receptive field
+    of 31 cells, the whole 16 x 16-cell view, so a cell is judged in its context (a road and a
+    roof may share a colour, not a neighbourhood)."""
+    ceiling: float = 25.0
+    """Altitude in metres that maps to 1 in the altitude input channel."""
+
+    def __post_init__(self) -> None:
+        for name, hi in (("stem", 256), ("width", 256)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= hi:
+                raise ConfigError(
+                    f"SegmenterArch.{name} must be an integer in [1, {hi}], got {value!r}"
+                )
+        d = self.dilations
+        if not (
+            isinstance(d, tuple)
+            and 1 <= len(d) <= 16
+            and all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 32 for v in d)
+        ):
+            raise ConfigError(
+                f"SegmenterArch.dilations must be 1 to 16 integers in [1, 32], got {d!r}"
+            )
+        c = self.ceiling
+        if not (isinstance(c, (int, float)) and math.isfinite(c) and c > 0):
+            raise ConfigError(f"SegmenterArch.ceiling must be a finite number > 0, got {c!r}")
+
+
+@dataclass(frozen=True)
+class SegmenterTraining:
+    """How :func:`train_segmenter` trains: defaults measured on the 2-core machine (README)."""
+
+    steps: int = 3000
+    """Gradient steps; each sees a fresh batch of rendered views."""
+    batch_size: int = 128
+    learning_rate: float = 2e-3
+    """Adam's learning rate at step 0, decaying linearly to 5 % of it at the last step."""
+    low_share: float = 0.3
+    """Share of views drawn at low altitude (log-uniform between the touchdown height and the
+    bottom of the reset range), where the last corrections before touchdown are made."""
+    augment: RandomizationConfig = RandomizationConfig(
+        exposure=0.7, colour=0.2, noise=6.0, blur=1.2
+    )
+    """Per-view domain randomisation (exposure, colour gains, blur, noise), stronger than any
+    evaluation setting, so the detector does not key on one palette."""
+    threads: int = 2
+    """torch and numba threads while training."""
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "batch_size", "threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(
+                    f"SegmenterTraining.{name} must be an integer >= 1, got {value!r}"
+                )
+        if self.batch_size > 4096:
+            raise ConfigError(
+                f"SegmenterTraining.batch_size must be <= 4096, got {self.batch_size!r}"
+            )
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
+            raise ConfigError(
+                f"SegmenterTraining.learning_rate must be a finite number > 0, "
+                f"got {self.learning_rate!r}"
+            )
+        if not 0.0 <= self.low_share <= 1.0:
+            raise ConfigError(
+                f"SegmenterTraining.low_share must be in [0, 1], got {self.low_share!r}"
+            )
+
+
+class _Residual(nn.Module):
+    def __init__(self, width: int, dilation: int):
+        super().__init__()
+        self.conv = nn.Conv2d(width, width, 3, padding=dilation, dilation=dilation)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x + torch.relu(self.conv(x))
+
+
+class SafeGroundNet(nn.Module):
+    """Image in [0, 1] ``(B, 3, H, W)`` and altitude in metres ``(B, 1)`` -> logits
+    ``(B, H/4, W/4)`` of each 4 x 4-pixel cell being safe ground.
+
+    The altitude enters as a fourth input channel (altitude / ceiling): the
+    safety criterion has a fixed size on the ground (a 1 m touchdown footprint), so the same
+    pixels mean different things at 2 m and at 20 m. No normalisation layers: the network
+    behaves the same in train and eval mode, so a frozen copy inside a policy never drifts.
+    """
+
+    def __init__(self, arch: SegmenterArch | None = None):
+        super().__init__()
+        self.arch = arch or SegmenterArch()
+        a = self.arch
+        self.stem = nn.Sequential(
+            nn.Conv2d(4, a.stem, 3, stride=2, padding=1),
+            nn.ReLU(),
+            nn.Conv2d(a.stem, a.width, 3, stride=2, padding=1),
+            nn.ReLU(),
+        )
+        self.trunk = nn.Sequential(*[_Residual(a.width, d) for d in a.dilations])
+        self.head = nn.Conv2d(a.width, 1, 1)
+        self.register_buffer("inv_ceiling", torch.tensor(1.0 / float(a.ceiling)))
+
+    def forward(self, image: torch.Tensor, altitude: torch.Tensor) -> torch.Tensor:
+        b, _, h, w = image.shape
+        z = (altitude.reshape(b, 1, 1, 1) * self.inv_ceiling).expand(b, 1, h, w)
+        x = self.stem(torch.cat([image, z.to(image.dtype)], dim=1))
+        return self.head(self.trunk(x))[:, 0]
+
+    @torch.no_grad()
+    def predict_safe(self, image_uint8: np.ndarray, altitude: np.ndarray) -> np.ndarray:
+        """Predicted safe probability per cell ``(N, H/4, W/4)`` float32 for uint8 images
+        ``(N, 3, H, W)`` and altitudes ``(N,)`` or ``(N, 1)`` in metres."""
+        image = torch.as_tensor(np.ascontiguousarray(image_uint8), dtype=torch.float32) / 255.0
+        z = torch.as_tensor(np.asarray(altitude, dtype=np.float32).reshape(-1, 1))
+        return torch.sigmoid(self(image, z)).numpy()
+
+
+def cell_targets(safe: np.ndarray) -> np.ndarray:
+    """Safe fraction of each 4 x 4-pixel cell, ``(N, H, W)`` -> ``(N, H/4, W/4)`` float32:
+    the segmenter's target (the mean of the area-averaged pixel mask, so cells on an edge
+    get the share of safe ground they hold)."""
+    n, h, w = safe.shape
+    if h % CELL or w % CELL:
+        raise ConfigError(f"camera height and width must be multiples of {CELL}, got {h} x {w}")
+    blocks = safe.reshape(n, h // CELL, CELL, w // CELL, CELL)
+    return blocks.mean(axis=(2, 4), dtype=np.float32)
+
+
+def _sample_poses(
+    rng: np.random.Generator, n: int, motion: MotionConfig, touchdown: float, low_share: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Poses a MAV flies at: x, y in the walls, z from the reset range or (``low_share`` of
+    them) log-uniform between the touchdown height and the reset range's bottom."""
+    pos = np.empty((n, 3))
+    pos[:, 0] = rng.uniform(*motion.x_range, n)
+    pos[:, 1] = rng.uniform(*motion.y_range, n)
+    high = rng.uniform(*motion.z_range, n)
+    lo, hi = math.log(touchdown), math.log(motion.z_range[0])
+    low = np.exp(rng.uniform(lo, hi, n))
+    pos[:, 2] = np.where(rng.random(n) < low_share, low, high)
+    yaw = rng.uniform(0.0, 2.0 * math.pi, n)
+    return pos, yaw
+
+
+def sample_views(
+    scenes: Any,
+    n: int,
+    rng: np.random.Generator,
+    camera: CameraConfig,
+    motion: MotionConfig,
+    touchdown: float = 0.6,
+    low_share: float = 0.3,
+    augment: RandomizationConfig | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` rendered views of ``scenes`` (a sequence of :class:`~safeland.sim.scene.Scene`)
+    at random poses: ``image`` ``(n, 3, H, W)`` uint8 (randomised by ``augment``),
+    ``altitude`` ``(n,)`` float32 and the per-cell safe fraction ``(n, H/4, W/4)``."""
+    from safeland.sim.camera import render
+    from safeland.sim.randomization import randomize_images, sample_episode_randomization
+
+    pick = rng.integers(0, len(scenes), n)
+    pos, yaw = _sample_poses(rng, n, motion, touchdown, low_share)
+    image = np.empty((n, 3, camera.height, camera.width), dtype=np.uint8)
+    safe = np.empty((n, camera.height, camera.width), dtype=np.float32)
+    for k in np.unique(pick):
+        rows = np.flatnonzero(pick == k)
+        im, sf = render(scenes[int(k)], pos, yaw, camera, index=rows)
+        image[rows] = im
+        safe[rows] = sf
+    if augment is not None and augment.enabled:
+        draws = [sample_episode_randomization(rng, augment) for _ in range(n)]
+        gain = np.stack([d[0] for d in draws])
+        sigma = np.array([d[1] for d in draws], dtype=np.float64)
+        key = np.array([d[2] for d in draws], dtype=np.uint64)
+        randomize_images(image, gain, sigma, augment.noise, key, np.zeros(n, np.int64), out=image)
+    return image, pos[:, 2].astype(np.float32), cell_targets(safe)
+
+
+def _progress(step: int, total: int, loss: float, t0: float) -> None:
+    if not sys.stderr.isatty() and step % max(total // 20, 1) and step != total:
+        return
+    rate = step / max(time.perf_counter() - t0, 1e-9)
+    eta = (total - step) / max(rate, 1e-9)
+    end = "\n" if step == total or not sys.stderr.isatty() else "\r"
+    print(
+        f"train-segmenter {step}/{total} steps  loss {loss:.4f}  {rate:.1f} steps/s  "
+        f"eta {eta:.0f} s",
+        end=end,
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def train_segmenter(
+    scenes: Any,
+    camera: CameraConfig | None = None,
+    motion: MotionConfig | None = None,
+    arch: SegmenterArch | None = None,
+    training: SegmenterTraining | None = None,
+    seed: int = 0,
+    progress: bool = True,
+) -> tuple[SafeGroundNet, dict[str, Any]]:
+    """Train a :class:`SafeGroundNet` on fresh views of ``scenes`` every step; returns the
+    network and a record of the run (steps, wall time, final loss)."""
+    camera = camera or CameraConfig()
+    motion = motion or MotionConfig()
+    training = training or SegmenterTraining()
+    arch = arch or SegmenterArch(ceiling=float(motion.ceiling))
+    torch.manual_seed(seed)
+    torch.set_num_threads(training.threads)
+    torch.set_flush_denormal(True)
+    import numba
+
+    numba.set_num_threads(min(training.threads, numba.config.NUMBA_NUM_THREADS))
+    rng = np.random.default_rng((int(seed), 7))
+    net = SafeGroundNet(arch)
+    opt = torch.optim.Adam(net.parameters(), lr=training.learning_rate)
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt, lambda s: 1.0 - 0.95 * s / max(training.steps - 1, 1)
+    )
+    loss_fn = nn.BCEWithLogitsLoss()
+    t0 = time.perf_counter()
+    smooth = float("nan")
+    for step in range(1, training.steps + 1):
+        image, z, target = sample_views(
+            scenes, training.batch_size, rng, camera, motion,
+            low_share=training.low_share, augment=training.augment,
+        )  # fmt: skip
+        logits = net(torch.from_numpy(image).float() / 255.0, torch.from_numpy(z))
+        loss = loss_fn(logits, torch.from_numpy(target))
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        value = float(loss.detach())
+        smooth = value if math.isnan(smooth) else 0.98 * smooth + 0.02 * value
+        if progress:
+            _progress(step, training.steps, smooth, t0)
+    wall = time.perf_counter() - t0
+    record = {
+        "steps": training.steps,
+        "batch_size": training.batch_size,
+        "views": training.steps * training.batch_size,
+        "wall_s": round(wall, 1),
+        "final_loss": round(smooth, 5),
+        "training": {k: v for k, v in asdict(training).items() if k != "augment"},
+        "augment": asdict(training.augment),
+        "seed": int(seed),
+    }
+    return net, record
+
+
+def evaluate_segmenter(
+    net: SafeGroundNet,
+    scenes: Any,
+    views: int = 2048,
+    seed: int = 1,
+    camera: CameraConfig | None = None,
+    motion: MotionConfig | None = None,
+    low_share: float = 0.3,
+) -> dict[str, float]:
+    """Cell accuracy (prediction >= 0.5 vs target >= 0.5), mean absolute error of the cell
+    fractions, and the error of the view's landable fraction l, on fresh un-augmented views."""
+    camera = camera or CameraConfig()
+    motion = motion or MotionConfig()
+    rng = np.random.default_rng((int(seed), 11))
+    correct = abs_err = l_err = 0.0
+    cells = 0
+    done = 0
+    while done < views:
+        n = min(512, views - done)
+        image, z, target = sample_views(scenes, n, rng, camera, motion, low_share=low_share)
+        p = net.predict_safe(image, z)
+        correct += float(((p >= 0.5) == (target >= 0.5)).sum())
+        abs_err += float(np.abs(p - target).sum())
+        l_err += float(np.abs(p.mean(axis=(1, 2)) - target.mean(axis=(1, 2))).sum())
+        cells += target.size
+        done += n
+    return {
+        "views": views,
+        "cell_accuracy": correct / cells,
+        "cell_mae": abs_err / cells,
+        "landable_fraction_mae": l_err / views,
+    }
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes, read in chunks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def save_segmenter(net: SafeGroundNet, path: str | Path, meta: dict[str, Any]) -> Path:
+    """Write ``net`` and ``meta`` (JSON-like: numbers, strings, lists, dicts) to ``path``
+    atomically (a temporary sibling renamed in one step)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    doc = {
+        "format": SEGMENTER_FORMAT,
+        "arch": {**asdict(net.arch), "dilations": list(net.arch.dilations)},
+        "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()},
+        "meta": meta,
+    }
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    torch.save(doc, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+MAX_SEGMENTER_BYTES = 64 * 1024 * 1024
+"""Largest segmenter file read (the default network is about 0.2 MB)."""
+
+
+def load_segmenter(path: str | Path) -> tuple[SafeGroundNet, dict[str, Any]]:
+    """Read a segmenter file written by :func:`save_segmenter`: ``(network in eval mode,
+    meta)``. Never unpickles (``weights_only=True``); raises :class:`SegmenterFileError`
+    naming the file and the entry for anything else."""
+    path = Path(path)
+    where = f"segmenter file {str(path)!r}"
+    if not path.is_file():
+        raise SegmenterFileError(f"{where} does not exist")
+    if path.stat().st_size > MAX_SEGMENTER_BYTES:
+        raise SegmenterFileError(f"{where} is larger than {MAX_SEGMENTER_BYTES} bytes")
+    try:
+        doc = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file gets the same one line
+        raise SegmenterFileError(
+            f"{where} is not a safeland segmenter ({type(exc).__name__})"
+        ) from None
+    if not isinstance(doc, dict) or doc.get("format") != SEGMENTER_FORMAT:
+        got = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
+        raise SegmenterFileError(f"{where}: 'format' must be {SEGMENTER_FORMAT!r}, got {got!r}")
+    raw = doc.get("arch")
+    if not isinstance(raw, dict):
+        raise SegmenterFileError(f"{where}: 'arch' must be a mapping")
+    try:
+        fields = dict(raw)
+        if isinstance(fields.get("dilations"), list):
+            fields["dilations"] = tuple(fields["dilations"])
+        arch = SegmenterArch(**fields)
+    except (TypeError, ConfigError) as exc:
+        raise SegmenterFileError(f"{where}: 'arch': {exc}") from None
+    net = SafeGroundNet(arch)
+    state = doc.get("state_dict")
+    if not isinstance(state, dict):
+        raise SegmenterFileError(f"{where}: 'state_dict' must be a mapping of tensors")
+    try:
+        net.load_state_dict(state, strict=True)
+    except (RuntimeError, TypeError) as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise SegmenterFileError(f"{where}: 'state_dict' does not fit 'arch': {first}") from None
+    meta = doc.get("meta") if isinstance(doc.get("meta"), dict) else {}
+    return net.eval(), meta

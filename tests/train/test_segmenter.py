@@ -1,0 +1,232 @@
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from safeland.config import CameraConfig, MotionConfig  # noqa: E402
+from safeland.sim.camera import render  # noqa: E402
+from safeland.sim.scene import checkerboard_scene  # noqa: E402
+from safeland.train.segmenter import (  # noqa: E402
+    SafeGroundNet,
+    SegmenterArch,
+    SegmenterFileError,
+    SegmenterTraining,
+    cell_targets,
+    evaluate_segmenter,
+    load_segmenter,
+    sample_views,
+    save_segmenter,
+    train_segmenter,
+)
+
+SMALL = SegmenterArch(stem=4, width=8, dilations=(1, 2))
+
+
+def test_cell_targets_are_block_means():
+    safe = np.zeros((1, 8, 8), dtype=np.float32)
+    safe[0, :4, :4] = 1.0
+    safe[0, 4:, 4:6] = 1.0
+    t = cell_targets(safe)
+    np.testing.assert_allclose(t[0], [[1.0, 0.0], [0.0, 0.5]])
+
+
+def test_cell_targets_refuse_sizes_not_divisible_by_four():
+    with pytest.raises(ValueError, match="multiples of 4"):
+        cell_targets(np.zeros((1, 6, 8), dtype=np.float32))
+
+
+def test_sample_views_targets_match_the_rendered_mask():
+    scene = checkerboard_scene()
+    cam, motion = CameraConfig(), MotionConfig()
+    rng = np.random.default_rng(0)
+    image, z, target = sample_views([scene], 16, rng, cam, motion, low_share=0.5)
+    assert image.shape == (16, 3, 64, 64) and image.dtype == np.uint8
+    assert target.shape == (16, 16, 16)
+    assert (z >= 0.6 - 1e-6).all() and (z <= motion.z_range[1]).all()
+    assert (z < motion.z_range[0]).any()  # some low views
+    # The same poses drawn again give the same views, and targets are the mask's cell means.
+    rng = np.random.default_rng(0)
+    rng.integers(0, 1, 16)
+    from safeland.train.segmenter import _sample_poses
+
+    pos, yaw = _sample_poses(rng, 16, motion, 0.6, 0.5)
+    im, sf = render(scene, pos, yaw, cam)
+    np.testing.assert_array_equal(im, image)
+    np.testing.assert_allclose(cell_targets(sf), target)
+
+
+def test_network_shape_and_mode_independence():
+    net = SafeGroundNet(SMALL)
+    x = torch.rand(3, 3, 64, 64)
+    z = torch.tensor([[1.0], [10.0], [25.0]])
+    out = net(x, z)
+    assert out.shape == (3, 16, 16)
+    net.train()
+    a = net(x, z)
+    net.eval()
+    torch.testing.assert_close(a, net(x, z))  # no normalisation layers
+
+
+def test_training_learns_the_checkerboard():
+    scene = checkerboard_scene()
+    tiny = SegmenterTraining(steps=60, batch_size=32, learning_rate=1e-2, threads=1)
+    before = evaluate_segmenter(SafeGroundNet(SMALL), [scene], views=256)
+    net, record = train_segmenter([scene], arch=SMALL, training=tiny, progress=False)
+    after = evaluate_segmenter(net, [scene], views=256)
+    assert record["views"] == 60 * 32
+    assert after["cell_accuracy"] > 0.85 > before["cell_accuracy"] - 0.1
+    assert after["cell_mae"] < before["cell_mae"]
+
+
+def test_save_load_round_trip(tmp_path):
+    net = SafeGroundNet(SMALL)
+    path = save_segmenter(net, tmp_path / "seg.pt", {"train_scenes": "checkerboard"})
+    loaded, meta = load_segmenter(path)
+    assert loaded.arch == SMALL and meta == {"train_scenes": "checkerboard"}
+    image = np.random.default_rng(1).integers(0, 256, (2, 3, 64, 64), dtype=np.uint8)
+    np.testing.assert_array_equal(
+        net.predict_safe(image, np.array([3.0, 12.0])),
+        loaded.predict_safe(image, np.array([3.0, 12.0])),
+    )
+    assert not list(tmp_path.glob(".seg.pt.tmp*"))  # written atomically
+
+
+class _Payload:
+    def __reduce__(self):
+        return (open, ("/tmp/safeland-segmenter-payload-ran", "w"))
+
+
+def test_load_never_unpickles(tmp_path):
+    marker = "/tmp/safeland-segmenter-payload-ran"
+    import os
+
+    if os.path.exists(marker):
+        os.remove(marker)
+    evil = tmp_path / "evil.pt"
+    torch.save({"format": "safeland-segmenter/1", "x": _Payload()}, evil)
+    with pytest.raises(SegmenterFileError, match="evil.pt"):
+        load_segmenter(evil)
+    assert not os.path.exists(marker)
+    raw = tmp_path / "raw.pt"
+    raw.write_bytes(pickle.dumps(_Payload()))
+    with pytest.raises(SegmenterFileError, match="not a safeland segmenter"):
+        load_segmenter(raw)
+    assert not os.path.exists(marker)
+
+
+@pytest.mark.parametrize(
+    "doc, match",
+    [
+        ({"format": "other"}, "'format' must be"),
+        ({"format": "safeland-segmenter/1", "arch": 5}, "'arch' must be a mapping"),
+        (
+            {"format": "safeland-segmenter/1", "arch": {"width": 100000}},
+            "width must be an integer in",
+        ),
+        (
+            {"format": "safeland-segmenter/1", "arch": {"dilations": [1, 0]}},
+            "dilations must be",
+        ),
+        ({"format": "safeland-segmenter/1", "arch": {"colour": 1}}, "'arch'"),
+        ({"format": "safeland-segmenter/1", "arch": {}, "state_dict": 3}, "'state_dict'"),
+        (
+            {"format": "safeland-segmenter/1", "arch": {}, "state_dict": {"w": torch.zeros(1)}},
+            "does not fit 'arch'",
+        ),
+    ],
+)
+def test_load_refuses_bad_files_with_one_line(tmp_path, doc, match):
+    path = tmp_path / "bad.pt"
+    torch.save(doc, path)
+    with pytest.raises(SegmenterFileError, match=match) as info:
+        load_segmenter(path)
+    assert "\n" not in str(info.value) and "bad.pt" in str(info.value)
+
+
+def test_load_refuses_a_missing_file(tmp_path):
+    with pytest.raises(SegmenterFileError, match="does not exist"):
+        load_segmenter(tmp_path / "none.pt")
+
+
+def test_cli_trains_and_explicit_learned_evaluates(tmp_path, capsys):
+    from safeland.cli import main
+
+    seg = tmp_path / "seg.pt"
+    argv = [
+        "train-segmenter", "--scene", "checkerboard", "--out", str(seg), "--steps", "40",
+        "--batch-size", "32", "--no-progress",
+    ]  # fmt: skip
+    assert main(argv) == 0
+    assert main(argv) == 2  # refuses to overwrite
+    assert "exists" in capsys.readouterr().err
+    _, meta = load_segmenter(seg)
+    assert meta["train_scenes"] == "checkerboard" and meta["steps"] == 40
+    out = tmp_path / "ev"
+    code = main(
+        ["evaluate", "--agent", f"explicit-learned:{seg}", "--episodes", "4", "--out", str(out)]
+    )
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["agent"] == "explicit-learned" and summary["episodes"] == 4
+
+
+def _obs_space():
+    from safeland.envs import LandingEnv
+
+    return LandingEnv().observation_space
+
+
+def test_segmenter_features_memo_equals_direct_and_loads_detector(tmp_path):
+    from safeland.train.extractors import SegmenterFeatures
+
+    space = _obs_space()
+    arch = {"stem": 4, "width": 8, "dilations": [1, 2]}
+    ext = SegmenterFeatures(space, arch=arch, image_features=8)
+    seg = save_segmenter(SafeGroundNet(SMALL), tmp_path / "seg.pt", {})
+    ext.load_detector(seg)
+    torch.testing.assert_close(
+        ext.detector.state_dict()["head.weight"], load_segmenter(seg)[0].state_dict()["head.weight"]
+    )
+    assert all(not p.requires_grad for p in ext.detector.parameters())
+    obs = {"image": torch.rand(5, 3, 64, 64), "altitude": torch.rand(5, 1) * 20}
+    memo = ext(obs)
+    again = ext(obs)  # served from the memo
+    direct = torch.sigmoid(ext.detector(obs["image"], obs["altitude"]))[:, None]
+    torch.testing.assert_close(ext.safe_probability(obs["image"], obs["altitude"]), direct)
+    torch.testing.assert_close(memo, again)
+    assert memo.shape == (5, 9)
+    other = save_segmenter(SafeGroundNet(SegmenterArch(stem=4, width=8)), tmp_path / "o.pt", {})
+    with pytest.raises(SegmenterFileError, match="differs from the policy"):
+        ext.load_detector(other)
+
+
+def test_ppo_with_the_segmenter_encoder_trains_and_records_it(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from safeland.train.presets import train_preset
+    from safeland.train.run import train
+    from safeland.train.segmenter import file_sha256
+
+    seg = save_segmenter(SafeGroundNet(SMALL), tmp_path / "seg.pt", {"train_scenes": "x"})
+    tiny = train_preset("fast").replace(
+        num_envs=4, n_steps=16, batch_size=32, n_epochs=1, image_features=16,
+        pi_layers=(16,), vf_layers=(16,), checkpoint_every=0, torch_threads=1,
+        encoder="segmenter",
+    )  # fmt: skip
+    with pytest.raises(ValueError, match="--segmenter FILE"):
+        train(tiny, tmp_path / "none", total_steps=64, progress=False)
+    assert not (tmp_path / "none").exists()
+    result = train(tiny, tmp_path / "run", total_steps=64, progress=False, segmenter=str(seg))
+    assert result.encoder == "segmenter"
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert record["segmenter_sha256"] == file_sha256(seg)
+    assert record["segmenter_meta"] == {"train_scenes": "x"}
+    from stable_baselines3 import PPO
+
+    model = PPO.load(tmp_path / "run" / "model.zip")
+    det = model.policy.features_extractor.detector.state_dict()
+    torch.testing.assert_close(
+        det["head.weight"], load_segmenter(seg)[0].state_dict()["head.weight"]
+    )
