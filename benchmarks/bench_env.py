@@ -26,7 +26,7 @@ from safeland.config import CameraConfig, EnvConfig
 from safeland.envs import LandingVectorEnv
 from safeland.sim.camera import render
 from safeland.sim.motion import sample_reset_pose
-from safeland.sim.scene import checkerboard_scene
+from safeland.sim.scenes.checkerboard import checkerboard_scene
 
 BATCHES = (1, 16, 256)
 
@@ -89,7 +89,7 @@ def first_call_seconds(cache_dir: str) -> float:
     code = (
         "import time; t = time.perf_counter();"
         "import numpy as np; from safeland.sim.camera import render;"
-        "from safeland.sim.scene import checkerboard_scene;"
+        "from safeland.sim.scenes.checkerboard import checkerboard_scene;"
         "from safeland.config import CameraConfig;"
         "s = checkerboard_scene(); c = CameraConfig();"
         "render(s, np.zeros((1, 3)) + [0, 0, 5], np.zeros(1), c);"

@@ -91,7 +91,7 @@ def run_baselines(
     from safeland.evaluation.geometry import just_land_success_rate
     from safeland.evaluation.results import markdown_table, read_result
     from safeland.plots import episode_video, plot_directory
-    from safeland.sim.scene import make_scene
+    from safeland.sim.scenes.make import make_scene
 
     cfg = EnvConfig()
     names = ("random", "random-down", "just-land", "explicit-lsd")

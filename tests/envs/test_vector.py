@@ -7,7 +7,7 @@ from safeland.config import EnvConfig
 from safeland.envs import LandingEnv, LandingVectorEnv
 from safeland.sim.camera import pixel_world_coordinates
 from safeland.sim.motion import DOWN_ACTION
-from safeland.sim.scene import checkerboard_scene
+from safeland.sim.scenes.checkerboard import checkerboard_scene
 
 
 def test_make_vec_vector_entry_point():

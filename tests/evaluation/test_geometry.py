@@ -9,7 +9,7 @@ from safeland.evaluation.geometry import (
     just_land_success_rate,
     just_land_touchdown_altitude,
 )
-from safeland.sim.scene import checkerboard_scene
+from safeland.sim.scenes.checkerboard import checkerboard_scene
 
 
 def test_clearance_on_the_checkerboard():

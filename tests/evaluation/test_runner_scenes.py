@@ -9,7 +9,7 @@ from safeland.cli import main
 from safeland.config import EnvConfig, EvaluationConfig
 from safeland.evaluation import evaluate
 from safeland.evaluation.geometry import ClearanceMap
-from safeland.sim.scene import make_scene
+from safeland.sim.scenes.make import make_scene
 from safeland.sim.scenes.spec import parse_scene_set
 
 SET = "urban:1000-1002,glacier:1000-1001"

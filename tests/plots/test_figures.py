@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -80,3 +82,55 @@ def test_video_frames_rerender_the_recorded_poses(tmp_path):
     cam = np.repeat(np.repeat(np.transpose(obs["image"], (1, 2, 0)), 4, 0), 4, 1)
     np.testing.assert_array_equal(first[:, :256], cam)
     np.testing.assert_array_equal(first[:, 256:], env.render())
+
+
+SET = dict(scene__name="urban:1000-1004", scene__texels_per_metre=4.0, task__max_steps=30)
+
+
+def _floor(fig):
+    (floor,) = [c for c in fig.axes[1].collections if type(c).__name__ == "Poly3DCollection"]
+    return floor.get_facecolor()
+
+
+def test_a_scene_set_result_is_drawn_over_each_episodes_recorded_scene(tmp_path):
+    from safeland.evaluation import write_result
+    from safeland.plots import plot_directory
+
+    cfg = EnvConfig().replace(**SET)
+    r = evaluate(JustLandAgent(), cfg, EvaluationConfig(episodes=5, seed=0), progress=False)
+    scenes = [str(s) for s in r.episodes["scene"]]
+    j, k = next((j, k) for j in range(5) for k in range(5) if scenes[j] != scenes[k])
+    for e in (j, k):
+        # The floor a result naming only this episode's scene gets is the episode's floor.
+        alone = dataclasses.replace(r, config=cfg.replace(scene__name=scenes[e]))
+        np.testing.assert_array_equal(_floor(figures.draw_reward_surface(r, e)),
+                                      _floor(figures.draw_reward_surface(alone, e)))  # fmt: skip
+        env = LandingEnv(cfg, render_mode="rgb_array")
+        env.reset(seed=int(r.episodes["seed"][e]))
+        assert env.core.scene_name[0] == scenes[e]
+        np.testing.assert_array_equal(figures.episode_frames(r, e)[0][:, 256:], env.render())
+    assert not np.array_equal(_floor(figures.draw_reward_surface(r, j)),
+                              _floor(figures.draw_reward_surface(r, k)))  # fmt: skip
+    out = write_result(r, tmp_path / "set")
+    assert len(plot_directory(out)) == 4
+
+
+def test_an_engine_result_has_no_floor_no_video_and_says_so(tmp_path, engine_double):
+    from safeland.evaluation import read_result, write_result
+    from safeland.plots import plot_directory
+
+    cfg = EnvConfig().replace(**SET)
+    ev = EvaluationConfig(episodes=2, seed=0, num_envs=2)
+    r = evaluate(JustLandAgent(), cfg, ev, progress=False, backend=engine_double(cfg, 2))
+    assert r.backend == "engine-double"
+    assert np.all(np.isnan(r.episodes["touchdown_clearance"]))
+    back = read_result(write_result(r, tmp_path / "engine"))
+    assert back.backend == "engine-double"
+    fig = figures.draw_reward_surface(back, 0)
+    assert not any(type(c).__name__ == "Poly3DCollection" for c in fig.axes[1].collections)
+    assert "engine-double run" in " ".join(t.get_text() for t in fig.axes[1].texts)
+    with pytest.raises(ValueError, match="only builtin episodes can be re-rendered"):
+        figures.episode_frames(back, 0)
+    paths = plot_directory(tmp_path / "engine")
+    assert sorted(p.name for p in paths) == ["reward_per_step.png", "reward_surface.png",
+                                             "success.png"]  # fmt: skip

@@ -2,14 +2,14 @@ import numpy as np
 import pytest
 
 from safeland.config import ConfigError, SceneConfig
-from safeland.sim.scene import (
+from safeland.sim.scene import Scene
+from safeland.sim.scenes.checkerboard import (
     OUTSIDE_GREY,
     SAFE_GREEN,
     UNSAFE_RED,
-    Scene,
     checkerboard_scene,
-    make_scene,
 )
+from safeland.sim.scenes.make import make_scene
 
 
 def test_checkerboard_cells_and_colours():

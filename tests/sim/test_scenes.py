@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from safeland.config import ConfigError, SceneConfig
-from safeland.sim.scene import checkerboard_scene, make_scene
 from safeland.sim.scenes import (
     FAMILIES,
     family_names,
@@ -13,6 +12,8 @@ from safeland.sim.scenes import (
     safe_overlay,
 )
 from safeland.sim.scenes.canvas import Canvas, footprint_unsafe, roughness, slope_degrees
+from safeland.sim.scenes.checkerboard import checkerboard_scene
+from safeland.sim.scenes.make import make_scene
 
 SMALL = SceneConfig(texels_per_metre=10.0)
 """Half the default resolution, to keep the default test run fast."""

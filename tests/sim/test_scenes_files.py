@@ -8,8 +8,9 @@ from PIL import Image
 
 from safeland.config import CameraConfig, ConfigError, SceneConfig
 from safeland.sim.camera import render
-from safeland.sim.scene import Scene, make_scene
+from safeland.sim.scene import Scene
 from safeland.sim.scenes import family_scene
+from safeland.sim.scenes.make import make_scene
 
 SMALL = SceneConfig(texels_per_metre=5.0)
 

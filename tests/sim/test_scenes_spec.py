@@ -3,8 +3,8 @@
 import pytest
 
 from safeland.config import ConfigError, SceneConfig
-from safeland.sim.scene import make_scenes
-from safeland.sim.scenes.spec import SceneCollection, check_disjoint, parse_scene_set
+from safeland.sim.scenes.make import SceneCollection, make_scenes
+from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
 
 
 def test_parse_ranges_singletons_and_builtins():

@@ -178,6 +178,8 @@ class _AirSimConnection:
 class AirSimBackend(Backend):
     """MAVs as AirSim multirotors, one vehicle per env."""
 
+    name = BACKEND
+
     def __init__(self, camera: CameraConfig, num_envs: int, options: AirSimOptions):
         self.camera = camera
         self.num_envs = int(num_envs)

@@ -2,17 +2,19 @@
 
 The environment, rewards, wrappers, agents and evaluation talk to a backend only through
 :class:`Backend`: reset envs to poses, move them by world-frame displacements (reporting
-collisions), and read the camera image and the safe mask of the view. Touchdown is decided
-by the environment from the backend's reported altitude.
+collisions), read the camera image and the safe mask of the view, and say which scene each
+MAV flies over. Touchdown is decided by the environment from the backend's reported altitude.
 """
 
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 
 import numpy as np
 
-from safeland.config import CameraConfig
+from safeland.config import CameraConfig, ConfigError
+from safeland.sim.scene import Scene
 
 __all__ = ["Backend"]
 
@@ -23,8 +25,14 @@ class Backend(abc.ABC):
     Poses are world-frame metres: x east, y north, z up (altitude above the floor), and yaw in
     radians counter-clockwise from +x. Backends convert to their engine's units at the
     boundary.
+
+    The scene queries (:attr:`num_scenes`, :meth:`scene_names`, :meth:`scene_of`,
+    :meth:`set_scenes`) default to an engine's answers: one scene (the level the engine has
+    loaded), no names of its own and no :class:`~safeland.sim.scene.Scene` to draw or measure.
     """
 
+    name: str = "engine"
+    """Backend name that result files record (``builtin``, ``unrealcv``, ``airsim``)."""
     num_envs: int
     """Number of MAVs this backend simulates."""
     camera: CameraConfig
@@ -49,6 +57,30 @@ class Backend(abc.ABC):
     def render(self, index: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Camera images ``(K, 3, H, W)`` uint8 and safe masks ``(K, H, W)`` float32 in [0, 1]
         of MAVs ``index`` (default all)."""
+
+    @property
+    def num_scenes(self) -> int:
+        """How many scenes each episode's scene is drawn from (1: every episode has the same)."""
+        return 1
+
+    def scene_names(self) -> Sequence[str] | None:
+        """Names of the :attr:`num_scenes` scenes, or None when the backend has none (an
+        engine: the env then names its scene after ``config.scene.name``)."""
+        return None
+
+    def scene_of(self, i: int) -> Scene | None:
+        """The :class:`~safeland.sim.scene.Scene` MAV ``i`` flies over, or None when its ground
+        is not one (an engine's level)."""
+        return None
+
+    def set_scenes(self, index: np.ndarray, scene_index: np.ndarray) -> None:
+        """Put MAVs ``index`` ``(K,)`` over scenes ``scene_index`` ``(K,)`` (in
+        ``[0, num_scenes)``). A one-scene backend only accepts scene 0."""
+        scene_index = np.atleast_1d(scene_index)
+        if np.any(scene_index != 0):
+            raise ConfigError(
+                f"scene index must be 0 for a backend with one scene, got {scene_index.tolist()}"
+            )
 
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release engine connections or processes."""

@@ -11,6 +11,7 @@ from safeland.config import CameraConfig, ConfigError, MotionConfig
 from safeland.sim.camera import render
 from safeland.sim.motion import apply_move
 from safeland.sim.scene import Scene
+from safeland.sim.scenes.make import SceneCollection
 
 __all__ = ["BuiltinBackend"]
 
@@ -24,6 +25,8 @@ class BuiltinBackend(Backend):
     in one kernel call.
     """
 
+    name = "builtin"
+
     def __init__(
         self,
         scene: Scene | Sequence[Scene],
@@ -34,7 +37,11 @@ class BuiltinBackend(Backend):
         self.scenes: Sequence[Scene] = (scene,) if isinstance(scene, Scene) else scene
         if len(self.scenes) < 1:
             raise ConfigError("the builtin backend needs at least one scene, got none")
-        self.num_scenes = len(self.scenes)
+        self._names = (
+            self.scenes.names
+            if isinstance(self.scenes, SceneCollection)
+            else tuple(s.name for s in self.scenes)
+        )
         self.camera = camera
         self.motion = motion
         self.num_envs = int(num_envs)
@@ -46,7 +53,15 @@ class BuiltinBackend(Backend):
         self._scene_index = np.zeros(self.num_envs, dtype=np.int64)
         first = self.scenes[0]
         self._env_scene: list[Scene] = [first] * self.num_envs
-        self._single = first if self.num_scenes == 1 else None
+        self._single = first if len(self.scenes) == 1 else None
+
+    @property
+    def num_scenes(self) -> int:
+        return len(self.scenes)
+
+    def scene_names(self) -> Sequence[str]:
+        """Names of :attr:`scenes`, in order (a scene set's without generating its scenes)."""
+        return self._names
 
     @property
     def scene(self) -> Scene:
@@ -56,10 +71,6 @@ class BuiltinBackend(Backend):
     def scene_of(self, i: int) -> Scene:
         """The scene MAV ``i`` flies over."""
         return self._env_scene[int(i)]
-
-    def scene_indices(self) -> np.ndarray:
-        """Index into :attr:`scenes` of each MAV's scene, ``(N,)``."""
-        return self._scene_index
 
     def set_scenes(self, index: np.ndarray, scene_index: np.ndarray) -> None:
         """Put MAVs ``index`` over scenes ``scene_index`` (positions in :attr:`scenes`)."""

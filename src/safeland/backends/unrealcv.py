@@ -248,6 +248,8 @@ class UnrealCVBackend(Backend):
         options: connection, camera id, safe objects, tolerances, optional launch.
     """
 
+    name = BACKEND
+
     def __init__(self, camera: CameraConfig, num_envs: int, options: UnrealCVOptions):
         self.camera = camera
         self.num_envs = int(num_envs)

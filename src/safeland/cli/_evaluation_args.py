@@ -107,7 +107,7 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
 def env_config(args: argparse.Namespace) -> EnvConfig:
     """The EnvConfig from ``--config``, ``--scene`` and ``--reward``; the scene is checked,
     and with ``--train-scenes`` found disjoint from the training scenes."""
-    from safeland.sim.scene import make_scenes
+    from safeland.sim.scenes.make import make_scenes
     from safeland.sim.scenes.spec import check_disjoint
 
     cfg = EnvConfig()

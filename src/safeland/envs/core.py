@@ -20,10 +20,18 @@ from safeland.sim.camera import landable_fraction
 from safeland.sim.motion import NUM_ACTIONS, STATIONARY_ACTION, lattice_delta, sample_reset_pose
 from safeland.sim.randomization import randomize_images, sample_episode_randomization
 from safeland.sim.rewards import reward_terms
-from safeland.sim.scene import Scene, make_scenes
+from safeland.sim.scene import Scene
+from safeland.sim.scenes.make import make_scenes
 from safeland.sim.task import OUTCOME_NAMES, TERMINAL_OUTCOMES, Outcome, classify_outcome
 
-__all__ = ["LandingCore", "make_backend", "resolve_config", "STEP_INFO_KEYS"]
+__all__ = [
+    "LandingCore",
+    "build_core",
+    "check_render_mode",
+    "make_backend",
+    "resolve_config",
+    "STEP_INFO_KEYS",
+]
 
 STEP_INFO_KEYS = (
     "reward_fov",
@@ -87,26 +95,33 @@ def make_backend(
     return registry.create(backend, config, num_envs, **backend_kwargs)
 
 
+def check_render_mode(render_mode: str | None, metadata: dict[str, Any]) -> str | None:
+    """``render_mode`` if it is None or one of ``metadata["render_modes"]``, else ValueError."""
+    modes = metadata["render_modes"]
+    if render_mode not in (None, *modes):
+        raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
+    return render_mode
+
+
 def build_core(
     num_envs: int,
-    config: EnvConfig | None,
-    reward: Any,
-    render_mode: str | None,
-    render_modes: list[str],
-    backend: str | Backend,
-    scene: Any,
-    backend_kwargs: dict[str, Any] | None,
-    observe_safe_mask: bool,
-    overrides: dict[str, Any],
+    config: EnvConfig | None = None,
+    *,
+    reward: Any = None,
+    backend: str | Backend = "builtin",
+    scene: Scene | Sequence[Scene] | None = None,
+    backend_kwargs: dict[str, Any] | None = None,
+    observe_safe_mask: bool = False,
+    **overrides: Any,
 ) -> LandingCore:
-    """The core behind :class:`LandingEnv` (N = 1) and :class:`LandingVectorEnv` (N > 1).
+    """The core behind :class:`LandingEnv` (N = 1) and :class:`LandingVectorEnv` (N > 1),
+    from the keyword arguments both take (see :class:`~safeland.envs.LandingEnv`).
 
-    Checks ``render_mode`` and ``num_envs``, resolves the config and builds the backend.
+    Checks ``num_envs``, resolves the config (:func:`resolve_config`) and builds the backend
+    (:func:`make_backend`).
     """
     if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-    if render_mode not in (None, *render_modes):
-        raise ValueError(f"render_mode must be None or one of {render_modes}, got {render_mode!r}")
     cfg = resolve_config(config, reward, **overrides)
     engine = make_backend(backend, cfg, int(num_envs), scene=scene, **(backend_kwargs or {}))
     return LandingCore(cfg, engine, observe_safe_mask)
@@ -139,8 +154,13 @@ class LandingCore:
         self.steps = np.zeros(n, dtype=np.int64)
         self.triggers = np.zeros(n, dtype=np.int64)
         self.safe_view = np.zeros((n, cam.height, cam.width), dtype=np.float32)
-        self.num_scenes = int(getattr(backend, "num_scenes", 1))
-        self._names = self._scene_names(np.zeros(1, dtype=np.int64)) * n
+        self.num_scenes = backend.num_scenes
+        names = backend.scene_names()
+        self._scene_list = (
+            tuple(names) if names is not None else (config.scene.name,) * self.num_scenes
+        )
+        """Name of each of the backend's scenes (an engine's after ``config.scene.name``)."""
+        self._names = [self._scene_list[0]] * n
         self.scene_name = np.array(self._names, dtype=str)
         """Name of each env's current scene, ``(N,)`` str."""
         self._randomize = config.randomize if config.randomize.enabled else None
@@ -148,15 +168,6 @@ class LandingCore:
             self._gain = np.ones((n, 3), dtype=np.float32)
             self._blur = np.zeros(n, dtype=np.float64)
             self._noise_key = np.zeros(n, dtype=np.uint64)
-
-    def _scene_names(self, scene_index: np.ndarray) -> list[str]:
-        scenes = getattr(self.backend, "scenes", None)
-        if scenes is None:
-            return [self.config.scene.name] * len(scene_index)
-        names = getattr(scenes, "names", None)
-        if names is not None:
-            return [names[int(k)] for k in scene_index]
-        return [scenes[int(k)].name for k in scene_index]
 
     def _scene_position(self, value: Any) -> int:
         """Position in the backend's scenes of a ``scene`` reset option (index or name)."""
@@ -167,11 +178,11 @@ class LandingCore:
                     f"got {value!r}"
                 )
             return int(value)
-        names = self._scene_names(np.arange(self.num_scenes))
+        names = self._scene_list
         try:
             return names.index(str(value))
         except ValueError:
-            shown = names[:5] + (["..."] if len(names) > 5 else [])
+            shown = list(names[:5]) + (["..."] if len(names) > 5 else [])
             raise ConfigError(
                 f"options['scene'] must name one of this env's {self.num_scenes} scenes "
                 f"({', '.join(shown)}), got {value!r}"
@@ -238,8 +249,8 @@ class LandingCore:
                 )
         if many:
             self.backend.set_scenes(index, choice)
-            for i, name in zip(index, self._scene_names(choice), strict=True):
-                self._names[i] = name
+            for i, k in zip(index, choice, strict=True):
+                self._names[i] = self._scene_list[int(k)]
             self.scene_name = np.array(self._names, dtype=str)
         self.backend.set_poses(index, position, yaw)
         self.steps[index] = 0

@@ -8,12 +8,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from safeland.backends.base import Backend
 from safeland.config import EnvConfig
-from safeland.envs.core import build_core
-from safeland.envs.render import top_down_view
+from safeland.envs.core import build_core, check_render_mode
+from safeland.envs.render import render_frames
 from safeland.sim.motion import NUM_ACTIONS
-from safeland.sim.scene import Scene
 
 __all__ = ["LandingEnv", "observation_space", "action_space"]
 
@@ -46,8 +44,8 @@ class LandingEnv(gym.Env):
     The task of "Reinforcement Learning for Implicit Landing Site Detection and Autonomous
     Landing of MAVs" (thesis ch. 3). A MAV hovers over a scene (by default the thesis's
     checkerboard: green cells safe, red unsafe, grey unsafe ground outside the board) inside
-    invisible walls and a ceiling. It must touch down where at least 80 % of its camera image
-    shows safe ground, from camera images and its altitude alone.
+    invisible walls and a ceiling. It must touch down where more than 80 % of its camera image
+    shows safe ground (l > 0.8), from camera images and its altitude alone.
 
     ## Action Space
     ``Discrete(27)``: action ``a`` moves by ``(a // 9 - 1, (a // 3) % 3 - 1, a % 3 - 1)``
@@ -77,10 +75,12 @@ class LandingEnv(gym.Env):
     stationary action. ``truncated`` at the 300-step time limit.
 
     ## Arguments
-    ``config`` (an :class:`~safeland.config.EnvConfig`), ``reward`` (preset name or
-    :class:`~safeland.config.RewardConfig`), ``render_mode`` (``"rgb_array"``), ``backend``
-    (``"builtin"``, another registered backend name, or a :class:`Backend`), ``scene`` (a
-    :class:`~safeland.sim.scene.Scene` to fly over), ``backend_kwargs``, and any
+    ``config`` (an :class:`~safeland.config.EnvConfig`), ``render_mode`` (``"rgb_array"``),
+    and the keywords of :func:`~safeland.envs.core.build_core`: ``reward`` (preset name or
+    :class:`~safeland.config.RewardConfig`), ``backend`` (``"builtin"``, another registered
+    backend name, or a :class:`~safeland.backends.base.Backend`), ``scene`` (a
+    :class:`~safeland.sim.scene.Scene` or a sequence of them to fly over), ``backend_kwargs``,
+    ``observe_safe_mask`` (add the privileged ``safe_mask`` to the observation), and any
     ``section__field=value`` override, e.g. ``camera__width=32`` or
     ``task__early_termination=True``.
 
@@ -96,27 +96,12 @@ class LandingEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(
-        self,
-        config: EnvConfig | None = None,
-        *,
-        reward: Any = None,
-        render_mode: str | None = None,
-        backend: str | Backend = "builtin",
-        scene: Scene | None = None,
-        backend_kwargs: dict[str, Any] | None = None,
-        observe_safe_mask: bool = False,
-        **overrides: Any,
+        self, config: EnvConfig | None = None, *, render_mode: str | None = None, **options: Any
     ):
-        self.core = build_core(
-            1, config, reward, render_mode, self.metadata["render_modes"], backend, scene,
-            backend_kwargs, observe_safe_mask, overrides,
-        )  # fmt: skip
-        self.config, self.backend, self.render_mode = (
-            self.core.config,
-            self.core.backend,
-            render_mode,
-        )
-        self.observation_space = observation_space(self.config, observe_safe_mask)
+        self.render_mode = check_render_mode(render_mode, self.metadata)
+        self.core = build_core(1, config, **options)
+        self.config, self.backend = self.core.config, self.core.backend
+        self.observation_space = observation_space(self.config, self.core.observe_safe_mask)
         self.action_space = action_space()
         self._track: list[np.ndarray] = []
 
@@ -161,13 +146,7 @@ class LandingEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
-        scene = getattr(self.backend, "scene", None)
-        if scene is None:
-            return np.transpose(self.core.image[0], (1, 2, 0)).copy()
-        _, yaw = self.backend.poses()
-        return top_down_view(
-            scene, self.config.motion, self.config.camera, np.array(self._track), float(yaw[0])
-        )
+        return render_frames(self.core, [np.array(self._track)])[0]
 
     def close(self) -> None:
         self.backend.close()

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from safeland.config import CameraConfig, MotionConfig
+from safeland.envs.core import LandingCore
 from safeland.sim.camera import footprint_width
 from safeland.sim.scene import Scene
 
-__all__ = ["top_down_view", "footprint_corners"]
+__all__ = ["top_down_view", "footprint_corners", "render_frames"]
 
 _TRACK = (255, 255, 0)
 _FOOTPRINT = (255, 255, 255)
@@ -92,3 +95,19 @@ def top_down_view(
     ok = (rr >= 0) & (rr < size) & (cc >= 0) & (cc < size)
     img[rr[ok], cc[ok]] = _MAV
     return img
+
+
+def render_frames(core: LandingCore, tracks: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """One ``rgb_array`` frame per env of ``core``: the top-down view of its scene with
+    ``tracks[i]`` ``(T, 3)`` (its last row the current position), or the camera image
+    ``(H, W, 3)`` when the backend's ground is no scene (an engine)."""
+    _, yaw = core.backend.poses()
+    frames = []
+    for i, track in enumerate(tracks):
+        scene = core.backend.scene_of(i)
+        if scene is None:
+            frames.append(np.transpose(core.image[i], (1, 2, 0)).copy())
+        else:
+            cfg = core.config
+            frames.append(top_down_view(scene, cfg.motion, cfg.camera, track, float(yaw[i])))
+    return frames

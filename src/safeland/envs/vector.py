@@ -10,12 +10,10 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from safeland.backends.base import Backend
 from safeland.config import EnvConfig
-from safeland.envs.core import build_core
+from safeland.envs.core import build_core, check_render_mode
 from safeland.envs.landing import action_space, observation_space
-from safeland.envs.render import top_down_view
-from safeland.sim.scene import Scene
+from safeland.envs.render import render_frames
 
 __all__ = ["LandingVectorEnv"]
 
@@ -47,25 +45,14 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         num_envs: int = 1,
         config: EnvConfig | None = None,
         *,
-        reward: Any = None,
         render_mode: str | None = None,
-        backend: str | Backend = "builtin",
-        scene: Scene | None = None,
-        backend_kwargs: dict[str, Any] | None = None,
-        observe_safe_mask: bool = False,
-        **overrides: Any,
+        **options: Any,
     ):
-        self.core = build_core(
-            num_envs, config, reward, render_mode, self.metadata["render_modes"], backend, scene,
-            backend_kwargs, observe_safe_mask, overrides,
-        )  # fmt: skip
+        self.render_mode = check_render_mode(render_mode, self.metadata)
+        self.core = build_core(num_envs, config, **options)
         self.num_envs = self.core.num_envs
-        self.config, self.backend, self.render_mode = (
-            self.core.config,
-            self.core.backend,
-            render_mode,
-        )
-        self.single_observation_space = observation_space(self.config, observe_safe_mask)
+        self.config, self.backend = self.core.config, self.core.backend
+        self.single_observation_space = observation_space(self.config, self.core.observe_safe_mask)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -134,21 +121,8 @@ class LandingVectorEnv(gym.vector.VectorEnv):
     def render(self) -> tuple[np.ndarray, ...] | None:
         if self.render_mode != "rgb_array":
             return None
-        scene = getattr(self.backend, "scene", None)
-        position, yaw = self.backend.poses()
-        if scene is None:
-            return tuple(np.transpose(im, (1, 2, 0)).copy() for im in self.core.image)
-        scene_of = getattr(self.backend, "scene_of", lambda i: scene)
-        return tuple(
-            top_down_view(
-                scene_of(i),
-                self.config.motion,
-                self.config.camera,
-                position[i : i + 1],
-                float(yaw[i]),
-            )  # fmt: skip
-            for i in range(self.num_envs)
-        )
+        position, _ = self.backend.poses()
+        return tuple(render_frames(self.core, [position[i : i + 1] for i in self._all]))
 
     def close_extras(self, **kwargs: Any) -> None:
         self.backend.close()

@@ -5,7 +5,7 @@
 ``DIR/episodes.csv``    one row per episode (:data:`EPISODE_FIELDS`)
 ``DIR/trajectories.npz`` every step of every episode (:data:`STEP_FIELDS`, ``offsets``) and
                         the episode columns (``episode/<field>``), exact
-``DIR/config.json``     the environment and evaluation configuration
+``DIR/config.json``     the environment and evaluation configuration and the backend's name
 
 Figures are drawn from these files alone (:mod:`safeland.plots`).
 """
@@ -82,7 +82,11 @@ def write_result(result: EvaluationResult, out: str | Path, overwrite: bool = Fa
     if len(summary.get("families", {})) > 1:
         table += "\n" + family_table(summary)
     _write_text(out / "summary.md", table)
-    config = {"env": result.config.to_dict(), "evaluation": vars(result.evaluation).copy()}
+    config = {
+        "env": result.config.to_dict(),
+        "evaluation": vars(result.evaluation).copy(),
+        "backend": result.backend,
+    }
     _write_text(out / "config.json", json.dumps(config, indent=2) + "\n")
     with open(out / "episodes.csv.tmp", "w", newline="") as fh:
         writer = csv.writer(fh)
@@ -138,6 +142,7 @@ def read_result(directory: str | Path) -> EvaluationResult:
         episodes=episodes,
         steps=steps,
         offsets=offsets,
+        backend=config.get("backend", "builtin"),
     )
 
 

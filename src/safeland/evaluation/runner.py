@@ -19,15 +19,18 @@ from typing import Any
 
 import numpy as np
 
+from safeland.backends.base import Backend
 from safeland.config import (
     EVALUATION_SEED_OFFSET,
     EVALUATION_SEED_STRIDE,
+    ConfigError,
     EnvConfig,
     EvaluationConfig,
 )
 from safeland.envs import LandingVectorEnv
 from safeland.evaluation.geometry import ClearanceMap
 from safeland.evaluation.stats import wilson_interval
+from safeland.sim.scenes.spec import parse_scene_name
 from safeland.sim.task import OUTCOME_NAMES, Outcome
 
 __all__ = [
@@ -86,9 +89,12 @@ _TOUCHDOWN = (str(OUTCOME_NAMES[Outcome.SUCCESS]), str(OUTCOME_NAMES[Outcome.UNS
 
 
 def scene_family(name: str) -> str:
-    """The family of a scene name: ``urban`` for ``urban:17``, else the name itself."""
-    family, sep, seed = str(name).partition(":")
-    return family if sep and seed.isdigit() else str(name)
+    """The family of a scene name: ``urban`` for ``urban:17``, else the name itself (also for
+    a name that is no builtin scene's, such as an engine run's)."""
+    try:
+        return parse_scene_name(str(name)).family
+    except ConfigError:
+        return str(name)
 
 
 def family_summaries(scenes: np.ndarray, outcome: np.ndarray) -> dict[str, dict[str, Any]]:
@@ -135,6 +141,9 @@ class EvaluationResult:
     """``(E + 1,)``: episode ``k``'s steps are rows ``offsets[k]:offsets[k + 1]``."""
     elapsed_s: float = float("nan")
     """Wall-clock seconds the episodes took (not written to the result files)."""
+    backend: str = "builtin"
+    """Name of the backend the episodes were flown in (:attr:`Backend.name`); only
+    ``builtin`` episodes fly over the scenes they name, which figures may redraw."""
 
     @property
     def num_episodes(self) -> int:
@@ -248,8 +257,12 @@ def evaluate(
     *,
     name: str | None = None,
     progress: bool = True,
+    backend: str | Backend = "builtin",
+    backend_kwargs: dict[str, Any] | None = None,
 ) -> EvaluationResult:
-    """Fly ``agent`` (anything with SB3's ``predict``) through the evaluation's episodes."""
+    """Fly ``agent`` (anything with SB3's ``predict``) through the evaluation's episodes,
+    in ``backend`` (a name or a :class:`~safeland.backends.base.Backend` of ``num_envs``
+    MAVs, as :class:`~safeland.envs.LandingEnv` takes it)."""
     cfg = config if config is not None else EnvConfig()
     ev = evaluation if evaluation is not None else EvaluationConfig()
     if cfg.task.early_termination:
@@ -258,15 +271,18 @@ def evaluate(
     seeds = evaluation_seeds(ev.seed, ev.episodes)
     batch = min(ev.num_envs, ev.episodes)
     env = LandingVectorEnv(
-        batch, cfg, observe_safe_mask=bool(getattr(agent, "needs_safe_mask", False))
+        batch,
+        cfg,
+        observe_safe_mask=bool(getattr(agent, "needs_safe_mask", False)),
+        backend=backend,
+        backend_kwargs=backend_kwargs,
     )
     keys = _observation_keys(agent, env)
     clearances: dict[str, ClearanceMap] = {}
 
     def clearance_of(j: int) -> ClearanceMap | None:
         """The clearance map of slot ``j``'s scene (None for engine backends)."""
-        scene_of = getattr(env.backend, "scene_of", None)
-        scene = scene_of(j) if scene_of is not None else getattr(env.backend, "scene", None)
+        scene = env.backend.scene_of(j)
         if scene is None:
             return None
         if scene.name not in clearances:
@@ -348,4 +364,4 @@ def evaluate(
     lengths = episodes["steps"]
     offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
     steps = {f: np.concatenate(v) for f, v in step_rows.items()}
-    return EvaluationResult(name, cfg, ev, episodes, steps, offsets, elapsed)
+    return EvaluationResult(name, cfg, ev, episodes, steps, offsets, elapsed, env.backend.name)

@@ -35,7 +35,7 @@ def _plot_evaluation(directory: Path, episode: int | None, video: bool) -> list[
         reward_per_step_figure(result, fig_dir / FIGURE_FILES["reward_per_step"]),
         success_bars_figure([read_summary(directory)], fig_dir / FIGURE_FILES["success"]),
     ]
-    if video:
+    if video and result.backend == "builtin":
         paths.append(episode_video(result, k, fig_dir / FIGURE_FILES["video"]))
     return paths
 
@@ -47,6 +47,7 @@ def plot_directory(
     also the success bars of all agents into ``DIR/figures/success.png``. Returns the paths.
 
     ``episode`` picks the episode of the reward-surface figure and the video (default 0).
+    Episodes flown in an engine get no video: only builtin scenes can be re-rendered.
     """
     directory = Path(directory)
     table = directory / f"{COMPARISON_STEM}.json"

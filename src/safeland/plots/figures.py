@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import ConfigError, EnvConfig, RewardConfig
+from safeland.config import MotionConfig, RewardConfig
 from safeland.evaluation.runner import EvaluationResult
 from safeland.sim.rewards import fov_reward, height_penalty
+from safeland.sim.scene import Scene
 
 __all__ = [
     "draw_reward_per_step",
@@ -26,6 +27,8 @@ __all__ = [
     "success_bars_figure",
     "episode_frames",
     "episode_video",
+    "episode_scene",
+    "floor_colours",
 ]
 
 
@@ -43,18 +46,21 @@ def reward_surface(reward: RewardConfig, l: np.ndarray, h: np.ndarray) -> np.nda
     return reward.c_fov * fov_reward(l) - reward.c_height * height_penalty(h)
 
 
-def _floor(config: EnvConfig, cells: int = 60):
-    """Scene texture downsampled to ``cells`` squares over the walls, for a 3D floor; None
-    when the scene is not a built-in one."""
-    from safeland.sim.scene import make_scene
-
-    try:
-        scene = make_scene(config.scene)
-    except ConfigError:
+def episode_scene(result: EvaluationResult, episode: int) -> Scene | None:
+    """The scene episode ``episode`` flew over, rebuilt from the name its record holds, or
+    None for an episode flown in an engine (its ground is no safeland scene)."""
+    if result.backend != "builtin":
         return None
-    m = config.motion
-    xs = np.linspace(m.x_range[0], m.x_range[1], cells + 1)
-    ys = np.linspace(m.y_range[0], m.y_range[1], cells + 1)
+    from safeland.sim.scenes.make import make_scene
+
+    return make_scene(result.config.scene, name=str(result.episodes["scene"][episode]))
+
+
+def floor_colours(scene: Scene, motion: MotionConfig, cells: int = 60):
+    """Grid ``(x, y)`` corners ``(cells + 1, cells + 1)`` each over the walls and the scene's
+    texture at the ``(cells, cells, 3)`` cell centres in [0, 1], for a 3D floor."""
+    xs = np.linspace(motion.x_range[0], motion.x_range[1], cells + 1)
+    ys = np.linspace(motion.y_range[0], motion.y_range[1], cells + 1)
     xc, yc = 0.5 * (xs[:-1] + xs[1:]), 0.5 * (ys[:-1] + ys[1:])
     row, col = scene.world_to_texel(xc[None, :], yc[:, None])
     r = np.clip(np.floor(row).astype(int), 0, scene.texture.shape[0] - 1)
@@ -71,7 +77,8 @@ def reward_surface_figure(result: EvaluationResult, episode: int, path: str | Pa
 
 def draw_reward_surface(result: EvaluationResult, episode: int):
     """Reward surface over (l, h) with the episode's rewards as red points, beside the
-    episode's 3D trajectory above the scene's floor (thesis figs 5.1, 5.3, 5.5, 5.7).
+    episode's 3D trajectory above the floor of the scene it flew over (thesis figs 5.1, 5.3,
+    5.5, 5.7); an engine episode's trajectory has no floor, and the panel says so.
 
     The red points sit at the episode's (l, h) after each step, at height reward_fov +
     reward_height (the part of the reward that is a function of (l, h)).
@@ -98,10 +105,13 @@ def draw_reward_surface(result: EvaluationResult, episode: int):
     ax.set_title(f"reward surface ({rw.name})")
     ax.legend(loc="upper left")
     ax3 = fig.add_subplot(1, 2, 2, projection="3d", computed_zorder=False)
-    floor = _floor(cfg)
-    if floor is not None:
-        gx, gy, colours = floor
+    scene = episode_scene(result, episode)
+    if scene is not None:
+        gx, gy, colours = floor_colours(scene, cfg.motion)
         ax3.plot_surface(gx, gy, np.zeros_like(gx), facecolors=colours, shade=False, linewidth=0)
+    else:
+        ax3.text2D(0.02, 0.02, f"{result.backend} run: its ground is not drawn",
+                   transform=ax3.transAxes)  # fmt: skip
     track = result.path(episode)
     ax3.plot(track[:, 0], track[:, 1], track[:, 2], color="blue", linewidth=1.5, zorder=3)
     ax3.scatter(*track[0], color="blue", s=20, label="start", zorder=4)
@@ -177,13 +187,18 @@ def _save(fig, path: str | Path) -> Path:
 
 def episode_frames(result: EvaluationResult, episode: int, size: int = 256) -> list[np.ndarray]:
     """Frames of an episode, camera view beside the top-down view, re-rendered from the
-    recorded poses by the built-in camera (one frame for the start and one per step)."""
+    recorded poses by the built-in camera over the episode's scene (one frame for the start
+    and one per step). An engine episode cannot be re-rendered: ValueError."""
     from safeland.envs.render import top_down_view
     from safeland.sim.camera import render
-    from safeland.sim.scene import make_scene
 
     cfg = result.config
-    scene = make_scene(cfg.scene)
+    scene = episode_scene(result, episode)
+    if scene is None:
+        raise ValueError(
+            f"episode {episode} was flown in the {result.backend!r} backend: only builtin "
+            "episodes can be re-rendered"
+        )
     track = result.path(episode)
     t = result.trajectory(episode)
     yaw = np.concatenate([[result.episodes["start_yaw"][episode]], t["yaw"]])

@@ -5,34 +5,20 @@ the western edge (smallest x). Beyond the texture the ground repeats its edge te
 scene should be framed by unsafe ground (the built-in ones are).
 
 A :class:`Scene` carries an area-averaged mip pyramid of texture and safe mask, so the
-camera can show the mean of the ground a pixel covers at any altitude.
+camera can show the mean of the ground a pixel covers at any altitude. The scenes themselves
+(the checkerboard, the procedural families, scene files) and the names that pick them are
+:mod:`safeland.sim.scenes`'.
 """
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from safeland.config import ConfigError, SceneConfig
+from safeland.config import ConfigError
 
-__all__ = [
-    "Scene",
-    "MipPyramid",
-    "build_mip_pyramid",
-    "checkerboard_scene",
-    "make_scene",
-    "make_scenes",
-]
-
-SAFE_GREEN = (46, 160, 67)
-"""Colour of safe checkerboard cells."""
-UNSAFE_RED = (200, 40, 40)
-"""Colour of unsafe checkerboard cells."""
-OUTSIDE_GREY = (110, 110, 110)
-"""Colour of the unsafe ground around the board."""
+__all__ = ["Scene", "MipPyramid", "build_mip_pyramid"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,65 +155,3 @@ class Scene:
         r = np.clip(np.floor(row).astype(np.int64), 0, self.safe.shape[0] - 1)
         c = np.clip(np.floor(col).astype(np.int64), 0, self.safe.shape[1] - 1)
         return self.safe[r, c]
-
-
-def checkerboard_scene(config: SceneConfig | None = None) -> Scene:
-    """The thesis's checkerboard (thesis 3.3): green safe cells, red unsafe, grey outside."""
-    cfg = config or SceneConfig()
-    half = cfg.cells * cfg.cell_size / 2.0
-    size = half + cfg.margin
-    n = max(2, int(round(2 * size * cfg.texels_per_metre)))
-    centres = -size + (np.arange(n) + 0.5) * (2 * size / n)
-    xs = centres[None, :]
-    ys = centres[::-1][:, None]  # row 0 is max y
-    inside = (np.abs(xs) < half) & (np.abs(ys) < half)
-    ix = np.floor((xs + half) / cfg.cell_size).astype(np.int64)
-    iy = np.floor((ys + half) / cfg.cell_size).astype(np.int64)
-    parity = ((ix + iy) % 2 == 0) == cfg.safe_first
-    safe = inside & parity
-    texture = np.empty((n, n, 3), dtype=np.uint8)
-    texture[:] = OUTSIDE_GREY
-    texture[inside & parity] = SAFE_GREEN
-    texture[inside & ~parity] = UNSAFE_RED
-    return Scene(texture=texture, safe=safe, extent=(-size, size, -size, size), name=cfg.name)
-
-
-_BUILTIN = {"checkerboard": checkerboard_scene}
-
-
-def make_scene(config: SceneConfig | None = None, name: str | None = None) -> Scene:
-    """The one scene a :class:`SceneConfig` names (or ``name``, overriding ``config.name``):
-    ``checkerboard``, ``family:seed`` (see :mod:`safeland.sim.scenes`), ``file``, or a scene
-    file. A scene set (``urban:0-9``) is :func:`make_scenes`'s."""
-    cfg = config or SceneConfig()
-    name = cfg.name if name is None else name
-    if name in _BUILTIN:
-        return _BUILTIN[name](cfg if name == cfg.name else _renamed(cfg, name))
-    from safeland.sim.scenes import FAMILIES, family_scene
-    from safeland.sim.scenes.files import load_file_scene
-    from safeland.sim.scenes.spec import DESCRIPTOR_SUFFIXES, parse_scene_set
-
-    if name == "file" or name.lower().endswith(DESCRIPTOR_SUFFIXES):
-        return load_file_scene(_renamed(cfg, name))
-    family, sep, seed = name.partition(":")
-    if sep and family in FAMILIES and seed.isdigit():
-        return family_scene(family, int(seed), cfg)
-    names = parse_scene_set(name).names  # raises naming the allowed forms
-    raise ConfigError(
-        f"SceneConfig.name {name!r} names a set of {len(names)} scenes; "
-        f"use make_scenes (or one scene such as {names[0]!r})"
-    )
-
-
-def _renamed(cfg: SceneConfig, name: str) -> SceneConfig:
-    return cfg if cfg.name == name else dataclasses.replace(cfg, name=name)
-
-
-def make_scenes(config: SceneConfig | None = None) -> Sequence[Scene]:
-    """Every scene ``config.name`` names, one or a set (``urban:0-99,meadow:0-49``), as a
-    sequence that generates each scene when first used (see
-    :class:`~safeland.sim.scenes.spec.SceneCollection`)."""
-    from safeland.sim.scenes.spec import SceneCollection
-
-    cfg = config or SceneConfig()
-    return SceneCollection(cfg.name, cfg)

@@ -9,7 +9,8 @@ from typing import TypeVar
 
 from safeland.backends.loopback.faults import Fault, FaultPlan
 from safeland.config import CameraConfig, EnvConfig
-from safeland.sim.scene import Scene, make_scene
+from safeland.sim.scene import Scene
+from safeland.sim.scenes.make import make_scene
 
 __all__ = ["LoopbackServer"]
 

@@ -37,7 +37,10 @@ import numpy as np
 from safeland.config import ConfigError, SceneConfig
 from safeland.sim.scene import Scene
 
-__all__ = ["load_file_scene", "read_scene_file", "read_classes"]
+__all__ = ["load_file_scene", "read_scene_file", "read_classes", "DESCRIPTOR_SUFFIXES"]
+
+DESCRIPTOR_SUFFIXES = (".json", ".yaml", ".yml")
+"""File name endings of scene files."""
 
 _FIELDS = ("image", "safe_mask", "labels", "classes", "metres")
 
@@ -184,7 +187,7 @@ def _safe_from_labels(labels_img, classes_path: str, labels_path: str) -> np.nda
 
 def load_file_scene(config: SceneConfig) -> Scene:
     """The scene of a ``file`` :class:`SceneConfig`, or of the scene file ``config.name``."""
-    if not config.name.lower().endswith((".json", ".yaml", ".yml")):
+    if not config.name.lower().endswith(DESCRIPTOR_SUFFIXES):
         return _load(config, os.path.basename(config.image or "file"))
     fields = read_scene_file(config.name)
     try:

@@ -1,4 +1,5 @@
-"""Scene names, scene sets and the held-out check of the generalisation protocol.
+"""Scene names and scene sets: the one parser, and the held-out check of the generalisation
+protocol.
 
 A *scene name* is one of: ``checkerboard``; ``family:seed`` (``urban:17``); ``file`` (the
 orthophoto fields of :class:`~safeland.config.SceneConfig`); or the path of a scene file
@@ -11,36 +12,45 @@ must share no scene with training's (:func:`check_disjoint`).
 from __future__ import annotations
 
 import os
-from collections import OrderedDict
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass
 
-from safeland.config import ConfigError, SceneConfig
+from safeland.config import ConfigError
+from safeland.sim.scenes import family_names
+from safeland.sim.scenes.files import DESCRIPTOR_SUFFIXES
 
 __all__ = [
+    "SceneName",
     "SceneSet",
+    "parse_scene_name",
     "parse_scene_set",
     "check_disjoint",
-    "SceneCollection",
     "DESCRIPTOR_SUFFIXES",
 ]
 
-DESCRIPTOR_SUFFIXES = (".json", ".yaml", ".yml")
-"""File name endings of scene files (see :mod:`safeland.sim.scenes.files`)."""
-
-_BUILTIN_NAMES = ("checkerboard", "file")
+BUILTIN_NAMES = ("checkerboard", "file")
+"""Scene names that are neither a family nor a file path."""
 
 
-def _families() -> list[str]:
-    from safeland.sim.scenes import family_names
+@dataclass(frozen=True)
+class SceneName:
+    """One parsed scene name."""
 
-    return family_names()
+    name: str
+    """The name as scenes and records carry it: ``urban:17``, ``checkerboard``, ``file``, or
+    the normalised path of a scene file."""
+    kind: str
+    """``checkerboard``, ``family``, ``file`` (the orthophoto fields) or ``scene-file``."""
+    family: str
+    """The procedural family (``urban`` for ``urban:17``), else :attr:`name` itself."""
+    seed: int | None = None
+    """The family seed; None unless :attr:`kind` is ``family``."""
 
 
 def _allowed() -> str:
     return (
         f"'checkerboard', 'file', a scene file ({', '.join(DESCRIPTOR_SUFFIXES)}), or "
-        f"FAMILY:SEED / FAMILY:FIRST-LAST with FAMILY one of {_families()}"
+        f"FAMILY:SEED / FAMILY:FIRST-LAST with FAMILY one of {family_names()}"
     )
 
 
@@ -60,18 +70,36 @@ def _parse_seeds(entry: str, text: str) -> range:
     return range(first, last + 1)
 
 
-def _entry_names(entry: str) -> list[str]:
+def _parse_entry(entry: str) -> list[SceneName]:
+    """The scenes one entry of a set names (a seed range names several)."""
     entry = entry.strip()
     if not entry:
         raise ConfigError(f"scene set has an empty entry; a set looks like {_allowed()}")
-    if entry in _BUILTIN_NAMES:
-        return [entry]
+    if entry in BUILTIN_NAMES:
+        return [SceneName(entry, entry, entry)]
     if entry.lower().endswith(DESCRIPTOR_SUFFIXES):
-        return [os.path.normpath(entry)]
+        path = os.path.normpath(entry)
+        return [SceneName(path, "scene-file", path)]
     family, sep, seeds = entry.partition(":")
-    if sep and family in _families():
-        return [f"{family}:{s}" for s in _parse_seeds(entry, seeds)]
+    if sep and family in family_names():
+        return [SceneName(f"{family}:{s}", "family", family, s) for s in _parse_seeds(entry, seeds)]
     raise ConfigError(f"SceneConfig.name must be one of {_allowed()}, got {entry!r}")
+
+
+def parse_scene_name(name: str) -> SceneName:
+    """The one scene ``name`` names; ConfigError naming the allowed forms, or naming the set
+    for a name of several scenes (``urban:0-9``: see :func:`parse_scene_set`)."""
+    if not isinstance(name, str) or "," in name:
+        names = parse_scene_set(name).names
+    else:
+        parsed = _parse_entry(name)
+        if len(parsed) == 1:
+            return parsed[0]
+        names = tuple(p.name for p in parsed)
+    raise ConfigError(
+        f"SceneConfig.name {name!r} names a set of {len(names)} scenes; "
+        f"use make_scenes (or one scene such as {names[0]!r})"
+    )
 
 
 @dataclass(frozen=True)
@@ -97,11 +125,10 @@ class SceneSet:
         own name with an empty list)."""
         out: dict[str, list[int]] = {}
         for name in self.names:
-            family, sep, seed = name.partition(":")
-            if sep and family in _families():
-                out.setdefault(family, []).append(int(seed))
-            else:
-                out.setdefault(name, [])
+            parsed = parse_scene_name(name)
+            seeds = out.setdefault(parsed.family, [])
+            if parsed.seed is not None:
+                seeds.append(parsed.seed)
         return out
 
 
@@ -114,8 +141,8 @@ def parse_scene_set(spec: str | SceneSet) -> SceneSet:
         raise ConfigError(f"scene set must be a non-empty string like {_allowed()}, got {spec!r}")
     seen: dict[str, None] = {}
     for entry in spec.split(","):
-        for name in _entry_names(entry):
-            seen.setdefault(name, None)
+        for parsed in _parse_entry(entry):
+            seen.setdefault(parsed.name, None)
     return SceneSet(tuple(seen), spec)
 
 
@@ -128,7 +155,7 @@ def check_disjoint(train: str | SceneSet, evaluation: str | SceneSet) -> None:
     tr, ev = parse_scene_set(train), parse_scene_set(evaluation)
 
     def key(name: str) -> str:
-        return os.path.abspath(name) if name.lower().endswith(DESCRIPTOR_SUFFIXES) else name
+        return os.path.abspath(name) if parse_scene_name(name).kind == "scene-file" else name
 
     train_keys = {key(n) for n in tr}
     shared = [n for n in ev if key(n) in train_keys]
@@ -139,49 +166,3 @@ def check_disjoint(train: str | SceneSet, evaluation: str | SceneSet) -> None:
             f"{len(ev)} evaluation scenes ({shown}) are in the training set "
             f"{tr.spec or ','.join(tr.names)!r}"
         )
-
-
-class SceneCollection(Sequence):
-    """The scenes of a :class:`SceneSet`, generated when first drawn and kept in a
-    least-recently-used cache of ``config.cache_size`` scenes."""
-
-    def __init__(self, scenes: str | SceneSet, config: SceneConfig | None = None):
-        self.set = parse_scene_set(scenes)
-        self.config = config or SceneConfig()
-        self._cache: OrderedDict[int, object] = OrderedDict()
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        return self.set.names
-
-    def __len__(self) -> int:
-        return len(self.set)
-
-    def __getitem__(self, k):  # type: ignore[override]
-        if isinstance(k, slice):
-            return [self[i] for i in range(*k.indices(len(self)))]
-        k = int(k)
-        if k < 0:
-            k += len(self)
-        if not 0 <= k < len(self):
-            raise IndexError(f"scene index must be in [0, {len(self)}), got {k}")
-        scene = self._cache.get(k)
-        if scene is None:
-            from safeland.sim.scene import make_scene
-
-            scene = make_scene(self.config, name=self.set.names[k])
-            self._cache[k] = scene
-            while len(self._cache) > self.config.cache_size:
-                self._cache.popitem(last=False)
-        else:
-            self._cache.move_to_end(k)
-        return scene
-
-    def index(self, name: str, *args) -> int:  # type: ignore[override]
-        """Position of the scene called ``name``; ConfigError if the set does not hold it."""
-        try:
-            return self.set.names.index(name)
-        except ValueError:
-            raise ConfigError(
-                f"scene {name!r} is not in this env's scene set {self.set.spec!r}"
-            ) from None
