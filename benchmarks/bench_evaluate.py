@@ -17,9 +17,10 @@ import argparse
 import time
 
 from safeland.agents import make_agent
-from safeland.config import EVALUATION_SEED_OFFSET, EnvConfig, EvaluationConfig
+from safeland.config import EnvConfig, EvaluationConfig
 from safeland.envs import LandingVectorEnv
 from safeland.evaluation import evaluate
+from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET
 
 AGENTS = ("random", "random-down", "just-land", "explicit-lsd")
 

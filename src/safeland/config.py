@@ -28,8 +28,6 @@ __all__ = [
     "REWARD_PRESETS",
     "reward_preset",
     "ACTION_FRAMES",
-    "EVALUATION_SEED_OFFSET",
-    "EVALUATION_SEED_STRIDE",
     "EvaluationConfig",
     "RandomizationConfig",
     "value_like",
@@ -116,18 +114,6 @@ def parse_env_overrides(items: list[str] | tuple[str, ...], base: EnvConfig | No
 
 
 ACTION_FRAMES = ("body", "world")
-
-EVALUATION_SEED_OFFSET = 1_000_000_000
-"""Evaluation episodes are seeded at or above this number, training envs strictly below it.
-
-Episode ``k`` of an evaluation with seed ``S`` starts from the pose drawn by a generator
-seeded with ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``
-(``LandingEnv.reset(seed=...)`` with that seed gives the same start), so evaluation starts
-never share a seed with training's sub-envs, and evaluations with different seeds share no
-episode."""
-
-EVALUATION_SEED_STRIDE = 1_000_000
-"""Seeds reserved per evaluation seed: at most this many episodes per evaluation."""
 
 
 @dataclass(frozen=True)
@@ -581,7 +567,8 @@ class EvaluationConfig:
     """Episodes per agent."""
     seed: int = 0
     """Evaluation seed S >= 0; episode k is seeded
-    ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``."""
+    ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``
+    (:mod:`safeland.evaluation.seeds`)."""
     num_envs: int = 50
     """Episodes flown side by side in one batched env. Episode k plays the same for any value
     (per-episode seeds for env and heuristic agents), except a stochastic trained policy."""
@@ -590,9 +577,9 @@ class EvaluationConfig:
 
     def __post_init__(self) -> None:
         _require(
-            isinstance(self.episodes, int) and 1 <= self.episodes <= EVALUATION_SEED_STRIDE,
+            isinstance(self.episodes, int) and self.episodes >= 1,
             "EvaluationConfig.episodes",
-            f"an integer in [1, {EVALUATION_SEED_STRIDE}]",
+            "an integer >= 1 (at most EVALUATION_SEED_STRIDE, see safeland.evaluation.seeds)",
             self.episodes,
         )
         _require(

@@ -3,8 +3,6 @@ import pytest
 
 from safeland.agents import ExplicitLSDAgent, JustLandAgent, RandomDownAgent
 from safeland.config import (
-    EVALUATION_SEED_OFFSET,
-    EVALUATION_SEED_STRIDE,
     ConfigError,
     EnvConfig,
     EvaluationConfig,
@@ -12,6 +10,7 @@ from safeland.config import (
 from safeland.envs import LandingEnv
 from safeland.evaluation import evaluate, evaluation_seeds
 from safeland.evaluation.runner import EPISODE_FIELDS, OUTCOMES, STEP_FIELDS
+from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET, EVALUATION_SEED_STRIDE
 
 FAST = EnvConfig().replace(task__max_steps=40)  # short episodes: some time out
 

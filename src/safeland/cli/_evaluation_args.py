@@ -7,13 +7,12 @@ import json
 from pathlib import Path
 
 from safeland.config import (
-    EVALUATION_SEED_OFFSET,
-    EVALUATION_SEED_STRIDE,
     REWARD_PRESETS,
     EnvConfig,
     EvaluationConfig,
     parse_env_overrides,
 )
+from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET, EVALUATION_SEED_STRIDE
 
 DEFAULTS = EvaluationConfig()
 

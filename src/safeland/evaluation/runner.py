@@ -21,14 +21,13 @@ import numpy as np
 
 from safeland.backends.base import Backend
 from safeland.config import (
-    EVALUATION_SEED_OFFSET,
-    EVALUATION_SEED_STRIDE,
     ConfigError,
     EnvConfig,
     EvaluationConfig,
 )
 from safeland.envs import LandingVectorEnv
 from safeland.evaluation.geometry import ClearanceMap
+from safeland.evaluation.seeds import evaluation_seeds
 from safeland.evaluation.stats import wilson_interval
 from safeland.sim.scenes.spec import parse_scene_name
 from safeland.sim.task import OUTCOME_NAMES, Outcome
@@ -113,14 +112,6 @@ def family_summaries(scenes: np.ndarray, outcome: np.ndarray) -> dict[str, dict[
             "ci95": [lo, hi],
         }
     return out
-
-
-def evaluation_seeds(seed: int, episodes: int) -> np.ndarray:
-    """Seeds of the episodes of evaluation ``seed``:
-    ``EVALUATION_SEED_OFFSET + seed * EVALUATION_SEED_STRIDE + k`` for k < episodes."""
-    EvaluationConfig(episodes=episodes, seed=seed)  # validates both
-    first = EVALUATION_SEED_OFFSET + seed * EVALUATION_SEED_STRIDE
-    return first + np.arange(episodes, dtype=np.int64)
 
 
 @dataclass
