@@ -1,4 +1,9 @@
-from safeland.train.incentives import format_incentive_table, incentive_table
+import numpy as np
+
+from safeland.agents import ExplicitLSDAgent
+from safeland.config import EnvConfig
+from safeland.sim.motion import action_index
+from safeland.train.incentives import SCRIPTED_POLICIES, format_incentive_table, incentive_table
 
 
 def test_fast_reward_pays_a_safe_landing_most_and_thesis_reward_pays_the_trigger():
@@ -25,3 +30,17 @@ def test_fast_reward_pays_a_safe_landing_most_and_thesis_reward_pays_the_trigger
     )
     table = format_incentive_table(rows)
     assert table.count("\n") == 1 + len(rows) and "**" in table
+
+
+def test_the_landers_are_built_for_the_config_in_use():
+    # A safe patch 0.3 m to the right of the view's centre at 1 m altitude: within half of a
+    # 1 m lattice step (hold x, descend), beyond half of the default 0.2 m step (move right).
+    cfg = EnvConfig().replace(motion__step=1.0)
+    mask = np.zeros((1, 64, 64), np.float32)
+    mask[0, 26:38, 35:47] = 1.0
+    obs = {"image": np.zeros((1, 3, 64, 64), np.uint8), "altitude": np.array([[1.0]], np.float32),
+           "safe_mask": mask}  # fmt: skip
+    down, right_and_down = action_index(0, 0, -1), action_index(1, 0, -1)
+    assert ExplicitLSDAgent().predict(obs)[0].tolist() == [right_and_down]
+    for name in ("explicit-lsd", "hover"):
+        assert SCRIPTED_POLICIES[name](cfg).predict(obs)[0].tolist() == [down], name

@@ -8,16 +8,48 @@ evaluation runs heuristics and trained policies through the same loop.
 Observations are the env's dicts, batched (``image`` ``(N, 3, H, W)``, ``altitude``
 ``(N, 1)``, optionally ``safe_mask`` ``(N, H, W)``) or single (no leading axis); actions come
 back as ``(N,)`` int64, or a 0-d array for a single observation, as SB3 returns them.
+
+:class:`AgentProtocol` is what the evaluation asks of an agent beyond ``predict``;
+:func:`as_agent` gives a bare predictor (a raw SB3 model) the rest, with defaults.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Agent", "batch_size"]
+__all__ = ["Agent", "AgentProtocol", "Predictor", "PredictorAgent", "as_agent", "batch_size"]
+
+
+class Predictor(Protocol):
+    """SB3's ``PolicyPredictor``: the least an agent provides."""
+
+    def predict(
+        self,
+        observation: dict[str, np.ndarray],
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+@runtime_checkable
+class AgentProtocol(Predictor, Protocol):
+    """Everything the evaluation runner asks of an agent (:class:`Agent`, the SB3 agents)."""
+
+    name: str
+    """Name recorded in the results (registry name, or a model file's stem)."""
+    needs_safe_mask: bool
+    """Whether ``predict`` reads ``observation["safe_mask"]``: the env is then built with
+    ``observe_safe_mask=True``."""
+    observation_space: Any
+    """The gymnasium ``Dict`` space the agent was trained on (the runner hands it only these
+    keys and checks their shapes), or None for an agent that takes any observation."""
+
+    def seed(self, seeds: Sequence[int]) -> None:
+        """Seed the agent for a batch whose slot ``i`` plays the episode seeded ``seeds[i]``."""
 
 
 def batch_size(observation: dict[str, np.ndarray]) -> tuple[int, bool]:
@@ -49,6 +81,8 @@ class Agent:
     """Registry name, e.g. ``random-down``."""
     needs_safe_mask: bool = False
     """Whether :meth:`predict` reads ``observation["safe_mask"]`` (privileged input)."""
+    observation_space: Any = None
+    """Heuristics take any observation that has the keys they read."""
 
     def __init__(self, seed: int | None = None):
         self._default_rng = np.random.default_rng(seed)
@@ -86,3 +120,40 @@ class Agent:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r})"
+
+
+class PredictorAgent:
+    """A bare predictor (e.g. a raw SB3 model) with the rest of :class:`AgentProtocol`: its
+    class name, no safe mask, the observation space it declares when that is a gymnasium
+    ``Dict`` (an SB3 model's is), and no seeding."""
+
+    needs_safe_mask = False
+
+    def __init__(self, predictor: Predictor, name: str | None = None):
+        from gymnasium import spaces
+
+        self.predictor = predictor
+        self.name = name or type(predictor).__name__
+        space = getattr(predictor, "observation_space", None)
+        self.observation_space = space if isinstance(space, spaces.Dict) else None
+
+    def seed(self, seeds: Sequence[int]) -> None:
+        """A bare predictor brings no per-episode seeding of its own."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        return self.predictor.predict(
+            observation, state=state, episode_start=episode_start, deterministic=deterministic
+        )
+
+
+def as_agent(agent: Predictor) -> AgentProtocol:
+    """``agent`` itself when it provides :class:`AgentProtocol`, else a
+    :class:`PredictorAgent` around it; TypeError for an object without ``predict``."""
+    if isinstance(agent, AgentProtocol) and callable(agent.seed):
+        return agent
+    if not callable(getattr(agent, "predict", None)):
+        raise TypeError(
+            f"agent must have SB3's predict(observation, state, episode_start, deterministic), "
+            f"got {type(agent).__name__}"
+        )
+    return PredictorAgent(agent)

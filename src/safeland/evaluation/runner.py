@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from safeland.agents.base import AgentProtocol, Predictor, as_agent
+from safeland.agents.rollout import STEP_FIELDS, FlownBatch, fly_batch, observation_keys
 from safeland.backends.base import Backend
 from safeland.config import (
     ConfigError,
@@ -35,6 +37,7 @@ from safeland.sim.task import OUTCOME_NAMES, Outcome
 __all__ = [
     "EvaluationResult",
     "evaluate",
+    "evaluation_env_config",
     "evaluation_seeds",
     "family_summaries",
     "scene_family",
@@ -45,22 +48,6 @@ __all__ = [
 
 OUTCOMES = tuple(str(n) for n in OUTCOME_NAMES[1:])
 """Outcomes an episode can end with: success, unsafe-landing, collision, timeout, early-stop."""
-
-STEP_FIELDS = (
-    "action",
-    "reward",
-    "reward_fov",
-    "reward_height",
-    "reward_step",
-    "reward_landed",
-    "landable_fraction",
-    "x",
-    "y",
-    "z",
-    "yaw",
-)
-"""Per-step trajectory columns: the action taken, the reward and its terms, and the state after
-the move (l of the new view, position in metres, yaw in radians)."""
 
 EPISODE_FIELDS = (
     "episode",
@@ -220,29 +207,77 @@ class _Progress:
             print(file=sys.stderr)
 
 
-def _observation_keys(agent: Any, env: LandingVectorEnv) -> tuple[str, ...]:
-    """The observation keys to hand ``agent``; checks a trained model's observation space."""
-    given = env.single_observation_space.spaces
-    space = getattr(agent, "observation_space", None)
-    wanted = getattr(space, "spaces", None)
-    if wanted is None:
-        return tuple(given)
-    for key, sub in wanted.items():
-        if key not in given:
-            raise ValueError(
-                f"the agent expects observation key {key!r}, the env gives {sorted(given)}"
-            )
-        if tuple(sub.shape) != tuple(given[key].shape):
-            raise ValueError(
-                f"the agent expects observation {key!r} of shape {tuple(sub.shape)}, the env "
-                f"gives {tuple(given[key].shape)}: evaluate with the configuration it was "
-                "trained with"
-            )
-    return tuple(wanted)
+def evaluation_env_config(config: EnvConfig | None) -> EnvConfig:
+    """The env config evaluation flies in: ``config`` without early termination (thesis 5.3:
+    a training device)."""
+    cfg = config if config is not None else EnvConfig()
+    return cfg.replace(task__early_termination=False) if cfg.task.early_termination else cfg
+
+
+class _Run:
+    """One evaluation: its env and agent, flown wave by wave, and the records so far."""
+
+    def __init__(self, env: LandingVectorEnv, agent: AgentProtocol, deterministic: bool,
+                 bar: _Progress):  # fmt: skip
+        self.env, self.agent, self.deterministic, self.bar = env, agent, deterministic, bar
+        self.keys = observation_keys(agent, env)
+        self.clearances: dict[str, ClearanceMap] = {}
+        self.rows: dict[str, list] = {f: [] for f in EPISODE_FIELDS}
+        self.step_rows: dict[str, list[np.ndarray]] = {f: [] for f in STEP_FIELDS}
+
+    def clearance_of(self, j: int) -> ClearanceMap | None:
+        """The clearance map of slot ``j``'s scene (None for engine backends)."""
+        scene = self.env.backend.scene_of(j)
+        if scene is None:
+            return None
+        if scene.name not in self.clearances:
+            self.clearances[scene.name] = ClearanceMap(scene)
+        return self.clearances[scene.name]
+
+    def fly_wave(self, first: int, wave: np.ndarray) -> None:
+        """Episodes ``first ..`` seeded ``wave``, one per slot (spare slots replay the last)."""
+        batch, m = self.env.num_envs, len(wave)
+        slot_seeds = [int(s) for s in wave] + [int(wave[-1])] * (batch - m)
+        obs, info = self.env.reset(seed=slot_seeds)
+        # Scenes are drawn at reset; an ended slot is reset at once, so read them now.
+        maps = [self.clearance_of(j) for j in range(m)]
+        self.agent.seed(slot_seeds)
+        flown = fly_batch(self.env, self.agent, obs, m, self.keys, self.deterministic,
+                          self.bar.update)  # fmt: skip
+        for j in range(m):
+            self._record(first + j, int(wave[j]), info, j, flown, maps[j])
+
+    def _record(self, k: int, seed: int, start: dict, j: int, flown: FlownBatch,
+                clearance: ClearanceMap | None) -> None:  # fmt: skip
+        """Episode ``k``'s rows, from slot ``j`` of its wave's ``start`` info and ``flown``."""
+        for f in STEP_FIELDS:
+            self.step_rows[f].append(flown.column(f, j))
+        last = int(flown.length[j]) - 1
+        landed = flown.outcome[j] in _TOUCHDOWN
+        tx = flown.steps["x"][last, j] if landed else np.nan
+        ty = flown.steps["y"][last, j] if landed else np.nan
+        tc = float(clearance(tx, ty)) if (landed and clearance is not None) else np.nan
+        values = (
+            k, seed, str(start["scene"][j]), *start["position"][j], start["yaw"][j],
+            start["landable_fraction"][j], flown.outcome[j], last + 1,
+            float(np.sum(flown.column("reward", j))),
+            flown.steps["landable_fraction"][last, j], tx, ty, tc,
+        )  # fmt: skip
+        for f, v in zip(EPISODE_FIELDS, values, strict=True):
+            self.rows[f].append(v)
+
+    def result(self, name: str, ev: EvaluationConfig, elapsed: float) -> EvaluationResult:
+        episodes = {f: np.array(v) for f, v in self.rows.items()}
+        episodes["outcome"] = episodes["outcome"].astype(str)
+        episodes["scene"] = episodes["scene"].astype(str)
+        offsets = np.concatenate([[0], np.cumsum(episodes["steps"])]).astype(np.int64)
+        steps = {f: np.concatenate(v) for f, v in self.step_rows.items()}
+        return EvaluationResult(name, self.env.config, ev, episodes, steps, offsets, elapsed,
+                                self.env.backend.name)  # fmt: skip
 
 
 def evaluate(
-    agent: Any,
+    agent: Predictor,
     config: EnvConfig | None = None,
     evaluation: EvaluationConfig | None = None,
     *,
@@ -251,108 +286,25 @@ def evaluate(
     backend: str | Backend = "builtin",
     backend_kwargs: dict[str, Any] | None = None,
 ) -> EvaluationResult:
-    """Fly ``agent`` (anything with SB3's ``predict``) through the evaluation's episodes,
-    in ``backend`` (a name or a :class:`~safeland.backends.base.Backend` of ``num_envs``
-    MAVs, as :class:`~safeland.envs.LandingEnv` takes it)."""
-    cfg = config if config is not None else EnvConfig()
+    """Fly ``agent`` (anything with SB3's ``predict``, see
+    :class:`~safeland.agents.base.AgentProtocol`) through the evaluation's episodes, in
+    ``backend`` (a name or a :class:`~safeland.backends.base.Backend` of ``num_envs`` MAVs, as
+    :class:`~safeland.envs.LandingEnv` takes it)."""
+    agent = as_agent(agent)
+    cfg = evaluation_env_config(config)
     ev = evaluation if evaluation is not None else EvaluationConfig()
-    if cfg.task.early_termination:
-        cfg = cfg.replace(task__early_termination=False)
-    name = name or getattr(agent, "name", type(agent).__name__)
+    name = name or agent.name
     seeds = evaluation_seeds(ev.seed, ev.episodes)
     batch = min(ev.num_envs, ev.episodes)
-    env = LandingVectorEnv(
-        batch,
-        cfg,
-        observe_safe_mask=bool(getattr(agent, "needs_safe_mask", False)),
-        backend=backend,
-        backend_kwargs=backend_kwargs,
-    )
-    keys = _observation_keys(agent, env)
-    clearances: dict[str, ClearanceMap] = {}
-
-    def clearance_of(j: int) -> ClearanceMap | None:
-        """The clearance map of slot ``j``'s scene (None for engine backends)."""
-        scene = env.backend.scene_of(j)
-        if scene is None:
-            return None
-        if scene.name not in clearances:
-            clearances[scene.name] = ClearanceMap(scene)
-        return clearances[scene.name]
-
-    max_steps = cfg.task.max_steps
-    rows: dict[str, list[np.ndarray]] = {f: [] for f in EPISODE_FIELDS}
-    step_rows: dict[str, list[np.ndarray]] = {f: [] for f in STEP_FIELDS}
+    env = LandingVectorEnv(batch, cfg, observe_safe_mask=agent.needs_safe_mask,
+                           backend=backend, backend_kwargs=backend_kwargs)  # fmt: skip
     bar = _Progress(ev.episodes, f"evaluate {name}", progress)
     started = time.perf_counter()
     try:
+        run = _Run(env, agent, ev.deterministic, bar)
         for first in range(0, ev.episodes, batch):
-            wave = seeds[first : first + batch]
-            m = len(wave)
-            slot_seeds = [int(s) for s in wave] + [int(wave[-1])] * (batch - m)
-            obs, info = env.reset(seed=slot_seeds)
-            start_pos, start_yaw = info["position"], info["yaw"]
-            start_l = info["landable_fraction"]
-            scene_names = info["scene"]
-            # Scenes are drawn at reset; an ended slot is reset at once, so read them now.
-            slot_clearance = [clearance_of(j) for j in range(m)]
-            if callable(getattr(agent, "seed", None)):  # (an SB3 model's .seed is an int)
-                agent.seed(slot_seeds)
-            buf = {f: np.zeros((max_steps, batch)) for f in STEP_FIELDS}
-            buf["action"] = np.zeros((max_steps, batch), dtype=np.int64)
-            active = np.arange(batch) < m
-            length = np.zeros(batch, dtype=np.int64)
-            outcome = np.empty(batch, dtype=object)
-            state, episode_start, t = None, np.ones(batch, dtype=bool), 0
-            while active.any():
-                actions, state = agent.predict(
-                    {k: obs[k] for k in keys},
-                    state=state,
-                    episode_start=episode_start,
-                    deterministic=ev.deterministic,
-                )
-                actions = np.asarray(actions).reshape(batch)
-                obs, reward, terminated, truncated, info = env.step(actions)
-                buf["action"][t] = actions
-                buf["reward"][t] = reward
-                for f in ("reward_fov", "reward_height", "reward_step", "reward_landed"):
-                    buf[f][t] = info[f]
-                buf["landable_fraction"][t] = info["landable_fraction"]
-                buf["x"][t], buf["y"][t], buf["z"][t] = info["position"].T
-                buf["yaw"][t] = info["yaw"]
-                ended = (terminated | truncated) & active
-                length[ended] = t + 1
-                outcome[ended] = info["outcome"][ended]
-                active &= ~ended
-                episode_start = terminated | truncated
-                t += 1
-                bar.update(int(ended.sum()))
-            for j in range(m):
-                n = int(length[j])
-                for f in STEP_FIELDS:
-                    step_rows[f].append(buf[f][:n, j])
-                last = n - 1
-                landed = outcome[j] in _TOUCHDOWN
-                tx = buf["x"][last, j] if landed else np.nan
-                ty = buf["y"][last, j] if landed else np.nan
-                clearance = slot_clearance[j]
-                tc = float(clearance(tx, ty)) if (landed and clearance is not None) else np.nan
-                values = (
-                    first + j, wave[j], str(scene_names[j]), *start_pos[j], start_yaw[j],
-                    start_l[j], outcome[j], n,
-                    float(np.sum(buf["reward"][:n, j])), buf["landable_fraction"][last, j],
-                    tx, ty, tc,
-                )  # fmt: skip
-                for f, v in zip(EPISODE_FIELDS, values, strict=True):
-                    rows[f].append(v)
+            run.fly_wave(first, seeds[first : first + batch])
     finally:
         bar.close()
         env.close()
-    elapsed = time.perf_counter() - started
-    episodes = {f: np.array(v) for f, v in rows.items()}
-    episodes["outcome"] = episodes["outcome"].astype(str)
-    episodes["scene"] = episodes["scene"].astype(str)
-    lengths = episodes["steps"]
-    offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
-    steps = {f: np.concatenate(v) for f, v in step_rows.items()}
-    return EvaluationResult(name, cfg, ev, episodes, steps, offsets, elapsed, env.backend.name)
+    return run.result(name, ev, time.perf_counter() - started)

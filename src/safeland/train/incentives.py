@@ -16,7 +16,9 @@ rate:
 - ``hover``: the same lander, but it stops just above the touchdown height and bobs there
   (down, up, ...) until the time limit, never triggering early termination.
 
-Needs only numpy, the envs and the agents.
+The episodes fly through the evaluation's episode loop
+(:func:`~safeland.agents.rollout.fly_batch`), with agents built for the config in use. Needs
+only numpy, the envs and the agents.
 """
 
 from __future__ import annotations
@@ -26,20 +28,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from safeland.agents.base import Agent
+from safeland.agents.baselines import JustLandAgent
 from safeland.agents.explicit_lsd import ExplicitLSDAgent
-from safeland.config import REWARD_PRESETS, EnvConfig, reward_preset
+from safeland.agents.rollout import fly_batch
+from safeland.config import REWARD_PRESETS, EnvConfig
 from safeland.envs.vector import LandingVectorEnv
 from safeland.sim.motion import DOWN_ACTION, STATIONARY_ACTION, action_index, sample_reset_pose
+from safeland.train.run import training_env_config
 
 __all__ = [
     "SCRIPTED_POLICIES",
+    "HoverAgent",
     "IncentiveRow",
     "fixed_starts",
     "incentive_table",
     "format_incentive_table",
+    "run_policy",
 ]
-
-Policy = Callable[[dict[str, np.ndarray], np.ndarray], np.ndarray]
 
 
 def fixed_starts(n: int, seed: int, config: EnvConfig | None = None) -> list[tuple]:
@@ -53,46 +59,49 @@ def fixed_starts(n: int, seed: int, config: EnvConfig | None = None) -> list[tup
     return starts
 
 
-def _trigger(obs: dict, step: np.ndarray) -> np.ndarray:
-    return np.full(len(step), STATIONARY_ACTION)
+class _ConstantAgent(Agent):
+    """The same action every step."""
 
+    def __init__(self, name: str, action: int):
+        super().__init__()
+        self.name, self.action = name, int(action)
 
-def _wall(obs: dict, step: np.ndarray) -> np.ndarray:
-    return np.full(len(step), action_index(1, 0, 0))
-
-
-def _just_land(obs: dict, step: np.ndarray) -> np.ndarray:
-    return np.full(len(step), DOWN_ACTION)
-
-
-_LANDER = ExplicitLSDAgent()
-
-
-def _explicit(obs: dict, step: np.ndarray) -> np.ndarray:
-    return _LANDER.predict(obs)[0]
+    def act(self, observation, n):
+        return np.full(n, self.action, dtype=np.int64)
 
 
 HOVER_ALTITUDE = 1.0
 """Altitude in metres (above the 0.6 m touchdown height) below which ``hover`` bobs."""
 
 
-def _hover(obs: dict, step: np.ndarray) -> np.ndarray:
-    # Above HOVER_ALTITUDE: the explicit lander. Below it: up when under HOVER_ALTITUDE - 0.2
-    # (so one step never reaches the touchdown height), down otherwise.
-    altitude = obs["altitude"][:, 0]
-    actions = _explicit(obs, step)
-    bob = np.where(altitude < HOVER_ALTITUDE - 0.2, action_index(0, 0, 1), DOWN_ACTION)
-    return np.where(altitude < HOVER_ALTITUDE, bob, actions)
+class HoverAgent(Agent):
+    """``lander`` above :data:`HOVER_ALTITUDE`; below it up when under
+    ``HOVER_ALTITUDE - 0.2`` (so one step never reaches the touchdown height), down otherwise:
+    it bobs above safe ground until the time limit, never triggering early termination."""
+
+    name = "hover"
+    needs_safe_mask = True
+
+    def __init__(self, lander: Agent):
+        super().__init__()
+        self.lander = lander
+
+    def act(self, observation, n):
+        altitude = observation["altitude"][:, 0]
+        actions = self.lander.act(observation, n)
+        bob = np.where(altitude < HOVER_ALTITUDE - 0.2, action_index(0, 0, 1), DOWN_ACTION)
+        return np.where(altitude < HOVER_ALTITUDE, bob, actions)
 
 
-SCRIPTED_POLICIES: dict[str, Policy] = {
-    "trigger": _trigger,
-    "wall": _wall,
-    "just-land": _just_land,
-    "explicit-lsd": _explicit,
-    "hover": _hover,
+SCRIPTED_POLICIES: dict[str, Callable[[EnvConfig], Agent]] = {
+    "trigger": lambda cfg: _ConstantAgent("trigger", STATIONARY_ACTION),
+    "wall": lambda cfg: _ConstantAgent("wall", action_index(1, 0, 0)),
+    "just-land": lambda cfg: JustLandAgent(),
+    "explicit-lsd": ExplicitLSDAgent.from_config,
+    "hover": lambda cfg: HoverAgent(ExplicitLSDAgent.from_config(cfg)),
 }
-"""The scripted policies of the incentive table, by name: ``f(obs, steps) -> actions``."""
+"""The scripted policies of the incentive table, by name: ``f(config) -> agent`` for the env
+config the episodes fly in (the landers' camera and motion are the config's)."""
 
 
 @dataclass(frozen=True)
@@ -116,38 +125,25 @@ class IncentiveRow:
 
 
 def run_policy(
-    policy: Policy, reward: str, starts: list[tuple], gamma: float = 0.99, config=None
+    policy: str, reward: str, starts: list[tuple], gamma: float = 0.99, config=None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Fly ``policy`` once from every start under reward preset ``reward`` in its training
-    conditions; returns per-start (return, discounted return, success, steps, outcome)."""
-    rc = reward_preset(reward)
-    cfg = (config or EnvConfig()).replace(
-        reward=rc, task__early_termination=rc.train_with_early_termination
-    )
+    """Fly scripted policy ``policy`` once from every start under reward preset ``reward`` in
+    its training conditions; returns per-start (return, discounted return, success, steps,
+    outcome)."""
+    cfg = training_env_config(config, reward)
+    agent = SCRIPTED_POLICIES[policy](cfg)
     n = len(starts)
     env = LandingVectorEnv(n, config=cfg, observe_safe_mask=True)
-    obs, _ = env.reset(seed=0, options={"poses": starts})
-    ret = np.zeros(n)
-    dret = np.zeros(n)
-    done = np.zeros(n, dtype=bool)
-    success = np.zeros(n, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
-    outcomes = np.empty(n, dtype=object)
-    t = 0
-    while not done.all():
-        actions = policy(obs, steps)
-        obs, r, term, trunc, info = env.step(actions)
-        live = ~done
-        ret[live] += r[live]
-        dret[live] += (gamma**t) * r[live]
-        ended = live & (term | trunc)
-        success[ended] = info["is_success"][ended]
-        steps[ended] = info["steps"][ended]
-        outcomes[ended] = info["outcome"][ended]
-        done |= ended
-        t += 1
-    env.close()
-    return ret, dret, success, steps, outcomes
+    try:
+        obs, _ = env.reset(seed=0, options={"poses": starts})
+        flown = fly_batch(env, agent, obs, n, tuple(obs))
+    finally:
+        env.close()
+    discount = np.array([gamma**t for t in range(cfg.task.max_steps)])
+    rewards = [flown.column("reward", j) for j in range(n)]
+    ret = np.array([np.cumsum(r)[-1] for r in rewards])
+    dret = np.array([np.cumsum(discount[: len(r)] * r)[-1] for r in rewards])
+    return ret, dret, flown.outcome == "success", flown.length, flown.outcome
 
 
 def incentive_table(
@@ -169,9 +165,7 @@ def incentive_table(
     rows = []
     for reward in rewards:
         for name in policies:
-            ret, dret, success, steps, outcomes = run_policy(
-                SCRIPTED_POLICIES[name], reward, starts, gamma, config
-            )
+            ret, dret, success, steps, outcomes = run_policy(name, reward, starts, gamma, config)
             counts: dict[str, int] = {}
             for o in outcomes:
                 counts[str(o)] = counts.get(str(o), 0) + 1
