@@ -8,7 +8,7 @@ torch = pytest.importorskip("torch")
 
 from safeland.config import CameraConfig, MotionConfig  # noqa: E402
 from safeland.sim.camera import render  # noqa: E402
-from safeland.sim.scene import checkerboard_scene  # noqa: E402
+from safeland.sim.scenes.checkerboard import checkerboard_scene  # noqa: E402
 from safeland.train.segmenter import (  # noqa: E402
     SafeGroundNet,
     SegmenterArch,

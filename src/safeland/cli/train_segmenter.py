@@ -37,7 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from safeland.config import EnvConfig, parse_env_overrides
-    from safeland.sim.scenes.spec import SceneCollection, check_disjoint, parse_scene_set
+    from safeland.sim.scenes.make import SceneCollection
+    from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
     from safeland.train.segmenter import (
         SegmenterArch,
         SegmenterTraining,

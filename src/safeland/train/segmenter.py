@@ -118,8 +118,10 @@ class SegmenterTraining:
     )
     """Per-view domain randomisation (exposure, colour gains, blur, noise), stronger than any
     evaluation setting, so the detector does not key on one palette."""
-    threads: int = 2
-    """torch and numba threads while training."""
+    threads: int = 1
+    """torch threads while training (the renderer runs on one numba thread: its idle OpenMP
+    workers spin and starve torch's; measured on the shared 2-core machine, one torch thread
+    stepped 3.5x faster than two)."""
 
     def __post_init__(self) -> None:
         for name in ("steps", "batch_size", "threads"):
@@ -287,7 +289,7 @@ def train_segmenter(
     torch.set_flush_denormal(True)
     import numba
 
-    numba.set_num_threads(min(training.threads, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(1)
     rng = np.random.default_rng((int(seed), 7))
     net = SafeGroundNet(arch)
     opt = torch.optim.Adam(net.parameters(), lr=training.learning_rate)
