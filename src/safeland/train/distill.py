@@ -1,0 +1,314 @@
+"""Teacher-student training: distil a privileged teacher into an image-only policy (DAgger).
+
+The simulator knows the safe mask of every view. A teacher that sees it lands safely from any
+start: :class:`~safeland.agents.explicit_lsd.ExplicitLSDAgent`, the explicit planner of
+thesis 1.2 on the ground-truth mask. The student is an ordinary Stable-Baselines3 PPO policy
+(the preset's network, image and altitude only), trained by DAgger (Ross et al., 2011), the
+recipe behind "learning by cheating" (Chen et al., 2019) and legged-robot terrain policies:
+
+1. fly the batched env, each step executing the teacher's action with probability beta_i and
+   the student's sampled action otherwise (beta_0 = 1, beta_i = ``beta_decay`` ** i), and
+   label every visited state with the teacher's action;
+2. add the labelled states to an aggregated data set (a reservoir of ``capacity`` states);
+3. fit the student's action distribution to the labels by cross-entropy.
+
+So the student is trained on the states it visits itself, not only on the teacher's. The
+result is a plain SB3 ``model.zip`` (``safeland evaluate --agent DIR/model.zip``), which PPO can
+fine-tune with ``safeland train --init-from``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from safeland.config import ConfigError, EnvConfig
+from safeland.train.presets import TrainPreset
+
+__all__ = ["DistillConfig", "distill", "DistillResult"]
+
+
+@dataclass(frozen=True)
+class DistillConfig:
+    """DAgger's schedule; defaults measured on the 2-core machine (README)."""
+
+    iterations: int = 24
+    """Collect-and-fit rounds."""
+    steps_per_iteration: int = 128
+    """Steps of every env per round (``num_envs`` x this many labelled states)."""
+    capacity: int = 120_000
+    """States kept in the aggregated data set (a uniform reservoir once full): 1.5 GB at
+    64 x 64 pixels."""
+    epochs: float = 2.0
+    """Size of each round's fit: ``epochs`` x (states in the data set) samples drawn from the
+    data set, at most ``max_fit_samples``."""
+    max_fit_samples: int = 200_000
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    """Adam's learning rate, decaying linearly to 10 % of it at the last round."""
+    beta_decay: float = 0.5
+    """beta_i = beta_decay ** i: the share of teacher actions executed in round i."""
+
+    def __post_init__(self) -> None:
+        for name in ("iterations", "steps_per_iteration", "capacity", "max_fit_samples"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ConfigError(f"DistillConfig.{name} must be an integer >= 1, got {value!r}")
+        if not (isinstance(self.batch_size, int) and 1 <= self.batch_size <= 8192):
+            raise ConfigError(
+                f"DistillConfig.batch_size must be an integer in [1, 8192], got {self.batch_size!r}"
+            )
+        for name, lo, hi in (("epochs", 0.0, 100.0), ("beta_decay", 0.0, 1.0)):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
+                raise ConfigError(f"DistillConfig.{name} must be in [{lo}, {hi}], got {value!r}")
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
+            raise ConfigError(
+                "DistillConfig.learning_rate must be a finite number > 0, "
+                f"got {self.learning_rate!r}"
+            )
+
+
+@dataclass
+class DistillResult:
+    out: Path
+    model_path: Path
+    states: int
+    wall_s: float
+    agreement: float
+    """Share of the last round's fresh states where the student's greedy action is the
+    teacher's."""
+
+
+class _Reservoir:
+    """A fixed-size uniform sample of every labelled state seen (reservoir sampling), stored
+    as named arrays (the student's inputs and the teacher's ``action``)."""
+
+    def __init__(self, capacity: int, fields: dict[str, tuple[tuple[int, ...], Any]], rng):
+        self.arrays = {
+            k: np.empty((capacity, *shape), dtype=dt) for k, (shape, dt) in fields.items()
+        }
+        self.capacity, self.size, self.seen, self.rng = capacity, 0, 0, rng
+
+    def add(self, batch: dict[str, np.ndarray]) -> None:
+        n = len(batch["action"])
+        for j in range(n):
+            if self.size < self.capacity:
+                k = self.size
+                self.size += 1
+            else:
+                k = int(self.rng.integers(0, self.seen + 1))
+                if k >= self.capacity:
+                    self.seen += 1
+                    continue
+            for name, arr in self.arrays.items():
+                arr[k] = batch[name][j]
+            self.seen += 1
+
+    def sample(self, idx: np.ndarray) -> dict[str, np.ndarray]:
+        return {k: v[idx] for k, v in self.arrays.items()}
+
+
+class _Student:
+    """The student policy's two views of a state: what is stored (the image, or for a frozen
+    segmenter encoder the detector's output, which is all the rest of the network reads) and
+    the action distribution from what is stored."""
+
+    def __init__(self, policy: Any, image_shape: tuple[int, ...]):
+        from safeland.train.extractors import SegmenterFeatures
+
+        self.policy = policy
+        self.extractor = policy.pi_features_extractor
+        self.cached = isinstance(self.extractor, SegmenterFeatures)
+        c, h, w = image_shape
+        if self.cached:
+            self.fields = {"probability": ((1, h // 4, w // 4), np.float16)}
+        else:
+            self.fields = {"image": ((c, h, w), np.uint8)}
+        self.fields.update(altitude=((1,), np.float32), action=((), np.int64))
+
+    def inputs(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        import torch
+
+        if not self.cached:
+            return {"image": obs["image"], "altitude": obs["altitude"]}
+        image = torch.as_tensor(obs["image"]).float() / 255.0
+        altitude = torch.as_tensor(obs["altitude"])
+        p = self.extractor.safe_probability(image, altitude)
+        return {"probability": p.numpy().astype(np.float16), "altitude": obs["altitude"]}
+
+    def distribution(self, inputs: dict[str, np.ndarray]):
+        import torch
+
+        if not self.cached:
+            tensors, _ = self.policy.obs_to_tensor(
+                {"image": inputs["image"], "altitude": inputs["altitude"]}
+            )
+            return self.policy.get_distribution(tensors)
+        ext = self.extractor
+        p = torch.as_tensor(inputs["probability"]).float()
+        altitude = torch.as_tensor(inputs["altitude"])
+        features = torch.cat([ext.linear(ext.head(p)), ext.altitude(altitude)], dim=1)
+        latent = self.policy.mlp_extractor.forward_actor(features)
+        return self.policy._get_action_dist_from_latent(latent)
+
+
+def _collect(venv, obs, teacher, student, data, steps, beta, rng) -> tuple[Any, dict]:
+    """Fly ``steps`` steps of every env under the beta-mixture; label and store each state."""
+    import torch
+
+    agree = total = landed = ended = 0
+    for _ in range(steps):
+        label = np.asarray(teacher.predict(obs)[0], dtype=np.int64)
+        inputs = student.inputs(obs)
+        with torch.no_grad():
+            dist = student.distribution(inputs)
+            sampled = dist.get_actions(deterministic=False).numpy().astype(np.int64)
+            greedy = dist.get_actions(deterministic=True).numpy().astype(np.int64)
+        data.add({**inputs, "action": label})
+        agree += int((greedy == label).sum())
+        total += len(label)
+        act = np.where(rng.random(len(label)) < beta, label, sampled)
+        obs, _, term, trunc, info = venv.step(act)
+        done = np.asarray(term) | np.asarray(trunc)
+        if done.any():
+            ended += int(done.sum())
+            landed += int((np.asarray(info["outcome"])[done] == "success").sum())
+    return obs, {"agreement": agree / max(total, 1), "success": landed / max(ended, 1)}
+
+
+def _fit(student: _Student, optimizer, data: _Reservoir, samples: int, batch: int, rng) -> float:
+    """Cross-entropy steps of the student's action distribution on the data set's labels."""
+    import torch
+
+    policy = student.policy
+    policy.set_training_mode(True)
+    losses = []
+    for _ in range(max(samples // batch, 1)):
+        rows = data.sample(rng.integers(0, data.size, batch))
+        dist = student.distribution(rows)
+        loss = -dist.log_prob(torch.as_tensor(rows["action"])).mean()
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
+        optimizer.step()
+        losses.append(float(loss.detach()))
+    policy.set_training_mode(False)
+    return float(np.mean(losses))
+
+
+def distill(
+    preset: TrainPreset,
+    out: str | Path,
+    *,
+    config: EnvConfig | None = None,
+    seed: int = 0,
+    schedule: DistillConfig | None = None,
+    segmenter: str | None = None,
+    progress: bool = True,
+    command: list[str] | None = None,
+) -> DistillResult:
+    """Distil explicit-lsd into ``preset``'s policy on ``config``'s scenes; write run dir
+    ``out`` (``run.json``, ``model.zip``). ``out`` must not hold a run."""
+    import torch
+
+    from safeland.agents.explicit_lsd import ExplicitLSDAgent
+    from safeland.envs.vector import LandingVectorEnv
+    from safeland.train.callbacks import atomic_save
+    from safeland.train.run import (
+        MODEL,
+        RUN_FILE,
+        _segmenter_record,
+        _write_json,
+        build_model,
+        git_commit,
+        make_training_env,
+        package_versions,
+        resolve_encoder,
+        training_env_config,
+    )
+
+    schedule = schedule or DistillConfig()
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        raise FileExistsError(f"--out {str(out)!r} is not empty; choose another folder")
+    env_config = training_env_config(config, preset.reward)
+    encoder, note = resolve_encoder(preset, None, segmenter)
+    if preset.torch_threads:
+        torch.set_num_threads(preset.torch_threads)
+    import numba
+
+    numba.set_num_threads(1)
+    torch.set_flush_denormal(True)
+    shape_env = make_training_env(env_config, 1, seed)
+    model = build_model(preset, shape_env, seed, None, encoder, None, segmenter)
+    shape_env.close()
+    policy = model.policy
+    teacher = ExplicitLSDAgent.from_config(env_config)
+    venv = LandingVectorEnv(preset.num_envs, config=env_config, observe_safe_mask=True)
+    rng = np.random.default_rng((int(seed), 5))
+    student = _Student(policy, venv.single_observation_space["image"].shape)
+    data = _Reservoir(schedule.capacity, student.fields, rng)
+    params = [p for p in policy.parameters() if p.requires_grad]
+    optimizer = torch.optim.Adam(params, lr=schedule.learning_rate)
+    record: dict[str, Any] = {
+        "method": "dagger",
+        "teacher": teacher.name,
+        "preset": preset.to_dict(),
+        "reward": preset.reward,
+        "seed": seed,
+        "schedule": asdict(schedule),
+        "env_config": env_config.to_dict(),
+        "encoder": encoder,
+        "encoder_note": note,
+        **_segmenter_record(segmenter),
+        "versions": package_versions(),
+        "git": git_commit(),
+        "command": command if command is not None else sys.argv,
+        "rounds": [],
+        "finished": None,
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    _write_json(out / RUN_FILE, record)
+    t0 = time.perf_counter()
+    try:
+        obs, _ = venv.reset(seed=seed)
+        stats = {"agreement": 0.0}
+        for i in range(schedule.iterations):
+            beta = schedule.beta_decay**i
+            obs, stats = _collect(
+                venv, obs, teacher, student, data, schedule.steps_per_iteration, beta, rng
+            )
+            for group in optimizer.param_groups:
+                group["lr"] = schedule.learning_rate * (
+                    1.0 - 0.9 * i / max(schedule.iterations - 1, 1)
+                )
+            samples = min(int(schedule.epochs * data.size), schedule.max_fit_samples)
+            loss = _fit(student, optimizer, data, samples, schedule.batch_size, rng)
+            row = {"round": i, "beta": round(beta, 4), "states": data.seen, "loss": round(loss, 4),
+                   **{k: round(v, 4) for k, v in stats.items()},
+                   "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
+            record["rounds"].append(row)
+            _write_json(out / RUN_FILE, record)
+            if progress:
+                print(
+                    f"distill round {i + 1}/{schedule.iterations}: beta {beta:.3f}, "
+                    f"{data.seen:,} states, loss {loss:.3f}, student = teacher on "
+                    f"{stats['agreement']:.1%}, success while flying {stats['success']:.1%}, "
+                    f"{row['wall_s']:.0f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    finally:
+        venv.close()
+    wall = time.perf_counter() - t0
+    atomic_save(model.save, out / MODEL)
+    record["finished"] = {"states": data.seen, "wall_s": round(wall, 1), "model": MODEL}
+    _write_json(out / RUN_FILE, record)
+    return DistillResult(out, out / MODEL, data.seen, wall, stats["agreement"])
