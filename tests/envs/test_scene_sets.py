@@ -93,7 +93,10 @@ def test_single_scene_path_unchanged():
     assert np.array_equal(obs["image"], im)
 
 
-@pytest.mark.parametrize("env_id", ["safeland/Urban-v0", "safeland/Glacier-v0"])
+@pytest.mark.parametrize(
+    "env_id",
+    ["safeland/Urban-v0", "safeland/Glacier-v0", "safeland/Farmland-v0", "safeland/Coast-v0"],
+)
 def test_family_ids_registered(env_id):
     env = gym.make(env_id, scene__texels_per_metre=4.0)
     _, info = env.reset(seed=0)

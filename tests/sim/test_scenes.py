@@ -7,8 +7,10 @@ from safeland.config import ConfigError, SceneConfig
 from safeland.sim.scene import checkerboard_scene, make_scene
 from safeland.sim.scenes import (
     FAMILIES,
+    coast,
     family_names,
     family_scene,
+    farmland,
     flyable_safe_fraction,
     safe_overlay,
 )
@@ -21,6 +23,7 @@ SMALL = SceneConfig(texels_per_metre=10.0)
 def test_at_least_four_families():
     assert len(family_names()) >= 4
     assert {"meadow", "urban", "glacier", "construction"} <= set(family_names())
+    assert {"farmland", "coast"} <= set(family_names())
 
 
 @pytest.mark.parametrize("family", list(FAMILIES))
@@ -152,3 +155,45 @@ def test_ground_beyond_the_walls_is_fenced_off():
     open_ = family_scene("meadow", 2, SceneConfig(texels_per_metre=10.0, fence=None))
     assert open_.safe[outside].mean() > 0.3
     assert np.array_equal(open_.safe[100:300, 100:300], sc.safe[100:300, 100:300])
+
+
+@pytest.mark.parametrize("period", farmland.FURROW_PERIOD)
+def test_ploughed_furrows_unsafe_by_roughness_alone(period):
+    # The gentlest furrows a scene draws exceed the 5 cm roughness limit at either spacing,
+    # so ploughed soil is unsafe though it has the flat seedbed's colours.
+    canvas = Canvas(size=10.0, texels_per_metre=20.0)
+    u = np.broadcast_to(canvas.coords()[0], (canvas.n, canvas.n))
+    low = farmland.furrows(u, farmland.FURROW_AMPLITUDE[0], period)
+    assert np.allclose(low.std(), farmland.FURROW_AMPLITUDE[0] / np.sqrt(2), rtol=0.05)
+    inner = (slice(20, -20), slice(20, -20))
+    assert footprint_unsafe(low, canvas, 1.0, 15.0, 0.05)[inner].all()
+    assert not footprint_unsafe(0 * low, canvas, 1.0, 15.0, 0.05)[inner].any()
+
+
+def test_beach_safe_by_slope_and_dune_front_not():
+    canvas = Canvas(size=20.0, texels_per_metre=20.0)
+    s = np.broadcast_to(canvas.coords()[0] + 10.0, (canvas.n, canvas.n))  # 0-20 m landward
+    shore = coast.Shore(swash=2.0, wet=5.0, toe=12.0)
+    # The gentlest dune front drawn: 1.5 m over 6 m (steepest slope 1.5 * 1.5 / 6 = 20.6 deg).
+    height = coast.beach_height(s, shore, dune=1.5, ramp=6.0)
+    assert np.isclose(height[0, 200], coast.BEACH_SLOPE * 10.0, atol=0.01)
+    unsafe = footprint_unsafe(height, canvas, 1.0, 15.0, 0.05)
+    cols = s[0]
+    assert not unsafe[20:-20, (cols > 0.5) & (cols < shore.toe)].any()
+    front = unsafe[20:-20, (cols > shore.toe) & (cols < shore.toe + 6.0)]
+    assert front.any(axis=1).all() and not front.all()
+
+
+def test_coast_sea_unsafe():
+    # Seed 0 at low resolution: every blue texel of the flyable area (sea, surf) is unsafe.
+    sc = family_scene("coast", 0, SMALL)
+    tex = sc.texture.astype(int)
+    sea = (tex[..., 2] > tex[..., 0] + 30) & _flyable(sc)
+    assert sea.mean() > 0.05 and not sc.safe[sea].any()
+
+
+def test_canvas_index_finds_the_texel_of_a_point():
+    canvas = Canvas(size=40.0, texels_per_metre=10.0)
+    assert canvas.index(-20.0, 20.0) == (0, 0)
+    assert canvas.index(0.05, 0.05) == (199, 200)
+    assert canvas.index(19.99, -19.99) == canvas.index(50.0, -50.0) == (399, 399)

@@ -19,6 +19,8 @@ _FAMILY_IDS = {
     "urban": "safeland/Urban-v0",
     "glacier": "safeland/Glacier-v0",
     "construction": "safeland/Construction-v0",
+    "farmland": "safeland/Farmland-v0",
+    "coast": "safeland/Coast-v0",
 }
 
 ENV_IDS = ("safeland/Checkerboard-v0", *_FAMILY_IDS.values())

@@ -3,8 +3,9 @@ loaded from files, and scene sets for training on many scenes and evaluating on 
 
 Every family generator is pure NumPy, seeded only through the ``np.random.Generator`` that
 :func:`family_scene` builds from the seed, so one name and seed give one scene bit for bit.
-In every family colour alone does not decide safety: the same green, grey or white appears on
-safe and on unsafe ground, told apart by texture, shape, context or relief.
+In every family colour alone does not decide safety: the same green, grey, white, brown or
+sand colour appears on safe and on unsafe ground, told apart by texture, shape, context or
+relief.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from safeland.config import ConfigError, SceneConfig
 from safeland.sim.scene import Scene
-from safeland.sim.scenes import construction, glacier, meadow, urban
+from safeland.sim.scenes import coast, construction, farmland, glacier, meadow, urban
 from safeland.sim.scenes.canvas import Canvas
 from safeland.sim.scenes.family import FamilyParams
 
@@ -49,7 +50,7 @@ FAMILIES: dict[str, Family] = {
     m.__name__.rsplit(".", 1)[1]: Family(
         m.__name__.rsplit(".", 1)[1], m.DESCRIPTION, m.SAFE_BAND, m
     )
-    for m in (meadow, urban, glacier, construction)
+    for m in (meadow, urban, glacier, construction, farmland, coast)
 }
 """The procedural families by name."""
 

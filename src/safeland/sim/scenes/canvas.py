@@ -24,6 +24,8 @@ __all__ = [
     "dilate",
     "shade",
     "fill",
+    "cast_shadow",
+    "tree",
 ]
 
 
@@ -65,6 +67,13 @@ class Canvas:
         xs = (-h + (np.arange(c0, c1) + 0.5) * t)[None, :]
         ys = (h - (np.arange(r0, r1) + 0.5) * t)[:, None]
         return slice(r0, r1), slice(c0, c1), xs, ys
+
+    def index(self, x: float, y: float) -> tuple[int, int]:
+        """Row and column of the texel holding the point (x, y) m, clamped to the canvas."""
+        n, t, h = self.n, self.texel, self.size / 2.0
+        row = min(n - 1, max(0, int((h - y) / t)))
+        col = min(n - 1, max(0, int((x + h) / t)))
+        return row, col
 
     def coords(self) -> tuple[np.ndarray, np.ndarray]:
         """World x ``(1, n)`` and y ``(n, 1)`` of every texel centre."""
@@ -290,6 +299,16 @@ def fill(layer: np.ndarray, shape, value) -> None:
         return
     rs, cs, inside = shape[0], shape[1], shape[2]
     layer[rs, cs][inside] = value
+
+
+def cast_shadow(rgb: np.ndarray, unsafe: np.ndarray, shape, darken: float = 0.6) -> None:
+    """Darken ``rgb`` by ``darken`` inside ``shape`` (a window as the Canvas shapes return,
+    already shifted away from the sun) where the ground is not yet unsafe: the shadow an
+    object casts on the ground beside it, which stays safe ground."""
+    if shape is None:
+        return
+    rs, cs, inside = shape[0], shape[1], shape[2]
+    rgb[rs, cs][inside & ~unsafe[rs, cs]] *= np.float32(darken)
 
 
 def tree(

@@ -14,6 +14,7 @@ import numpy as np
 
 from safeland.sim.scenes.canvas import (
     Canvas,
+    cast_shadow,
     fill,
     footprint_unsafe,
     fractal_noise,
@@ -38,9 +39,7 @@ _SUN = np.array([-0.6, 0.6])
 
 def _shadow(canvas, rgb, unsafe, cx, cy, w, h, angle, tall):
     shadow = canvas.rect(cx - _SUN[0] * tall, cy - _SUN[1] * tall, w, h, angle)
-    if shadow is not None:
-        rs, cs, inside = shadow[:3]
-        rgb[rs, cs][inside & ~unsafe[rs, cs]] *= np.float32(0.6)
+    cast_shadow(rgb, unsafe, shadow)
 
 
 def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:

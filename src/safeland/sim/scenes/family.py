@@ -6,7 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FamilyParams", "FamilyScene"]
+from safeland.sim.scenes.canvas import Canvas
+
+__all__ = ["FamilyParams", "FamilyScene", "Layers"]
 
 
 @dataclass(frozen=True)
@@ -31,3 +33,23 @@ class FamilyScene:
     """``(n, n)`` bool ground-truth safe mask."""
     height: np.ndarray | None = None
     """``(n, n)`` float32 elevation in metres, or None for flat ground."""
+
+
+@dataclass(frozen=True)
+class Layers:
+    """The rasters a generator paints in place, with the texel coordinates and the fine noise
+    its drawing steps share (so each step takes one argument, not seven)."""
+
+    canvas: Canvas
+    rgb: np.ndarray
+    """``(n, n, 3)`` float32 RGB being painted."""
+    unsafe: np.ndarray
+    """``(n, n)`` bool, True where the family's semantics make the ground unsafe."""
+    height: np.ndarray
+    """``(n, n)`` float32 elevation in metres."""
+    xs: np.ndarray
+    """World x ``(1, n)`` of the texel centres."""
+    ys: np.ndarray
+    """World y ``(n, 1)`` of the texel centres."""
+    fine: np.ndarray
+    """``(n, n)`` float32 texel-scale noise of unit spread (grain, blades, clods)."""
