@@ -1,38 +1,68 @@
-"""Train the ``fast`` preset on procedural scene families and evaluate it on held-out seeds of
-those families and on a family left out of training, beside ``just-land`` and
-``explicit-lsd``: the README's "trained policy on held-out scenes" table (issue 4).
+"""Train a recipe on procedural scene families and evaluate it on held-out seeds of those
+families and on families left out of training, beside ``just-land`` and ``explicit-lsd``: the
+README's held-out and leave-one-family-out tables (issues 4 and 11).
 
-Per training seed: ``--steps`` env steps of the ``fast`` preset on ``--train-scenes``, then
-``--finetune-steps`` more from that model with the learning rate decaying linearly from 3e-4
-to 0 and entropy 0.005 (``safeland train --init-from ... --hp lr_schedule=linear ...``).
-Each model is evaluated, like ``safeland compare --episodes 50 --seed 0 --scene
-FAMILY:1000-1049 --train-scenes ...``, on every family of ``--families``; the pooled line
-counts the held-out seeds of the trained families only.
+Protocols (each trains one model per training seed of ``--seeds``):
+
+- default: train on ``--train-scenes``; evaluate on every family of ``--families``;
+- ``--leave-out FAMILY``: train on the other families of ``--families`` (seeds
+  ``--train-seeds`` of each) and evaluate on all of them, FAMILY included;
+- ``--leave-each-out``: the same with each family of ``--families`` left out in turn.
+
+Every evaluation flies ``--episodes`` episodes with ``--eval-seed`` on ``FAMILY:--eval-scenes``
+(held-out seeds, checked disjoint from training before anything runs), like ``safeland compare
+--episodes 50 --seed 0 --scene FAMILY:1000-1049 --train-scenes ...``. Successes carry Wilson
+95 % intervals; the pooled columns count the trained families' held-out seeds and the
+left-out families apart. A leave-out study also prints the mean and the minimum over the
+left-out families of their success, and the mean held-out success on the trained families.
+
+A training recipe (``--recipe``, from :data:`RECIPES`) turns a scene set and a seed into a
+model; it is the one pluggable step. ``fast-finetune`` is the README's: the ``fast`` preset
+for 5 M steps, then 2.5 M more from that model with the learning rate decaying linearly from
+3e-4 to 0 and entropy 0.005 (``safeland train --init-from ... --hp lr_schedule=linear ...``).
+
+Layout under ``--out`` (a study may take days: each training run is its own directory, the
+unit of progress, so stopping and starting the benchmark again continues where it stopped)::
+
+    RECIPE/JOB/...               the recipe's training runs (``safeland train`` run dirs)
+    RECIPE/JOB/eval-seedS/FAMILY the final model's evaluation (``safeland evaluate`` files)
+    baselines/AGENT/FAMILY       the baselines' evaluations
+    models/PATH/FAMILY           evaluations of ``--models`` (PATH: the model's, flattened)
+
+with JOB ``trained`` (default protocol) or ``leave-out-FAMILY``. A run directory holding
+``model.zip`` is reused, never retrained; one with a checkpoint resumes (``--resume``); one
+stopped before its first checkpoint is moved aside and started again. An evaluation whose
+``summary.json`` exists is read back, not flown again. Reuse refuses a directory recorded with
+other training scenes, evaluation scenes, episodes or seed (choose another ``--out``).
 
     PYTHONPATH=src python benchmarks/bench_heldout.py --seeds 0 --out runs/heldout
+    PYTHONPATH=src python benchmarks/bench_heldout.py --leave-each-out --out runs/lofo
+    PYTHONPATH=src python benchmarks/bench_heldout.py --leave-out glacier --out runs/lofo
     PYTHONPATH=src python benchmarks/bench_heldout.py --models runs/gen-ft/model.zip  # eval only
 
-A run directory that already holds a finished model is reused, not retrained, so an
-interrupted benchmark continues where it stopped. About an hour per seed on 2 cores.
+About an hour per training run of ``fast-finetune`` on 2 cores.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from safeland.agents import make_agent
-from safeland.config import EnvConfig, EvaluationConfig
-from safeland.evaluation import evaluate
+from safeland.config import ConfigError, EnvConfig, EvaluationConfig, parse_env_overrides
 from safeland.evaluation.stats import wilson_interval
+from safeland.sim.scenes import family_names
 from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
-from safeland.train.presets import train_preset
-from safeland.train.run import train
 
 TRAIN_SCENES = "meadow:0-79,urban:0-79,construction:0-79"
 FAMILIES = ("meadow", "urban", "construction", "glacier")
+"""The default protocol's families (glacier left out of ``TRAIN_SCENES``)."""
 FINETUNE = {"lr_schedule": "linear", "learning_rate": 3e-4, "ent_coef": 0.005}
 BASELINES = ("just-land", "explicit-lsd")
 
@@ -41,107 +71,466 @@ def _steps(n: int) -> str:
     return f"{n / 1e6:.1f} M" if n >= 100_000 else f"{n:,}"
 
 
-def _train_or_reuse(preset, out: Path, **kwargs) -> dict:
-    """Train into ``out`` unless it already holds a finished model; the run's figures."""
+def _log(message: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
+
+
+# -- training: the one pluggable step, and the reuse of run directories ---------------------
+
+
+@dataclass(frozen=True)
+class TrainJob:
+    """One model to train: what a recipe gets."""
+
+    scenes: str
+    """The training scene set."""
+    seed: int
+    """The training seed."""
+    out: Path
+    """The job's directory; the recipe writes each of its training runs into a subdirectory."""
+    config: EnvConfig
+    """The env config to train in (``scenes`` as its scene set)."""
+    progress: bool = True
+    """Show training progress bars."""
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """A training recipe: how one model is made from a scene set and a seed."""
+
+    name: str
+    description: str
+    """One line for the tables' caption, e.g. ``fast 5.0 M + 2.5 M fine-tuning``."""
+    run_dirs: Callable[[TrainJob], list[Path]]
+    """The training run directories the recipe fills, in order; the last holds the model."""
+    train: Callable[[TrainJob], None]
+    """Train every run of the job that is not done yet (through :func:`train_run`)."""
+
+    def model(self, job: TrainJob) -> Path:
+        return self.run_dirs(job)[-1] / "model.zip"
+
+
+def run_state(out: Path, scenes: str) -> str:
+    """State of training run directory ``out``: ``new`` (no run), ``done`` (``model.zip``
+    written), ``interrupted`` (a checkpoint to resume) or ``unstarted`` (begun, stopped
+    before its first checkpoint). ConfigError if its run trained on other scenes."""
     record_path = out / "run.json"
-    if (out / "model.zip").is_file() and record_path.is_file():
-        print(f"reusing {out / 'model.zip'}", file=sys.stderr, flush=True)
+    if not record_path.is_file():
+        return "new"
+    recorded = json.loads(record_path.read_text())["env_config"]["scene"]["name"]
+    if parse_scene_set(recorded).names != parse_scene_set(scenes).names:
+        raise ConfigError(
+            f"{str(out)!r} holds a run trained on {recorded!r}, not on {scenes!r}; "
+            "choose another --out"
+        )
+    if (out / "model.zip").is_file():
+        return "done"
+    return "interrupted" if (out / "checkpoint.zip").is_file() else "unstarted"
+
+
+def train_run(preset, out: Path, job: TrainJob, total_steps: int, **kwargs: Any) -> None:
+    """Train one run directory of a recipe unless it is done: resume it from its checkpoint,
+    or start it (``kwargs`` go to :func:`safeland.train.run.train`, e.g. ``init_from``)."""
+    from safeland.train.run import train
+
+    state = run_state(out, job.scenes)
+    if state == "done":
+        _log(f"reusing {out / 'model.zip'}")
+        return
+    if state == "interrupted":
+        _log(f"resuming {out} from its checkpoint ...")
+        train(preset, out, resume=True, progress=job.progress)
+        return
+    if state == "unstarted":
+        aside = out.with_name(f"{out.name}.unstarted-{time.strftime('%Y%m%d-%H%M%S')}")
+        out.rename(aside)
+        _log(f"{out} stopped before its first checkpoint: moved to {aside}, starting again")
+    _log(f"training {_steps(total_steps)} steps into {out} ...")
+    train(preset, out, seed=job.seed, total_steps=total_steps, config=job.config,
+          progress=job.progress, **kwargs)  # fmt: skip
+
+
+def fast_finetune(
+    name: str = "fast-finetune",
+    steps: int = 5_000_000,
+    finetune_steps: int = 2_500_000,
+    **preset_changes: Any,
+) -> Recipe:
+    """The README's recipe: the ``fast`` preset (with ``preset_changes``) for ``steps``, then
+    ``finetune_steps`` more from its model with :data:`FINETUNE`'s decaying learning rate."""
+    from safeland.train.presets import train_preset
+
+    preset = train_preset("fast").replace(**preset_changes)
+
+    def run_dirs(job: TrainJob) -> list[Path]:
+        return [job.out / f"seed{job.seed}", job.out / f"seed{job.seed}-ft"]
+
+    def train(job: TrainJob) -> None:
+        base, tuned = run_dirs(job)
+        train_run(preset, base, job, steps)
+        train_run(preset.replace(**FINETUNE), tuned, job, finetune_steps,
+                  init_from=base / "model.zip")  # fmt: skip
+
+    description = f"`fast` {_steps(steps)} + {_steps(finetune_steps)} fine-tuning"
+    return Recipe(name, description, run_dirs, train)
+
+
+RECIPES: dict[str, Recipe] = {r.name: r for r in (fast_finetune(),)}
+"""Training recipes by name (``--recipe``)."""
+
+
+# -- the plan: jobs, evaluations and their reuse ----------------------------------------------
+
+
+@dataclass(frozen=True)
+class Job:
+    """One model of the study: its training scenes and seed, or a given model file."""
+
+    name: str
+    """``trained``, ``leave-out-FAMILY`` or a ``--models`` file's directory name."""
+    scenes: str
+    """Training scene set (``--models``: as ``--train-scenes`` says)."""
+    seed: int | None
+    """Training seed; None for a given model."""
+    left_out: str | None = None
+    """The family the job leaves out of training, if any."""
+    model: str | None = None
+    """A given model file (``--models``), else None."""
+
+    @property
+    def label(self) -> str:
+        if self.model is not None:
+            return self.model
+        return f"{self.name} seed {self.seed}"
+
+
+def _check_families(families: Sequence[str], leave_out: str | None) -> None:
+    known = family_names()
+    bad = [f for f in families if f not in known]
+    if bad or len(set(families)) != len(families):
+        raise ConfigError(f"--families must be distinct families of {known}, got {families}")
+    if leave_out is not None and leave_out not in families:
+        raise ConfigError(f"--leave-out must be one of --families {list(families)}, got "
+                          f"{leave_out!r}")  # fmt: skip
+
+
+def plan_jobs(args: argparse.Namespace) -> list[Job]:
+    """The models a study trains (or, with ``--models``, evaluates), in the order it runs
+    them: each left-out family in ``--families`` order, each training seed within it."""
+    leave_each = getattr(args, "leave_each_out", False)
+    _check_families(args.families, args.leave_out)
+    if args.models:
+        if args.leave_out or leave_each:
+            raise ConfigError("--models evaluates given models; it takes no --leave-out")
+        names = _dir_names(args.models)
+        return [
+            Job(n, args.train_scenes, None, model=m)
+            for n, m in zip(names, args.models, strict=True)
+        ]
+    if not (args.leave_out or leave_each):
+        return [Job("trained", args.train_scenes, s) for s in args.seeds]
+    if len(args.families) < 2:
+        raise ConfigError(f"leaving a family out needs >= 2 --families, got {args.families}")
+    left = list(args.families) if leave_each else [args.leave_out]
+    parse_scene_set(f"{args.families[0]}:{args.train_seeds}")  # raises naming the form
+    return [
+        Job(
+            f"leave-out-{f}",
+            ",".join(f"{g}:{args.train_seeds}" for g in args.families if g != f),
+            s,
+            left_out=f,
+        )  # fmt: skip
+        for f in left
+        for s in args.seeds
+    ]
+
+
+def _dir_names(models: Sequence[str]) -> list[str]:
+    """One directory name per model file, from its whole path (so that two ``model.zip``
+    files of different runs never share one)."""
+    return [re.sub(r"[^A-Za-z0-9._-]+", "_", str(Path(m).resolve().with_suffix("")))[1:]
+            for m in models]  # fmt: skip
+
+
+@dataclass
+class Evaluation:
+    """One agent on one family's held-out seeds, and where its result lives."""
+
+    agent: str
+    """Agent spec: a model file or a baseline's name."""
+    family: str
+    scene: str
+    """``FAMILY:--eval-scenes``."""
+    out: Path
+    summary: dict | None = field(default=None, repr=False)
+    """The summary once read or run."""
+
+
+def job_dir(job: Job, args: argparse.Namespace) -> Path:
+    if job.model is not None:
+        return args.out / "models" / job.name
+    return args.out / args.recipe / job.name
+
+
+def train_job(job: Job, args: argparse.Namespace, config: EnvConfig) -> TrainJob:
+    assert job.seed is not None
+    return TrainJob(job.scenes, job.seed, job_dir(job, args),
+                    config.replace(scene__name=job.scenes), not args.no_progress)  # fmt: skip
+
+
+def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> list[Evaluation]:
+    """The job's evaluations, one per family of ``--families``, checked disjoint from its
+    training scenes."""
+    if job.model is not None:
+        agent, base = job.model, job_dir(job, args)
     else:
-        print(f"training into {out} ...", file=sys.stderr, flush=True)
-        train(preset, out, progress=True, **kwargs)
-    record = json.loads(record_path.read_text())
-    seg = record["segments"]
+        tj = train_job(job, args, config)
+        agent, base = str(RECIPES[args.recipe].model(tj)), tj.out / f"eval-seed{job.seed}"
+    out = []
+    for family in args.families:
+        scene = f"{family}:{args.eval_scenes}"
+        check_disjoint(job.scenes, scene)
+        out.append(Evaluation(agent, family, scene, base / family))
+    return out
+
+
+def reuse_summary(ev: Evaluation, args: argparse.Namespace) -> dict | None:
+    """``ev``'s recorded summary if its ``summary.json`` exists and, for a model file, was
+    written after the model (None otherwise); ConfigError when it was recorded for other
+    scenes, episodes or seed."""
+    path = ev.out / "summary.json"
+    if not path.is_file():
+        return None
+    model = Path(ev.agent)
+    if ev.agent.endswith(".zip") and (
+        not model.is_file() or model.stat().st_mtime > path.stat().st_mtime
+    ):
+        return None  # the model was trained again since: evaluate it again
+    summary = json.loads(path.read_text())
+    recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"))
+    if recorded != (ev.scene, args.episodes, args.eval_seed):
+        raise ConfigError(
+            f"{str(path)!r} records scene, episodes, seed = {recorded}, not "
+            f"{(ev.scene, args.episodes, args.eval_seed)}; choose another --out"
+        )
+    return summary
+
+
+def run_evaluation(ev: Evaluation, args: argparse.Namespace, config: EnvConfig) -> dict:
+    """``ev``'s summary: reused from its directory, or flown and written there."""
+    from safeland.agents import make_agent
+    from safeland.evaluation import evaluate
+    from safeland.evaluation.results import write_result
+
+    summary = reuse_summary(ev, args)
+    if summary is None:
+        result = evaluate(
+            make_agent(ev.agent),
+            config.replace(scene__name=ev.scene, reward="fast"),
+            EvaluationConfig(episodes=args.episodes, seed=args.eval_seed),
+            progress=False,
+        )
+        write_result(result, ev.out, overwrite=True)
+        summary = result.summary()
+    ev.summary = summary
+    return summary
+
+
+# -- tables ------------------------------------------------------------------------------------
+
+
+def _count(successes: int, n: int) -> str:
+    if n == 0:
+        return "-"
+    lo, hi = wilson_interval(successes, n)
+    return f"{successes}/{n} = {successes / n:.0%} [{lo:.0%}, {hi:.0%}]"
+
+
+def _cell(summary: dict) -> str:
+    lo, hi = wilson_interval(summary["successes"], summary["episodes"])
+    return f"{summary['successes']} [{lo:.2f}, {hi:.2f}]"
+
+
+def pooled(evals: Sequence[Evaluation], trained: set[str]) -> tuple[tuple[int, int], ...]:
+    """(successes, episodes) pooled over the trained families' evaluations, then over the
+    others (left out of training)."""
+    held = [e.summary for e in evals if e.family in trained]
+    left = [e.summary for e in evals if e.family not in trained]
+    return tuple((sum(s["successes"] for s in p), sum(s["episodes"] for s in p))
+                 for p in (held, left))  # fmt: skip
+
+
+def model_table(rows: Sequence[tuple[str, set[str] | None, list[Evaluation]]]) -> str:
+    """Markdown: one row per agent (label, trained families or None for a baseline, its
+    evaluations), successes per family and the two pooled columns."""
+    families = [e.family for e in rows[0][2]]
+    head = ["agent", *families, "trained families, pooled held-out seeds", "left-out families"]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for label, trained, evals in rows:
+        cells = []
+        for e in evals:
+            note = "" if trained is None or e.family in trained else " (left out)"
+            cells.append(_cell(e.summary) + note)
+        if trained is None:
+            cells += ["-", "-"]
+        else:
+            cells += [_count(*p) for p in pooled(evals, trained)]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def leave_out_summary(rows: Sequence[tuple[str, tuple[int, int], tuple[int, int]]]) -> dict:
+    """Over the rows (left-out family, its (successes, episodes), the trained families' pooled
+    held-out (successes, episodes)) of a leave-out study: the mean and the minimum over
+    left-out families of their success rate (seeds pooled within a family first), and the
+    mean over rows of the trained families' held-out success rate."""
+    per_family: dict[str, list[int]] = {}
+    for family, (k, n), _ in rows:
+        acc = per_family.setdefault(family, [0, 0])
+        acc[0] += k
+        acc[1] += n
+    rates = {f: k / n for f, (k, n) in per_family.items()}
+    worst = min(rates, key=rates.get)
+    trained = [k / n for _, _, (k, n) in rows]
     return {
-        "model": str(out / "model.zip"),
-        "steps": record["finished"]["num_timesteps"],
-        "wall_s": round(sum(s.get("wall_s", 0.0) for s in seg), 1),
-        "steps_per_s": seg[-1].get("steps_per_s"),
+        "mean_left_out": sum(rates.values()) / len(rates),
+        "min_left_out": rates[worst],
+        "min_family": worst,
+        "mean_trained_held_out": sum(trained) / len(trained),
     }
 
 
-def _evaluate(agent_spec: str, family: str, args) -> dict:
-    scene = f"{family}:{args.eval_scenes}"  # disjoint from training: checked once in main()
-    summary = evaluate(
-        make_agent(agent_spec),
-        EnvConfig().replace(scene__name=scene, reward="fast"),
-        EvaluationConfig(episodes=args.episodes, seed=args.eval_seed),
-        progress=False,
-    ).summary()
-    outcomes = {k: v for k, v in summary["outcomes"].items() if v and k != "success"}
-    return {"successes": summary["successes"], "episodes": args.episodes, "failures": outcomes}
+def leave_out_table(rows: Sequence[tuple[str, int, tuple[int, int], tuple[int, int]]]) -> str:
+    """Markdown over left-out families: rows (family, seed, left-out and trained pooled
+    (successes, episodes)), then the mean and minimum lines."""
+    lines = ["| left-out family | training seed | on the left-out family | trained families, "
+             "pooled held-out seeds |", "|---|---:|---|---|"]  # fmt: skip
+    for family, seed, left, held in rows:
+        lines.append(f"| {family} | {seed} | {_count(*left)} | {_count(*held)} |")
+    s = leave_out_summary([(f, left, held) for f, _, left, held in rows])
+    lines.append(f"| **mean over left-out families** | | **{s['mean_left_out']:.0%}** | "
+                 f"**{s['mean_trained_held_out']:.0%}** |")  # fmt: skip
+    lines.append(f"| minimum over left-out families | | {s['min_left_out']:.0%} "
+                 f"({s['min_family']}) | |")  # fmt: skip
+    return "\n".join(lines)
+
+
+# -- the study ---------------------------------------------------------------------------------
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--leave-out", metavar="FAMILY", default=None,
+                      help="train on the other --families, evaluate on all")  # fmt: skip
+    mode.add_argument("--leave-each-out", action="store_true",
+                      help="leave each family of --families out in turn")  # fmt: skip
+    p.add_argument("--recipe", choices=sorted(RECIPES), default="fast-finetune")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds")
+    p.add_argument("--models", nargs="*", default=[], help="evaluate these instead of training")
+    p.add_argument("--out", type=Path, default=Path("runs/heldout"))
+    p.add_argument("--train-scenes", default=TRAIN_SCENES, help="default protocol's training set")
+    p.add_argument("--train-seeds", default="0-79", help="seeds of each family a leave-out "
+                   "job trains on")  # fmt: skip
+    p.add_argument("--families", nargs="+", default=None,
+                   help=f"evaluated families (default: {' '.join(FAMILIES)}; with a leave-out "
+                   "protocol every family)")  # fmt: skip
+    p.add_argument("--eval-scenes", default="1000-1049", help="seed range per family")
+    p.add_argument("--episodes", type=int, default=50)
+    p.add_argument("--eval-seed", type=int, default=0)
+    p.add_argument("--env", action="append", default=[], metavar="SECTION__FIELD=VALUE",
+                   help="env config field for training and evaluation (repeatable)")  # fmt: skip
+    p.add_argument("--no-baselines", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no training progress bars")
+    args = p.parse_args(argv)
+    if args.families is None:
+        leave = args.leave_out is not None or args.leave_each_out
+        args.families = family_names() if leave else list(FAMILIES)
+    return args
+
+
+def _report_plan(args, jobs, evals, config) -> None:
+    states = []
+    for job in jobs:
+        if job.model is None:
+            tj = train_job(job, args, config)
+            runs = RECIPES[args.recipe].run_dirs(tj)
+            done = sum(run_state(r, job.scenes) == "done" for r in runs)
+            states.append(f"  {job.label}: {done} of {len(runs)} training runs done")
+    done = sum(reuse_summary(e, args) is not None for job_evals in evals for e in job_evals)
+    total = sum(len(e) for e in evals)
+    _log(f"plan: {len(jobs)} models x {len(args.families)} families, recipe {args.recipe}; "
+         f"{done} of {total} evaluations done")  # fmt: skip
+    for line in states:
+        _log(line)
+
+
+def run_study(args: argparse.Namespace) -> dict:
+    """Train and evaluate what :func:`plan_jobs` plans, reusing what is done; the rows of
+    the tables (``models``, ``baselines``)."""
+    config = EnvConfig().replace(**parse_env_overrides(args.env))
+    jobs = plan_jobs(args)
+    evals = [plan_evaluations(job, args, config) for job in jobs]  # checks disjointness first
+    _report_plan(args, jobs, evals, config)
+    recipe = RECIPES[args.recipe]
+    for i, (job, job_evals) in enumerate(zip(jobs, evals, strict=True), 1):
+        if job.model is None:
+            _log(f"[{i}/{len(jobs)}] {job.label}: recipe {recipe.name} on {job.scenes}")
+            recipe.train(train_job(job, args, config))
+        for ev in job_evals:
+            s = run_evaluation(ev, args, config)
+            _log(f"[{i}/{len(jobs)}] {job.label} on {ev.scene}: {s['successes']}/"
+                 f"{s['episodes']}")  # fmt: skip
+    baselines = []
+    for name in () if args.no_baselines else BASELINES:
+        row = [Evaluation(name, f, f"{f}:{args.eval_scenes}", args.out / "baselines" / name / f)
+               for f in args.families]  # fmt: skip
+        for ev in row:
+            s = run_evaluation(ev, args, config)
+            _log(f"{name} on {ev.scene}: {s['successes']}/{s['episodes']}")
+        baselines.append((name, None, row))
+    models = [(job, parse_scene_set(job.scenes).families.keys(), e)
+              for job, e in zip(jobs, evals, strict=True)]  # fmt: skip
+    return {"jobs": jobs, "models": models, "baselines": baselines}
+
+
+def print_tables(args: argparse.Namespace, study: dict) -> None:
+    recipe = RECIPES[args.recipe]
+    what = "given models" if args.models else f"recipe {recipe.name} ({recipe.description})"
+    print(f"\nsuccesses of {args.episodes} (Wilson 95 %), scenes FAMILY:{args.eval_scenes}, "
+          f"--seed {args.eval_seed}; {what}")  # fmt: skip
+    rows = [(job.label, set(fams), e) for job, fams, e in study["models"]]
+    print(model_table(rows + study["baselines"]))
+    left_rows = []
+    for job, fams, e in study["models"]:
+        if job.left_out is not None:
+            held, left = pooled(e, set(fams))
+            left_rows.append((job.left_out, job.seed, left, held))
+    if left_rows:
+        print(f"\nleave one family out, trained on seeds {args.train_seeds} of the others:")
+        print(leave_out_table(left_rows))
+    config = EnvConfig().replace(**parse_env_overrides(args.env))
+    for job in study["jobs"]:
+        if job.model is None:
+            runs = recipe.run_dirs(train_job(job, args, config))
+            print(f"{job.label}: " + "; ".join(training_figures(r) for r in runs))
+
+
+def training_figures(run_dir: Path) -> str:
+    """A finished training run's steps, wall time and speed, from its ``run.json``."""
+    record = json.loads((run_dir / "run.json").read_text())
+    seg = record["segments"]
+    wall = sum(x.get("wall_s", 0.0) for x in seg)
+    steps = record["finished"]["num_timesteps"]
+    return (
+        f"{run_dir.name} {steps:,} steps in {wall:,.0f} s ({steps / max(wall, 1e-9):,.0f} steps/s)"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="*", default=[0])
-    parser.add_argument("--models", nargs="*", default=[], help="evaluate these instead")
-    parser.add_argument("--out", type=Path, default=Path("runs/heldout"))
-    parser.add_argument("--train-scenes", default=TRAIN_SCENES)
-    parser.add_argument("--families", nargs="+", default=list(FAMILIES))
-    parser.add_argument("--eval-scenes", default="1000-1049", help="seed range per family")
-    parser.add_argument("--steps", type=int, default=5_000_000)
-    parser.add_argument("--finetune-steps", type=int, default=2_500_000)
-    parser.add_argument("--episodes", type=int, default=50)
-    parser.add_argument("--eval-seed", type=int, default=0)
-    parser.add_argument("--no-baselines", action="store_true")
-    args = parser.parse_args(argv)
-    trained = {name.split(":")[0] for name in parse_scene_set(args.train_scenes)}
-    for family in args.families:
-        # the held-out protocol (as --train-scenes), checked before any training
-        check_disjoint(args.train_scenes, f"{family}:{args.eval_scenes}")
-
-    models: list[tuple[str, dict]] = [(m, {"model": m}) for m in args.models]
-    if not args.models:
-        preset = train_preset("fast")
-        config = EnvConfig().replace(scene__name=args.train_scenes)
-        for seed in args.seeds:
-            base = _train_or_reuse(preset, args.out / f"seed{seed}", seed=seed,
-                                   total_steps=args.steps, config=config)  # fmt: skip
-            tuned = _train_or_reuse(
-                preset.replace(**FINETUNE),
-                args.out / f"seed{seed}-ft",
-                seed=seed,
-                total_steps=args.finetune_steps,
-                config=config,
-                init_from=base["model"],
-            )
-            models.append((f"PPO fast seed {seed}, {_steps(base['steps'])} steps", base))
-            models.append((f"PPO fast seed {seed}, + {_steps(tuned['steps'])} fine-tuning",
-                           tuned))  # fmt: skip
-    agents = [(label, info["model"]) for label, info in models]
-    if not args.no_baselines:
-        agents += [(b, b) for b in BASELINES]
-
-    rows = []
-    for label, spec in agents:
-        row = {"agent": label, "families": {}}
-        for family in args.families:
-            row["families"][family] = _evaluate(spec, family, args)
-            print(json.dumps({"agent": label, "family": family, **row["families"][family]}),
-                  flush=True)  # fmt: skip
-        rows.append(row)
-
-    print(f"\nsuccesses of {args.episodes} (Wilson 95 %), scenes FAMILY:{args.eval_scenes}, "
-          f"--seed {args.eval_seed}; trained on {args.train_scenes}")  # fmt: skip
-    heads = [f"{f} ({'held-out seeds' if f in trained else 'left out'})" for f in args.families]
-    print("| agent | " + " | ".join(heads) + " | pooled held-out seeds |")
-    print("|---" * (len(heads) + 2) + "|")
-    for row in rows:
-        cells = []
-        for family in args.families:
-            k = row["families"][family]["successes"]
-            lo, hi = wilson_interval(k, args.episodes)
-            cells.append(f"{k} [{lo:.2f}, {hi:.2f}]")
-        held = [row["families"][f]["successes"] for f in args.families if f in trained]
-        n = args.episodes * len(held)
-        pooled = sum(held)
-        lo, hi = wilson_interval(pooled, n) if n else (0.0, 0.0)
-        cells.append(f"{pooled}/{n} = {pooled / n:.0%} [{lo:.0%}, {hi:.0%}]" if n else "-")
-        print(f"| {row['agent']} | " + " | ".join(cells) + " |")
-    for label, info in models:
-        if "steps" in info:
-            print(f"{label}: {info['steps']:,} steps, {info['wall_s']:,.0f} s of training, "
-                  f"{info['steps_per_s']:,.0f} steps/s in its last segment")  # fmt: skip
+    args = parse_args(argv)
+    study = run_study(args)
+    print_tables(args, study)
     return 0
 
 

@@ -1,0 +1,211 @@
+"""benchmarks/bench_heldout.py: the plan of a leave-one-family-out study, the reuse of its
+training runs and evaluations, its tables, and (slow) a tiny study run twice."""
+
+import importlib.util
+import json
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+from safeland.config import ConfigError, EnvConfig
+from safeland.sim.scenes import family_names
+
+_PATH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_heldout.py"
+_spec = importlib.util.spec_from_file_location("bench_heldout", _PATH)
+bench = importlib.util.module_from_spec(_spec)
+sys.modules["bench_heldout"] = bench  # dataclasses look their module up
+_spec.loader.exec_module(bench)
+
+
+def _args(tmp_path, *argv):
+    return bench.parse_args([*argv, "--out", str(tmp_path)])
+
+
+def test_leave_each_out_plans_one_job_per_family_and_seed(tmp_path):
+    args = _args(tmp_path, "--leave-each-out", "--families", "meadow", "urban", "coast",
+                 "--seeds", "0", "1")  # fmt: skip
+    jobs = bench.plan_jobs(args)
+    assert [(j.left_out, j.seed) for j in jobs] == [
+        ("meadow", 0), ("meadow", 1), ("urban", 0), ("urban", 1), ("coast", 0), ("coast", 1)
+    ]  # fmt: skip
+    assert jobs[0].scenes == "urban:0-79,coast:0-79" and jobs[0].name == "leave-out-meadow"
+    assert jobs[4].scenes == "meadow:0-79,urban:0-79"
+    one = bench.plan_jobs(_args(tmp_path, "--leave-out", "urban", "--families", "meadow",
+                                "urban", "coast", "--seeds", "0", "1"))  # fmt: skip
+    assert one == jobs[2:4]
+
+
+def test_families_default_to_every_family_when_leaving_out(tmp_path):
+    assert _args(tmp_path, "--leave-each-out").families == family_names()
+    assert _args(tmp_path).families == list(bench.FAMILIES)
+    (job,) = bench.plan_jobs(_args(tmp_path))
+    assert (job.name, job.scenes, job.seed, job.left_out) == (
+        "trained",
+        bench.TRAIN_SCENES,
+        0,
+        None,
+    )
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["--leave-out", "forest"], "--leave-out must be one of --families"),
+        (["--leave-out", "urban", "--families", "meadow", "coast"], "--leave-out must be one"),
+        (["--leave-each-out", "--families", "meadow"], ">= 2 --families"),
+        (["--leave-each-out", "--families", "meadow", "forest"], "--families must be distinct"),
+        (["--leave-each-out", "--train-seeds", "9-3"], "first <= last"),
+        (["--leave-out", "urban", "--models", "a.zip"], "takes no --leave-out"),
+    ],
+)
+def test_bad_plans_fail_clearly(tmp_path, argv, match):
+    with pytest.raises(ConfigError, match=match):
+        bench.plan_jobs(_args(tmp_path, *argv))
+
+
+def test_evaluations_are_held_out_and_laid_out_per_job(tmp_path):
+    args = _args(tmp_path, "--leave-out", "coast", "--families", "meadow", "coast")
+    (job,) = bench.plan_jobs(args)
+    evals = bench.plan_evaluations(job, args, EnvConfig())
+    assert [(e.family, e.scene) for e in evals] == [
+        ("meadow", "meadow:1000-1049"), ("coast", "coast:1000-1049")
+    ]  # fmt: skip
+    job_dir = tmp_path / "fast-finetune" / "leave-out-coast"
+    assert evals[0].out == job_dir / "eval-seed0" / "meadow"
+    assert evals[0].agent == str(job_dir / "seed0-ft" / "model.zip")
+    overlap = _args(tmp_path, "--leave-out", "coast", "--families", "meadow", "coast",
+                    "--train-seeds", "0-1000")  # fmt: skip
+    with pytest.raises(ConfigError, match="disjoint"):
+        bench.plan_evaluations(bench.plan_jobs(overlap)[0], overlap, EnvConfig())
+
+
+def _fake_run(out: Path, scenes: str, *files: str) -> None:
+    out.mkdir(parents=True)
+    record = {"env_config": EnvConfig().replace(scene__name=scenes).to_dict()}
+    (out / "run.json").write_text(json.dumps(record))
+    for name in files:
+        (out / name).write_text("x")
+
+
+def test_run_state_and_refusal_of_other_scenes(tmp_path):
+    s = "meadow:0-1,urban:0-1"
+    assert bench.run_state(tmp_path / "a", s) == "new"
+    _fake_run(tmp_path / "b", s)
+    _fake_run(tmp_path / "c", s, "checkpoint.zip")
+    _fake_run(tmp_path / "d", "meadow:0-1,urban:0", "checkpoint.zip", "model.zip")
+    assert bench.run_state(tmp_path / "b", s) == "unstarted"
+    assert bench.run_state(tmp_path / "c", "meadow:0,meadow:1,urban:0-1") == "interrupted"
+    with pytest.raises(ConfigError, match="trained on 'meadow:0-1,urban:0'"):
+        bench.run_state(tmp_path / "d", s)
+    assert bench.run_state(tmp_path / "d", "meadow:0-1,urban:0") == "done"
+
+
+def test_train_run_reuses_resumes_or_starts(tmp_path, monkeypatch):
+    import safeland.train.run
+
+    calls = []
+    monkeypatch.setattr(safeland.train.run, "train", lambda *a, **k: calls.append((a, k)))
+    s = "meadow:0-1"
+    job = bench.TrainJob(s, 3, tmp_path, EnvConfig().replace(scene__name=s), progress=False)
+    _fake_run(tmp_path / "done", s, "model.zip")
+    _fake_run(tmp_path / "cut", s, "checkpoint.zip")
+    _fake_run(tmp_path / "early", s)
+    for name in ("done", "cut", "early", "new"):
+        bench.train_run("PRESET", tmp_path / name, job, 1234, init_from="m.zip")
+    assert [c[0][1].name for c in calls] == ["cut", "early", "new"]
+    assert calls[0][1] == {"resume": True, "progress": False}
+    fresh = {"seed": 3, "total_steps": 1234, "config": job.config, "progress": False,
+             "init_from": "m.zip"}  # fmt: skip
+    assert calls[1][1] == calls[2][1] == fresh
+    assert not (tmp_path / "early").exists()  # moved aside, then started again
+    assert len(list(tmp_path.glob("early.unstarted-*"))) == 1
+
+
+def test_recorded_evaluations_are_reused_only_when_they_match(tmp_path):
+    args = _args(tmp_path, "--episodes", "7")
+    ev = bench.Evaluation("just-land", "urban", "urban:1000-1049", tmp_path / "ev")
+    assert bench.reuse_summary(ev, args) is None
+    ev.out.mkdir()
+    summary = {"scene": "urban:1000-1049", "episodes": 7, "seed": 0, "successes": 3}
+    (ev.out / "summary.json").write_text(json.dumps(summary))
+    assert bench.reuse_summary(ev, args) == summary
+    with pytest.raises(ConfigError, match="choose another --out"):
+        bench.reuse_summary(ev, _args(tmp_path, "--episodes", "8"))
+    # A model's evaluation counts only while the model is older than it.
+    model = tmp_path / "model.zip"
+    ev_model = bench.Evaluation(str(model), "urban", "urban:1000-1049", ev.out)
+    assert bench.reuse_summary(ev_model, args) is None  # no model (yet)
+    model.write_text("x")
+    os.utime(model, (1, 1))
+    assert bench.reuse_summary(ev_model, args) == summary
+    os.utime(model, None)
+    os.utime(ev.out / "summary.json", (1, 1))
+    assert bench.reuse_summary(ev_model, args) is None  # trained again since
+
+
+def _ev(family, k, n=50):
+    ev = bench.Evaluation("m", family, f"{family}:1000-1049", Path("x"))
+    ev.summary = {"successes": k, "episodes": n}
+    return ev
+
+
+def test_pooled_columns_and_leave_out_summary():
+    evals = [_ev("meadow", 45), _ev("urban", 40), _ev("glacier", 30)]
+    assert bench.pooled(evals, {"meadow", "urban"}) == ((85, 100), (30, 50))
+    table = bench.model_table([("m", {"meadow", "urban"}, evals), ("just-land", None, evals)])
+    row, base = table.splitlines()[2:]
+    assert "30 [0.46, 0.72] (left out)" in row and "85/100 = 85% [77%, 91%]" in row
+    assert row.endswith("30/50 = 60% [46%, 72%] |") and base.endswith("| - | - |")
+    rows = [("meadow", (40, 50), (140, 150)), ("urban", (30, 50), (147, 150)),
+            ("urban", (40, 50), (138, 150))]  # fmt: skip
+    s = bench.leave_out_summary(rows)
+    assert s["mean_left_out"] == pytest.approx((0.8 + 0.7) / 2)
+    assert (s["min_left_out"], s["min_family"]) == (pytest.approx(0.7), "urban")
+    assert s["mean_trained_held_out"] == pytest.approx((140 + 147 + 138) / 450)
+    text = bench.leave_out_table([(f, 0, left, held) for f, left, held in rows])
+    assert "| **mean over left-out families** | | **75%** | **94%** |" in text
+    assert "| minimum over left-out families | | 70% (urban) | |" in text
+
+
+@pytest.mark.slow
+def test_tiny_leave_each_out_study_runs_then_reuses_everything(tmp_path, monkeypatch, capsys):
+    tiny = bench.fast_finetune("tiny", 512, 256, num_envs=4, batch_size=128, torch_threads=1,
+                               numba_threads=1, checkpoint_every=256)  # fmt: skip
+    monkeypatch.setitem(bench.RECIPES, "tiny", tiny)
+    argv = ["--leave-each-out", "--recipe", "tiny", "--families", "meadow", "coast",
+            "--train-seeds", "0-1", "--eval-scenes", "1000-1000", "--episodes", "2",
+            "--env", "scene__texels_per_metre=4", "--no-progress",
+            "--out", str(tmp_path)]  # fmt: skip
+    assert bench.main(argv) == 0
+    first = capsys.readouterr().out
+    for left, other in (("meadow", "coast"), ("coast", "meadow")):
+        job = tmp_path / "tiny" / f"leave-out-{left}"
+        record = json.loads((job / "seed0-ft" / "run.json").read_text())
+        assert record["env_config"]["scene"]["name"] == f"{other}:0-1"
+        assert record["finished"]["num_timesteps"] >= 256
+        for family in ("meadow", "coast"):
+            assert (job / "eval-seed0" / family / "summary.json").is_file()
+    assert (tmp_path / "baselines" / "explicit-lsd" / "coast" / "summary.json").is_file()
+    assert "| meadow | 0 |" in first and "mean over left-out families" in first
+
+    import safeland.evaluation
+    import safeland.train.run
+
+    def refuse(*a, **k):
+        raise AssertionError("a finished run or evaluation was redone")
+
+    monkeypatch.setattr(safeland.train.run, "train", refuse)
+    monkeypatch.setattr(safeland.evaluation, "evaluate", refuse)
+    assert bench.main(argv) == 0
+    assert capsys.readouterr().out == first
+
+
+def test_given_models_get_one_directory_each(tmp_path):
+    args = _args(tmp_path, "--models", "runs/a/model.zip", "runs/b/model.zip")
+    a, b = bench.plan_jobs(args)
+    assert a.name != b.name and a.name.endswith("runs_a_model") and a.seed is None
+    assert (a.model, a.scenes) == ("runs/a/model.zip", bench.TRAIN_SCENES)
+    (ev, *_) = bench.plan_evaluations(a, args, EnvConfig())
+    assert ev.agent == "runs/a/model.zip" and ev.out == tmp_path / "models" / a.name / "meadow"
