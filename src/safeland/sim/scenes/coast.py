@@ -28,7 +28,7 @@ from safeland.sim.scenes.canvas import (
 from safeland.sim.scenes.family import FamilyParams, FamilyScene, Layers
 
 DESCRIPTION = (
-    "dry sand, firm wet sand and wrack safe; sea, surf, swash zone, dunes, marram grass, "
+    "dry sand, firm wet sand and wrack safe; sea, surf, swash zone, dune faces, marram grass, "
     "rocks, tide pools, driftwood, umbrellas and towels unsafe"
 )
 SAFE_BAND = (0.2, 0.75)
@@ -69,29 +69,32 @@ def beach_height(s: np.ndarray, shore: Shore, dune: float, ramp: float) -> np.nd
 def _sea_and_sand(rng: np.random.Generator, g: Layers, s: np.ndarray, shore: Shore) -> None:
     """Colour the sea (deepening away from the shore, foam in the surf), the swash zone
     with its foam lace, the wet sand drying landward, and the rippled dry sand."""
-    c, fine = g.canvas, g.fine[..., None]
+    c, sea, land = g.canvas, s < 0, s >= 0
     dry = np.array(rng.uniform([205, 185, 145], [230, 210, 170]), np.float32)
     wet = dry * np.float32(rng.uniform(0.62, 0.72))
-    damp = np.clip((s - shore.wet) / 1.5, 0.0, 1.0)[..., None]
     wind = rng.uniform(0.0, np.pi)
-    along = g.xs * math.cos(wind) + g.ys * math.sin(wind)
     warp = fractal_noise(rng, c, 3.0, 2)
-    ripple = np.sin((along + 0.6 * warp) * 2 * np.pi / rng.uniform(0.3, 0.6))
-    sand = wet + damp * (dry - wet) + 6 * fine + (3 * damp[..., 0] * ripple)[..., None]
-    depth = np.clip(-s / 10.0, 0.0, 1.0)[..., None] ** 0.7
-    shallow = np.array(rng.uniform([85, 165, 165], [120, 190, 185]), np.float32)
-    sea = shallow + depth * (np.array([25, 75, 110], np.float32) - shallow) + 4 * fine
-    breakup = fractal_noise(rng, c, 1.5, 2)
-    crest = np.sin((s + 0.8 * warp) * 2 * np.pi / rng.uniform(3.0, 6.0)) > 0.75
-    foam = (crest & (s < -0.3) & (s > -rng.uniform(5.0, 9.0)) & (breakup > -0.3)) | (
-        np.abs(s + 0.1 + 0.1 * breakup) < 0.18
+    along = (g.xs * math.cos(wind) + g.ys * math.sin(wind)).astype(np.float32)[land]
+    ripple = np.sin((along + 0.6 * warp[land]) * np.float32(2 * np.pi / rng.uniform(0.3, 0.6)))
+    damp = np.clip((s[land] - shore.wet) / 1.5, 0.0, 1.0)
+    g.rgb[land] = (
+        wet + damp[:, None] * (dry - wet) + (6 * g.fine[land] + 3 * damp * ripple)[:, None]
     )
-    lace = np.zeros_like(foam)
+    shallow = np.array(rng.uniform([85, 165, 165], [120, 190, 185]), np.float32)
+    depth = np.clip(-s[sea] / 10.0, 0.0, 1.0)[:, None] ** 0.7
+    deep = np.array([25, 75, 110], np.float32)
+    g.rgb[sea] = shallow + depth * (deep - shallow) + 4 * g.fine[sea][:, None]
+    breakup = fractal_noise(rng, c, 1.5, 2)
+    wave = np.float32(2 * np.pi / rng.uniform(3.0, 6.0))
+    surf = (s < -0.3) & (s > -rng.uniform(5.0, 9.0)) & (breakup > -0.3)
+    foam = np.abs(s + 0.1 + 0.1 * breakup) < 0.18
+    foam[surf] |= np.sin((s[surf] + 0.8 * warp[surf]) * wave) > 0.75
+    swash = (s > 0.0) & (s < shore.swash) & (breakup > -0.5)
+    lace = np.zeros(int(swash.sum()), bool)
     for at in rng.uniform(0.3, shore.swash, int(rng.integers(1, 4))):
-        lace |= (np.abs(s - at + 0.3 * breakup) < 0.06) & (breakup > -0.5)
-    rgb = np.where((s < 0)[..., None], sea, sand)
-    rgb[foam | lace] = (235, 240, 238)
-    g.rgb[:] = rgb
+        lace |= np.abs(s[swash] - at + 0.3 * breakup[swash]) < 0.06
+    foam[swash] |= lace
+    g.rgb[foam] = (235, 240, 238)
     g.unsafe[s < shore.swash] = True
 
 
@@ -100,10 +103,11 @@ def _dune_grass(rng: np.random.Generator, g: Layers, s: np.ndarray, shore: Shore
     dense = np.clip((s - shore.toe + 1.0) / 6.0, 0.0, 1.0)
     tufts = fractal_noise(rng, g.canvas, 0.8, 2) + 1.6 * dense > rng.uniform(1.3, 1.8)
     tufts &= dense > 0
-    blades = np.sin((g.xs * 0.7 + g.ys) * 2 * np.pi / 0.2 + 3 * g.fine)
+    row, col = np.nonzero(tufts)
+    x, y = g.xs[0, col].astype(np.float32), g.ys[row, 0].astype(np.float32)
+    blades = np.sin((x * 0.7 + y) * np.float32(2 * np.pi / 0.2) + 3 * g.fine[tufts])
     tone = np.array(rng.uniform([120, 135, 80], [150, 160, 100]), np.float32)
-    grass = tone * (1.0 + 0.15 * blades)[..., None]
-    g.rgb[tufts] = grass[tufts]
+    g.rgb[tufts] = tone * (1.0 + 0.15 * blades)[:, None]
     g.unsafe[tufts] = True
 
 
@@ -177,7 +181,7 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
     land = rng.uniform(0.0, 2 * np.pi)  # direction from the sea towards the dunes
     ca, sa = math.cos(land), math.sin(land)
     water = rng.uniform(3.0, 12.0)  # the waterline lies this far seaward of the centre
-    s = xs * ca + ys * sa + water + 1.2 * fractal_noise(rng, canvas, 12.0, 2)
+    s = (xs * ca + ys * sa + water).astype(np.float32) + 1.2 * fractal_noise(rng, canvas, 12.0, 2)
     swash = rng.uniform(1.5, 3.5)
     wet = swash + rng.uniform(2.5, 6.0)
     shore = Shore(swash, wet, wet + rng.uniform(5.0, 14.0))
