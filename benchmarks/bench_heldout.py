@@ -102,9 +102,12 @@ class Recipe:
     description: str
     """One line for the tables' caption, e.g. ``fast 5.0 M + 2.5 M fine-tuning``."""
     run_dirs: Callable[[TrainJob], list[Path]]
-    """The training run directories the recipe fills, in order; the last holds the model."""
+    """The ``safeland train`` run directories the recipe fills under ``job.out``, in order;
+    the last one's ``model.zip`` is the model evaluated."""
     train: Callable[[TrainJob], None]
-    """Train every run of the job that is not done yet (through :func:`train_run`)."""
+    """Train every run of the job that is not done yet, each through :func:`train_run`
+    (a stage that is no PPO run, such as an encoder's pre-training, keeps its own directory
+    under ``job.out`` and skips itself when its output is there)."""
 
     def model(self, job: TrainJob) -> Path:
         return self.run_dirs(job)[-1] / "model.zip"
