@@ -1,0 +1,76 @@
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from safeland.cli import main  # noqa: E402
+from safeland.config import ConfigError  # noqa: E402
+from safeland.train.distill import DistillConfig, _Reservoir, distill  # noqa: E402
+from safeland.train.presets import train_preset  # noqa: E402
+
+TINY = train_preset("fast").replace(
+    num_envs=4, batch_size=32, cnn_channels=(4, 8, 8), image_features=16, pi_layers=(16,),
+    vf_layers=(16,),
+    torch_threads=1,
+)  # fmt: skip
+SCHEDULE = DistillConfig(iterations=3, steps_per_iteration=8, capacity=64, batch_size=16)
+
+
+def test_reservoir_keeps_a_uniform_sample_once_full():
+    rng = np.random.default_rng(0)
+    r = _Reservoir(100, {"action": ((), np.int64)}, rng)
+    for start in range(0, 10_000, 50):
+        r.add({"action": np.arange(start, start + 50)})
+    assert r.size == 100 and r.seen == 10_000
+    kept = r.arrays["action"]
+    assert len(set(kept.tolist())) == 100
+    assert 3_000 < kept.mean() < 7_000  # not just the first or the last states
+
+
+def test_schedule_is_validated():
+    with pytest.raises(ConfigError, match="DistillConfig.iterations"):
+        DistillConfig(iterations=0)
+    with pytest.raises(ConfigError, match="DistillConfig.beta_decay"):
+        DistillConfig(beta_decay=float("nan"))
+
+
+def test_distill_writes_a_loadable_run(tmp_path):
+    out = tmp_path / "run"
+    result = distill(TINY, out, schedule=SCHEDULE, progress=False)
+    record = json.loads((out / "run.json").read_text())
+    assert record["method"] == "dagger" and record["teacher"] == "explicit-lsd"
+    assert [r["beta"] for r in record["rounds"]] == [1.0, 0.5, 0.25]
+    assert result.states == 3 * 8 * 4 and record["finished"]["states"] == 96
+    with pytest.raises(FileExistsError, match="not empty"):
+        distill(TINY, out, schedule=SCHEDULE, progress=False)
+    ev = tmp_path / "ev"
+    assert (
+        main(["evaluate", "--agent", str(out / "model.zip"), "--episodes", "2", "--out", str(ev)])
+        == 0
+    )
+
+
+def test_distill_cli_with_a_segmenter_student(tmp_path, capsys):
+    torch = pytest.importorskip("torch")
+    from safeland.train.segmenter import SafeGroundNet, SegmenterArch, save_segmenter
+
+    seg = save_segmenter(
+        SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), tmp_path / "s.pt", {}
+    )
+    out = tmp_path / "run"
+    argv = [
+        "distill", "--out", str(out), "--segmenter", str(seg), "--iterations", "2",
+        "--steps-per-iteration", "4", "--hp", "num_envs=4", "--hp", "batch_size=32",
+        "--hp", "torch_threads=1",
+        "--no-progress",
+    ]  # fmt: skip
+    assert main(argv) == 0
+    record = json.loads((out / "run.json").read_text())
+    assert record["encoder"] == "segmenter" and len(record["segmenter_sha256"]) == 64
+    from stable_baselines3 import PPO
+
+    model = PPO.load(out / "model.zip")
+    assert "detector.head.weight" in dict(model.policy.features_extractor.named_parameters())
+    assert torch.is_tensor(model.policy.features_extractor.detector.head.weight)
