@@ -162,9 +162,11 @@ class SceneConfig:
     """Side in metres of a procedural family's square ground, centred on the origin (40 m:
     the 30 m reset area with 5 m on every side, as the checkerboard's margin frames it)."""
     fence: float | None = 15.0
-    """Half-width in metres of a procedural scene's flyable area (match ``MotionConfig``'s
-    walls): ground beyond it is fenced off, drawn dimmed behind a fence line and unsafe, as the
-    checkerboard's grey margin is; None leaves the whole ground as generated."""
+    """Half-width in metres of the flight area of a procedural or file scene that has no walls
+    of its own (match ``MotionConfig``'s walls; a scene file's ``walls`` replace it): ground
+    beyond it is fenced off, drawn dimmed behind a fence line and unsafe, as the
+    checkerboard's grey margin is; None leaves the whole ground as generated or photographed
+    (the env still counts ground beyond the walls as unsafe, since it cannot be reached)."""
     footprint: float = 1.0
     """Side in metres of the touchdown footprint over which a family's elevation criterion
     (Forster et al., thesis 1.2) averages slope and roughness (the image spans 1.2 m at the
@@ -312,7 +314,8 @@ class MotionConfig:
 
 @dataclass(frozen=True)
 class TaskConfig:
-    """Episode rules: touchdown, success, time limit, early termination (thesis 5.3)."""
+    """Episode rules: touchdown, success, time limit, early termination (thesis 5.3), and
+    what the MAV observes besides its camera image and altitude."""
 
     touchdown_height: float = 0.6
     """Touchdown when the altitude falls below this, metres (z < 60 cm)."""
@@ -324,6 +327,10 @@ class TaskConfig:
     """Cut the episode when the stationary action is chosen ``trigger_limit`` times."""
     trigger_limit: int = 3
     """Stationary actions in one episode that end it under early termination."""
+    observe_geofence: bool = False
+    """Add ``geofence`` to the observation: x and y normalised to the flight area's walls
+    (in [-1, 1]) and the heading (cos yaw, sin yaw), as GPS, a compass and a geofence tell a
+    MAV. Not in the thesis, whose observation is the image and the altitude."""
 
     def __post_init__(self) -> None:
         _require(

@@ -32,8 +32,9 @@ def _poses():
 def test_file_scene_round_trip_renders_identically(ortho):
     scene, d = ortho
     cfg = SceneConfig(
-        name="file", image=str(d / "ortho.png"), safe_mask=str(d / "mask.png"), metres=(40, 40)
-    )
+        name="file", image=str(d / "ortho.png"), safe_mask=str(d / "mask.png"), metres=(40, 40),
+        fence=None,
+    )  # fmt: skip
     loaded = make_scene(cfg)
     assert np.array_equal(loaded.texture, scene.texture)
     assert np.array_equal(loaded.safe, scene.safe)
@@ -153,3 +154,49 @@ def test_mask_and_labels_are_exclusive(ortho):
 def test_loaded_scene_is_a_scene(ortho):
     _, d = ortho
     assert isinstance(make_scene(_cfg(d)), Scene)
+
+
+def _photo(path):
+    d = path.parent
+    texture = np.asarray(Image.open(d / "ortho.png").convert("RGB"))
+    return texture, np.asarray(Image.open(d / "mask.png")) >= 128
+
+
+def test_file_scene_is_fenced_off_at_the_walls_by_default(past_the_walls_scene):
+    texture, safe = _photo(past_the_walls_scene)
+    scene = make_scene(SceneConfig(name=str(past_the_walls_scene)))
+    assert scene.walls is None  # the motion config's +-15 m
+    assert scene.safe_at(np.array([20.0, -25.0, 0.0]), np.array([0.0, 0.0, 25.0])).tolist() == [
+        False, False, False,
+    ]  # fmt: skip
+    assert safe[0, 0] and not scene.safe[0, 0]  # the photo's safe corner is fenced off
+    assert scene.texture[0, 0].sum() < texture[0, 0].sum()  # and drawn dimmed
+    # Inside the walls (clear of the fence line) the photo is unchanged.
+    inner = (slice(80, 220), slice(80, 220))  # |x|, |y| < 14 m at 5 texels per metre
+    assert np.array_equal(scene.texture[inner], texture[inner])
+    assert np.array_equal(scene.safe[inner], safe[inner])
+    assert scene.safe_at(np.array([8.0]), np.array([8.0]))[0]  # a patch inside stays safe
+
+
+def test_fence_none_keeps_the_photo(past_the_walls_scene):
+    texture, safe = _photo(past_the_walls_scene)
+    scene = make_scene(SceneConfig(name=str(past_the_walls_scene), fence=None))
+    assert np.array_equal(scene.texture, texture) and np.array_equal(scene.safe, safe)
+
+
+def test_scene_file_walls_move_the_fence(tmp_path, past_the_walls_writer):
+    path = past_the_walls_writer(tmp_path, 5.0, walls=[[-20, 20], [-18, 18]])
+    scene = make_scene(SceneConfig(name=str(path)))
+    assert scene.walls == (-20.0, 20.0, -18.0, 18.0)
+    x = np.array([17.0, 19.5, 21.0, 0.0, 0.0])
+    y = np.array([0.0, 0.0, 0.0, 17.5, 18.5])
+    assert scene.safe_at(x, y).tolist() == [True, True, False, True, False]
+    half = past_the_walls_writer(tmp_path / "h", 5.0, walls=18)
+    assert make_scene(SceneConfig(name=str(half))).walls == (-18.0, 18.0, -18.0, 18.0)
+
+
+@pytest.mark.parametrize("walls", [[[20, -20], [-20, 20]], [1, 2, 3], "wide", -3, True])
+def test_bad_walls_name_the_field_and_the_file(tmp_path, past_the_walls_writer, walls):
+    path = past_the_walls_writer(tmp_path, 1.0, walls=walls)
+    with pytest.raises(ConfigError, match=r"scene\.json.*walls must be \[\[x_min, x_max\]"):
+        make_scene(SceneConfig(name=str(path)))

@@ -50,5 +50,11 @@ class Backend(abc.ABC):
         """Camera images ``(K, 3, H, W)`` uint8 and safe masks ``(K, H, W)`` float32 in [0, 1]
         of MAVs ``index`` (default all)."""
 
+    def walls(self) -> np.ndarray | None:
+        """Flight area ``(N, 4)`` of each MAV as ``(x_min, x_max, y_min, y_max)`` metres, when
+        it depends on the MAV's scene; None (the default): the motion config's x and y ranges
+        for every MAV."""
+        return None
+
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release engine connections or processes."""

@@ -9,7 +9,7 @@ import numpy as np
 from safeland.backends.base import Backend
 from safeland.config import CameraConfig, ConfigError, MotionConfig
 from safeland.sim.camera import render
-from safeland.sim.motion import apply_move
+from safeland.sim.motion import apply_move, flight_area
 from safeland.sim.scene import Scene
 
 __all__ = ["BuiltinBackend"]
@@ -21,7 +21,8 @@ class BuiltinBackend(Backend):
     ``scene`` may also be a sequence of scenes (e.g. a
     :class:`~safeland.sim.scenes.spec.SceneCollection`): each MAV then flies over the scene
     :meth:`set_scenes` gave it, and :meth:`render` renders each group of MAVs sharing a scene
-    in one kernel call.
+    in one kernel call. Each MAV flies inside its scene's walls (:attr:`Scene.walls`, by
+    default ``motion``'s x and y ranges).
     """
 
     def __init__(
@@ -47,6 +48,7 @@ class BuiltinBackend(Backend):
         first = self.scenes[0]
         self._env_scene: list[Scene] = [first] * self.num_envs
         self._single = first if self.num_scenes == 1 else None
+        self._walls = np.tile(flight_area(motion, first.walls), (self.num_envs, 1))
 
     @property
     def scene(self) -> Scene:
@@ -66,14 +68,18 @@ class BuiltinBackend(Backend):
         for i, k in zip(np.atleast_1d(index), np.atleast_1d(scene_index), strict=True):
             self._scene_index[i] = k
             self._env_scene[i] = self.scenes[int(k)]
+            self._walls[i] = flight_area(self.motion, self._env_scene[i].walls)
 
     def set_poses(self, index: np.ndarray, position: np.ndarray, yaw: np.ndarray) -> None:
         self._position[index] = position
         self._yaw[index] = yaw
 
     def move(self, delta: np.ndarray) -> np.ndarray:
-        self._position, collided = apply_move(self._position, delta, self.motion)
+        self._position, collided = apply_move(self._position, delta, self.motion, self._walls)
         return collided
+
+    def walls(self) -> np.ndarray:
+        return self._walls
 
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
         return self._position, self._yaw

@@ -16,8 +16,15 @@ import numpy as np
 from safeland.backends.base import Backend
 from safeland.backends.builtin import BuiltinBackend
 from safeland.config import ConfigError, EnvConfig
-from safeland.sim.camera import landable_fraction
-from safeland.sim.motion import NUM_ACTIONS, STATIONARY_ACTION, lattice_delta, sample_reset_pose
+from safeland.sim.camera import beyond_walls, landable_fraction
+from safeland.sim.motion import (
+    NUM_ACTIONS,
+    STATIONARY_ACTION,
+    flight_area,
+    geofence_position,
+    lattice_delta,
+    sample_reset_pose,
+)
 from safeland.sim.randomization import randomize_images, sample_episode_randomization
 from safeland.sim.rewards import reward_terms
 from safeland.sim.scene import Scene, make_scenes
@@ -116,10 +123,18 @@ class LandingCore:
     """Episode logic of ``num_envs`` landings, stepped together.
 
     Observations are written into preallocated buffers ``image`` ``(N, 3, H, W)`` uint8 and
-    ``altitude`` ``(N, 1)`` float32. With ``observe_safe_mask`` the observation also holds
+    ``altitude`` ``(N, 1)`` float32. With ``config.task.observe_geofence`` they also hold
+    ``geofence`` ``(N, 4)`` float32: x and y normalised to the flight area's walls (-1 at the
+    low wall, +1 at the high one) and the heading as cos(yaw), sin(yaw), what a MAV with GPS,
+    a compass and a geofence knows. With ``observe_safe_mask`` the observation also holds
     ``safe_mask`` ``(N, H, W)`` float32, the ground-truth safe fraction of each pixel (what
     the thesis reads from Unreal's object mask): privileged input for explicit baselines such
     as ``explicit-lsd``, never for the learning agent.
+
+    Each env flies inside its flight area :attr:`walls` (its scene's own walls, or the motion
+    config's x and y ranges). Ground beyond the walls cannot be reached, so whatever the
+    backend and the scene, pixels showing it count as unsafe: in l, at touchdown and in
+    ``safe_mask``.
 
     A backend with several scenes (``num_scenes > 1``, e.g. a scene set) gets a scene drawn
     for each env at each reset from that env's generator, before its pose. With domain
@@ -139,6 +154,10 @@ class LandingCore:
         self.steps = np.zeros(n, dtype=np.int64)
         self.triggers = np.zeros(n, dtype=np.int64)
         self.safe_view = np.zeros((n, cam.height, cam.width), dtype=np.float32)
+        self.geofence = np.zeros((n, 4), dtype=np.float32)
+        self.walls = np.tile(flight_area(config.motion), (n, 1))
+        """Flight area ``(x_min, x_max, y_min, y_max)`` of each env's scene, ``(N, 4)``."""
+        self._refresh_walls()
         self.num_scenes = int(getattr(backend, "num_scenes", 1))
         self._names = self._scene_names(np.zeros(1, dtype=np.int64)) * n
         self.scene_name = np.array(self._names, dtype=str)
@@ -148,6 +167,11 @@ class LandingCore:
             self._gain = np.ones((n, 3), dtype=np.float32)
             self._blur = np.zeros(n, dtype=np.float64)
             self._noise_key = np.zeros(n, dtype=np.uint64)
+
+    def _refresh_walls(self) -> None:
+        walls = self.backend.walls()
+        if walls is not None:
+            self.walls[:] = walls
 
     def _scene_names(self, scene_index: np.ndarray) -> list[str]:
         scenes = getattr(self.backend, "scenes", None)
@@ -180,7 +204,7 @@ class LandingCore:
     # -- observation -------------------------------------------------------------------
     def _observe(self, index: np.ndarray | None = None) -> None:
         image, safe = self.backend.render(index)
-        position, _ = self.backend.poses()
+        position, yaw = self.backend.poses()
         sel = slice(None) if index is None else index
         if self._randomize is not None:
             image = randomize_images(
@@ -188,14 +212,23 @@ class LandingCore:
                 self._noise_key[sel], self.steps[sel],
             )  # fmt: skip
         self.image[sel] = image
-        self.landable[sel] = landable_fraction(safe)
+        walls = self.walls[sel]
+        self.safe_view[sel] = np.where(
+            beyond_walls(position[sel], yaw[sel], self.config.camera, walls), np.float32(0), safe
+        )
+        self.landable[sel] = landable_fraction(self.safe_view[sel])
         self.altitude[sel, 0] = position[sel, 2]
-        self.safe_view[sel] = safe
+        if self.config.task.observe_geofence:
+            self.geofence[sel, :2] = np.clip(geofence_position(position[sel], walls), -1.0, 1.0)
+            self.geofence[sel, 2] = np.cos(yaw[sel])
+            self.geofence[sel, 3] = np.sin(yaw[sel])
 
     def observation(self, index: int | slice | None = None) -> dict[str, np.ndarray]:
         """A copy of the observation of env ``index`` (default all envs, batched)."""
         sel = slice(None) if index is None else index
         obs = {"image": self.image[sel].copy(), "altitude": self.altitude[sel].copy()}
+        if self.config.task.observe_geofence:
+            obs["geofence"] = self.geofence[sel].copy()
         if self.observe_safe_mask:
             obs["safe_mask"] = self.safe_view[sel].copy()
         return obs
@@ -208,8 +241,8 @@ class LandingCore:
         poses: list[tuple[float, float, float, float] | None] | None = None,
         scenes: list[int | str | None] | None = None,
     ) -> None:
-        """Start new episodes in envs ``index``, drawing each scene (with several) and pose
-        from ``rngs[i]``.
+        """Start new episodes in envs ``index``, drawing each scene (with several) and then
+        the pose inside that scene's walls from ``rngs[i]``.
 
         ``poses[j]``, when given, fixes env ``index[j]``'s start as ``(x, y, z, yaw)``;
         ``scenes[j]`` its scene, by position in the backend's scenes or by name.
@@ -217,8 +250,29 @@ class LandingCore:
         index = np.asarray(index, dtype=np.int64)
         if index.size == 0:
             return
+        self._reset_scenes(index, rngs, scenes)
         position = np.empty((index.size, 3))
         yaw = np.empty(index.size)
+        for j, i in enumerate(index):
+            fixed = poses[j] if poses is not None else None
+            if fixed is None:
+                position[j], yaw[j] = sample_reset_pose(rngs[i], self.config.motion, self.walls[i])
+            else:
+                position[j], yaw[j] = self._check_pose(fixed, self.walls[i])
+            if self._randomize is not None:
+                self._gain[i], self._blur[i], self._noise_key[i] = sample_episode_randomization(
+                    rngs[i], self._randomize
+                )
+        self.backend.set_poses(index, position, yaw)
+        self.steps[index] = 0
+        self.triggers[index] = 0
+        self._observe(None if index.size == self.num_envs else index)
+
+    def _reset_scenes(
+        self, index: np.ndarray, rngs: list[np.random.Generator], scenes: list | None
+    ) -> None:
+        """Put envs ``index`` over their next scenes (drawn from ``rngs[i]`` with several,
+        or ``scenes[j]``) and take those scenes' walls."""
         many = self.num_scenes > 1
         choice = np.zeros(index.size, dtype=np.int64)
         for j, i in enumerate(index):
@@ -227,39 +281,24 @@ class LandingCore:
                 choice[j] = self._scene_position(wanted)
             elif many:
                 choice[j] = rngs[i].integers(self.num_scenes)
-            fixed = poses[j] if poses is not None else None
-            if fixed is None:
-                position[j], yaw[j] = sample_reset_pose(rngs[i], self.config.motion)
-            else:
-                position[j], yaw[j] = self._check_pose(fixed)
-            if self._randomize is not None:
-                self._gain[i], self._blur[i], self._noise_key[i] = sample_episode_randomization(
-                    rngs[i], self._randomize
-                )
         if many:
             self.backend.set_scenes(index, choice)
             for i, name in zip(index, self._scene_names(choice), strict=True):
                 self._names[i] = name
             self.scene_name = np.array(self._names, dtype=str)
-        self.backend.set_poses(index, position, yaw)
-        self.steps[index] = 0
-        self.triggers[index] = 0
-        self._observe(None if index.size == self.num_envs else index)
+            self._refresh_walls()
 
-    def _check_pose(self, pose: Any) -> tuple[np.ndarray, float]:
+    def _check_pose(self, pose: Any, walls: np.ndarray) -> tuple[np.ndarray, float]:
         m = self.config.motion
+        x0, x1, y0, y1 = (float(v) for v in walls)
         try:
             x, y, z, yaw = (float(v) for v in pose)
         except (TypeError, ValueError):
             raise ConfigError(f"options['pose'] must be (x, y, z, yaw), got {pose!r}") from None
-        if not (
-            m.x_range[0] <= x <= m.x_range[1]
-            and m.y_range[0] <= y <= m.y_range[1]
-            and 0.0 < z <= m.ceiling
-        ):
+        if not (x0 <= x <= x1 and y0 <= y <= y1 and 0.0 < z <= m.ceiling):
             raise ConfigError(
-                f"options['pose'] must lie in the flyable volume x in {m.x_range}, y in "
-                f"{m.y_range}, z in (0, {m.ceiling}], got {pose!r}"
+                f"options['pose'] must lie in the flyable volume x in {(x0, x1)}, y in "
+                f"{(y0, y1)}, z in (0, {m.ceiling}], got {pose!r}"
             )
         return np.array([x, y, z]), yaw
 

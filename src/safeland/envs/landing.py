@@ -20,6 +20,7 @@ __all__ = ["LandingEnv", "observation_space", "action_space"]
 
 def observation_space(config: EnvConfig, observe_safe_mask: bool = False) -> spaces.Dict:
     """``Dict(image=Box(uint8, (3, H, W)), altitude=Box(float32, (1,)))`` of one MAV, plus
+    ``geofence=Box(float32, (4,))`` with ``config.task.observe_geofence`` and
     ``safe_mask=Box(float32, (H, W))`` with ``observe_safe_mask``."""
     cam = config.camera
     entries = {
@@ -28,6 +29,9 @@ def observation_space(config: EnvConfig, observe_safe_mask: bool = False) -> spa
         # Altitude above the floor in metres, between the floor and the ceiling.
         "altitude": spaces.Box(0.0, config.motion.ceiling, (1,), dtype=np.float32),
     }
+    if config.task.observe_geofence:
+        # x, y normalised to the flight area's walls, then cos(yaw), sin(yaw): all in [-1, 1].
+        entries["geofence"] = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
     if observe_safe_mask:
         # Ground-truth safe fraction of each pixel, in [0, 1] (privileged; baselines only).
         entries["safe_mask"] = spaces.Box(0.0, 1.0, (cam.height, cam.width), dtype=np.float32)
@@ -58,6 +62,8 @@ class LandingEnv(gym.Env):
     ## Observation Space
     ``Dict(image=Box(0, 255, (3, H, W), uint8), altitude=Box(0, ceiling, (1,), float32))``:
     the camera image (64 x 64, 90 degree FOV by default), channel-first, and z in metres.
+    With ``task__observe_geofence=True`` also ``geofence=Box(-1, 1, (4,), float32)``: x and y
+    normalised to the flight area's walls and the heading (cos yaw, sin yaw).
 
     ## Rewards
     Thesis eq. 4.4 / 5.5 with one of four named presets (default ``early-termination``):
@@ -66,14 +72,15 @@ class LandingEnv(gym.Env):
     one, a collision, the time limit, or an early stop. Every term is in ``info``.
 
     ## Starting State
-    x, y uniform in [-15, 15] m, z uniform in [5, 25] m, yaw a uniform integer number of
-    degrees, as the thesis's code draws them. ``reset(options={"pose": (x, y, z, yaw)})``
-    starts from a given pose instead. Over a scene set (``scene__name="urban:0-99"``) each
+    x, y uniform in [-15, 15] m (the walls; a scene file may give its own), z uniform in
+    [5, 25] m, yaw a uniform integer number of degrees, as the thesis's code draws them.
+    ``reset(options={"pose": (x, y, z, yaw)})`` starts from a given pose instead. Over a scene set (``scene__name="urban:0-99"``) each
     reset first draws the episode's scene; ``options={"scene": "urban:7"}`` picks it.
 
     ## Episode Termination
     ``terminated`` on touchdown (z < 0.6 m: success if l > 0.8, else an unsafe landing), on a
-    collision with a wall or the ceiling, and, with early termination on, at the third
+    collision with a wall or the ceiling (ground beyond the walls cannot be reached and counts
+    as unsafe in l), and, with early termination on, at the third
     stationary action. ``truncated`` at the 300-step time limit.
 
     ## Arguments

@@ -6,6 +6,7 @@ import numpy as np
 
 from safeland.config import CameraConfig, MotionConfig
 from safeland.sim.camera import footprint_width
+from safeland.sim.motion import flight_area
 from safeland.sim.scene import Scene
 
 __all__ = ["top_down_view", "footprint_corners"]
@@ -44,13 +45,15 @@ def top_down_view(
     size: int = 256,
     margin: float = 5.0,
 ) -> np.ndarray:
-    """An ``(size, size, 3)`` uint8 map of the flyable area seen from above.
+    """An ``(size, size, 3)`` uint8 map of the flyable area seen from above: the scene's
+    walls (its own, or ``motion``'s x and y ranges) and ``margin`` metres around them.
 
     ``track`` is the ``(T, 3)`` history of positions, the last one the MAV's current pose.
     Walls are drawn black, the track yellow, the camera footprint white and the MAV blue.
     """
-    x0, x1 = motion.x_range[0] - margin, motion.x_range[1] + margin
-    y0, y1 = motion.y_range[0] - margin, motion.y_range[1] + margin
+    wx0, wx1, wy0, wy1 = flight_area(motion, scene.walls)
+    x0, x1 = wx0 - margin, wx1 + margin
+    y0, y1 = wy0 - margin, wy1 + margin
     span = max(x1 - x0, y1 - y0)
     metres_per_px = span / size
     cols = x0 + (np.arange(size) + 0.5) * metres_per_px
@@ -71,12 +74,7 @@ def top_down_view(
     def to_px(p):
         return (y0 + span - p[1]) / metres_per_px - 0.5, (p[0] - x0) / metres_per_px - 0.5
 
-    corners = [
-        (motion.x_range[0], motion.y_range[0]),
-        (motion.x_range[1], motion.y_range[0]),
-        (motion.x_range[1], motion.y_range[1]),
-        (motion.x_range[0], motion.y_range[1]),
-    ]
+    corners = [(wx0, wy0), (wx1, wy0), (wx1, wy1), (wx0, wy1)]
     for k in range(4):
         _draw_line(img, corners[k], corners[(k + 1) % 4], _WALL, to_px)
     track = np.atleast_2d(np.asarray(track, dtype=np.float64))

@@ -24,6 +24,7 @@ __all__ = [
     "footprint_width",
     "pixel_ground_size",
     "pixel_world_coordinates",
+    "beyond_walls",
     "render",
     "landable_fraction",
 ]
@@ -57,6 +58,39 @@ def pixel_world_coordinates(
     x = position[:, 0, None, None] + c * bx - sn * by
     y = position[:, 1, None, None] + sn * bx + c * by
     return x, y
+
+
+WALL_TOLERANCE = 1e-6
+"""Metres a pixel centre may lie past a wall and still count as inside it."""
+
+
+def beyond_walls(
+    position: np.ndarray, yaw: np.ndarray, camera: CameraConfig, walls: np.ndarray
+) -> np.ndarray:
+    """Which pixels show ground beyond the walls, ``(N, H, W)`` bool, for poses ``(N, 3)``,
+    ``(N,)`` and flight areas ``walls`` ``(N, 4)`` = ``(x_min, x_max, y_min, y_max)``.
+
+    A pixel lies beyond the walls when its centre does (:func:`pixel_world_coordinates`) by
+    more than :data:`WALL_TOLERANCE` (a centre on the wall, as at 45 degrees of yaw with the MAV
+    against it, stays inside whatever the last bits of the pose); only frames whose footprint
+    reaches a wall are computed, the others are all False.
+    """
+    position = np.atleast_2d(np.asarray(position, dtype=np.float64))
+    yaw = np.atleast_1d(np.asarray(yaw, dtype=np.float64))
+    walls = np.broadcast_to(np.asarray(walls, dtype=np.float64), (len(position), 4))
+    out = np.zeros((len(position), camera.height, camera.width), dtype=bool)
+    reach = 0.5 * pixel_ground_size(position[:, 2], camera) * math.hypot(camera.width, camera.height)
+    x, y = position[:, 0], position[:, 1]
+    near = np.flatnonzero(
+        (x - reach < walls[:, 0]) | (x + reach > walls[:, 1])
+        | (y - reach < walls[:, 2]) | (y + reach > walls[:, 3])
+    )  # fmt: skip
+    if near.size:
+        px, py = pixel_world_coordinates(position[near], yaw[near], camera)
+        lo = walls[near][:, :, None, None] - WALL_TOLERANCE
+        hi = walls[near][:, :, None, None] + WALL_TOLERANCE
+        out[near] = (px < lo[:, 0]) | (px > hi[:, 1]) | (py < lo[:, 2]) | (py > hi[:, 3])
+    return out
 
 
 @numba.njit(cache=True, fastmath=True, inline="always")

@@ -23,6 +23,8 @@ __all__ = [
     "lattice_delta",
     "apply_move",
     "sample_reset_pose",
+    "flight_area",
+    "geofence_position",
 ]
 
 NUM_ACTIONS = 27
@@ -63,31 +65,56 @@ def lattice_delta(
     return unit * step
 
 
+def flight_area(motion: MotionConfig, walls=None) -> np.ndarray:
+    """The walls ``(x_min, x_max, y_min, y_max)`` in metres as a float64 ``(4,)`` array:
+    ``walls`` when given (a scene's own flight area), else ``motion``'s x and y ranges."""
+    if walls is None:
+        walls = (*motion.x_range, *motion.y_range)
+    return np.asarray(walls, dtype=np.float64).reshape(4)
+
+
 def apply_move(
-    position: np.ndarray, delta: np.ndarray, motion: MotionConfig
+    position: np.ndarray, delta: np.ndarray, motion: MotionConfig, walls: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Move and sweep against the walls and the ceiling.
 
-    Returns the new positions ``(N, 3)``, stopped at the boundary they hit, and whether each
-    move collided ``(N,)``. The floor is not a wall: reaching it is a touchdown, and the
-    position is kept at or above z = 0.
+    ``walls`` is each MAV's flight area ``(N, 4)`` (or one ``(4,)`` for all) as
+    ``(x_min, x_max, y_min, y_max)``; by default ``motion``'s x and y ranges. Returns the new
+    positions ``(N, 3)``, stopped at the boundary they hit, and whether each move collided
+    ``(N,)``. The floor is not a wall: reaching it is a touchdown, and the position is kept
+    at or above z = 0.
     """
     target = position + delta
-    lo = np.array([motion.x_range[0], motion.y_range[0], 0.0])
-    hi = np.array([motion.x_range[1], motion.y_range[1], motion.ceiling])
+    w = flight_area(motion) if walls is None else np.asarray(walls, dtype=np.float64)
+    w = np.broadcast_to(w, (len(target), 4))
+    lo = np.stack([w[:, 0], w[:, 2], np.zeros(len(target))], axis=1)
+    hi = np.stack([w[:, 1], w[:, 3], np.full(len(target), motion.ceiling)], axis=1)
     clipped = np.clip(target, lo, hi)
-    out_xy = (target[:, :2] < lo[:2]) | (target[:, :2] > hi[:2])
+    out_xy = (target[:, :2] < lo[:, :2]) | (target[:, :2] > hi[:, :2])
     collided = out_xy.any(axis=1) | (target[:, 2] > motion.ceiling)
     return clipped, collided
 
 
-def sample_reset_pose(rng: np.random.Generator, motion: MotionConfig) -> tuple[np.ndarray, float]:
-    """One reset pose: x, y, z uniform in the reset area, yaw as the thesis's code draws it.
+def geofence_position(position: np.ndarray, walls: np.ndarray) -> np.ndarray:
+    """x, y of positions ``(N, 3)`` normalised to their flight areas ``(N, 4)``: -1 at the
+    x_min / y_min wall, +1 at the x_max / y_max wall, ``(N, 2)``."""
+    w = np.asarray(walls, dtype=np.float64)
+    x = (2.0 * position[:, 0] - (w[:, 0] + w[:, 1])) / (w[:, 1] - w[:, 0])
+    y = (2.0 * position[:, 1] - (w[:, 2] + w[:, 3])) / (w[:, 3] - w[:, 2])
+    return np.stack([x, y], axis=1)
+
+
+def sample_reset_pose(
+    rng: np.random.Generator, motion: MotionConfig, walls=None
+) -> tuple[np.ndarray, float]:
+    """One reset pose: x, y uniform in the flight area (``walls``, by default ``motion``'s x
+    and y ranges), z uniform in the reset altitudes, yaw as the thesis's code draws it.
 
     The draws are made in a fixed order (x, y, z, yaw) so that one seed gives one pose.
     """
-    x = rng.uniform(*motion.x_range)
-    y = rng.uniform(*motion.y_range)
+    x0, x1, y0, y1 = flight_area(motion, walls)
+    x = rng.uniform(x0, x1)
+    y = rng.uniform(y0, y1)
     z = rng.uniform(*motion.z_range)
     if motion.yaw_integer_degrees:
         yaw = math.radians(int(rng.integers(0, 360)))

@@ -23,6 +23,7 @@ __all__ = [
     "MipPyramid",
     "build_mip_pyramid",
     "checkerboard_scene",
+    "check_walls",
     "make_scene",
     "make_scenes",
 ]
@@ -117,6 +118,10 @@ class Scene:
     """Optional ``(H, W)`` float32 ground height in metres on the texture's texels (the
     relief a family's slope and roughness criterion used); the camera treats the floor as
     flat, so it only informs baselines and figures."""
+    walls: tuple[float, float, float, float] | None = None
+    """The scene's own flight area ``(x_min, x_max, y_min, y_max)`` in metres (walls, reset
+    area and fence), e.g. from a scene file's ``walls``; None: the motion config's x and y
+    ranges (the thesis's +-15 m by default)."""
     mip: MipPyramid = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -149,6 +154,8 @@ class Scene:
                     f"got {elev.shape}"
                 )
             object.__setattr__(self, "elevation", elev)
+        if self.walls is not None:
+            object.__setattr__(self, "walls", check_walls(self.walls, "Scene.walls"))
         object.__setattr__(self, "mip", build_mip_pyramid(tex, safe))
 
     @property
@@ -169,6 +176,33 @@ class Scene:
         r = np.clip(np.floor(row).astype(np.int64), 0, self.safe.shape[0] - 1)
         c = np.clip(np.floor(col).astype(np.int64), 0, self.safe.shape[1] - 1)
         return self.safe[r, c]
+
+
+def check_walls(walls, field_name: str) -> tuple[float, float, float, float]:
+    """``walls`` as ``(x_min, x_max, y_min, y_max)`` floats. Accepts that tuple,
+    ``[[x_min, x_max], [y_min, y_max]]`` or a half-width ``h`` (for ``[-h, h]`` on both axes);
+    anything else raises :class:`ConfigError` naming ``field_name``."""
+    allowed = (
+        "[[x_min, x_max], [y_min, y_max]] in metres with min < max, or a half-width > 0 "
+        "(walls at +-half-width)"
+    )
+    try:
+        if isinstance(walls, bool):
+            raise TypeError(walls)
+        if isinstance(walls, (int, float)):
+            h = float(walls)
+            values = (-h, h, -h, h)
+        else:
+            flat = np.asarray(walls, dtype=np.float64).ravel()
+            if flat.size != 4:
+                raise ValueError(walls)
+            values = tuple(float(v) for v in flat)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{field_name} must be {allowed}, got {walls!r}") from None
+    x0, x1, y0, y1 = values
+    if not (np.isfinite(values).all() and x0 < x1 and y0 < y1):
+        raise ConfigError(f"{field_name} must be {allowed}, got {walls!r}")
+    return x0, x1, y0, y1
 
 
 def checkerboard_scene(config: SceneConfig | None = None) -> Scene:

@@ -1,5 +1,6 @@
 """What the loopback servers share: the scene they render, the listener, one thread per
 connection, fault bookkeeping and the lifetime timer. Subclasses speak the wire format."""
+# The loopback level, like the thesis's Unreal level, has no safe floor beyond its walls.
 
 from __future__ import annotations
 
@@ -7,8 +8,12 @@ import socket
 import threading
 from typing import TypeVar
 
+import numpy as np
+
 from safeland.backends.loopback.faults import Fault, FaultPlan
 from safeland.config import CameraConfig, EnvConfig
+from safeland.sim.camera import beyond_walls, render
+from safeland.sim.motion import flight_area
 from safeland.sim.scene import Scene, make_scene
 
 __all__ = ["LoopbackServer"]
@@ -39,6 +44,15 @@ class LoopbackServer:
         self.camera = CameraConfig(fov_deg=self.config.camera.fov_deg, width=w, height=h)
         self.mask_scale = int(mask_scale)
         self.plan = FaultPlan(faults)
+
+    def render_view(self, position: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+        """The built-in render (image ``(1, 3, H, W)``, safe ``(1, H, W)``) of the camera at
+        world ``position`` ``(3,)`` and ``yaw``, with no safe floor beyond the walls."""
+        pose, heading = np.asarray(position, dtype=np.float64)[None], np.array([yaw])
+        image, safe = render(self.scene, pose, heading, self.camera)
+        walls = flight_area(self.config.motion, self.scene.walls)
+        safe[beyond_walls(pose, heading, self.camera, walls)] = 0.0
+        return image, safe
 
     def _listen(self, host: str, port: int, lifetime: float) -> None:
         """Listen on ``host:port`` (0 picks a free port), stop after ``lifetime`` seconds."""

@@ -23,7 +23,6 @@ from safeland.backends.loopback._server import LoopbackServer
 from safeland.backends.loopback.faults import Fault
 from safeland.backends.loopback.unrealcv_server import dithered_mask
 from safeland.config import EnvConfig
-from safeland.sim.camera import render
 from safeland.sim.scene import Scene
 
 __all__ = ["LoopbackAirSim", "MESHES"]
@@ -96,7 +95,7 @@ class LoopbackAirSim(LoopbackServer):
 
     def _images(self, requests: list[dict]) -> list[dict]:
         position, yaw = self.world_pose()
-        image, safe = render(self.scene, position[None], np.array([yaw]), self.camera)
+        image, safe = self.render_view(position, yaw)
         out = []
         for req in requests:
             kind = int(req.get("image_type", 0))

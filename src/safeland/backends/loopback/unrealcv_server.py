@@ -29,7 +29,6 @@ import numpy as np
 from safeland.backends.loopback._server import LoopbackServer
 from safeland.backends.loopback.faults import Fault
 from safeland.config import CameraConfig, EnvConfig
-from safeland.sim.camera import render
 from safeland.sim.scene import Scene
 
 __all__ = ["LoopbackUnrealCV", "MAGIC", "OBJECT_COLORS", "dithered_mask", "encode_png"]
@@ -124,7 +123,7 @@ class LoopbackUnrealCV(LoopbackServer):
 
     def _render(self) -> tuple[np.ndarray, np.ndarray]:
         position, yaw = self.world_pose()
-        image, safe = render(self.scene, position[None], np.array([yaw]), self.camera)
+        image, safe = self.render_view(position, yaw)
         return image[0].transpose(1, 2, 0), safe[0]
 
     # -- commands ------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from types import ModuleType
 import numpy as np
 
 from safeland.config import ConfigError, SceneConfig
-from safeland.sim.scene import Scene
+from safeland.sim.scene import Scene, check_walls
 from safeland.sim.scenes import construction, glacier, meadow, urban
 from safeland.sim.scenes.canvas import Canvas
 from safeland.sim.scenes.family import FamilyParams
@@ -77,7 +77,7 @@ def family_scene(family: str, seed: int, config: SceneConfig | None = None) -> S
     out = fam.module.generate(np.random.default_rng(key), canvas, params)
     rgb, safe = out.rgb, np.asarray(out.safe, dtype=bool)
     if cfg.fence is not None:
-        rgb, safe = fence_off(rgb, safe, canvas, cfg.fence)
+        rgb, safe = fence_off(rgb, safe, *canvas.coords(), check_walls(cfg.fence, "fence"))
     texture = np.clip(np.rint(rgb), 0, 255).astype(np.uint8)
     return Scene(
         texture=texture,
@@ -89,20 +89,28 @@ def family_scene(family: str, seed: int, config: SceneConfig | None = None) -> S
 
 
 def fence_off(
-    rgb: np.ndarray, safe: np.ndarray, canvas: Canvas, half: float
+    rgb: np.ndarray,
+    safe: np.ndarray,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    walls: tuple[float, float, float, float],
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Ground beyond ``|x|, |y| <= half`` metres dimmed, greyed and unsafe, behind a dark fence
-    line with posts every 2 m: the flyable area's walls made visible, so that no safe ground
-    lies where the MAV cannot reach it (the checkerboard's grey margin does the same)."""
-    xs, ys = canvas.coords()
-    edge = np.maximum(np.abs(xs), np.abs(ys))
-    outside = edge > half
+    """Ground beyond the walls ``(x_min, x_max, y_min, y_max)`` dimmed, greyed and unsafe,
+    behind a dark fence line with posts every 2 m: the flight area's walls made visible, so
+    that no safe ground lies where the MAV cannot reach it (the checkerboard's grey margin
+    does the same). ``rgb`` ``(H, W, 3)`` float and ``safe`` ``(H, W)`` bool are texels whose
+    centres have world x ``xs`` ``(1, W)`` and y ``ys`` ``(H, 1)``."""
+    x0, x1, y0, y1 = walls
+    across_x = np.maximum(x0 - xs, xs - x1)  # > 0 beyond an x wall, minus the distance inside
+    across_y = np.maximum(y0 - ys, ys - y1)
+    edge = np.maximum(across_x, across_y)  # signed (Chebyshev) distance beyond the walls
+    outside = edge > 0.0
     rgb = rgb.copy()
     grey = rgb[outside].mean(axis=-1, keepdims=True)
     rgb[outside] = 0.55 * (0.5 * rgb[outside] + 0.5 * grey)
-    line = np.abs(edge - half) < 0.12
-    along = np.where(np.abs(xs) >= np.abs(ys), ys, xs)
-    post = (np.abs(edge - half) < 0.2) & (np.mod(along + 1.0, 2.0) < 0.25)
+    line = np.abs(edge) < 0.12
+    along = np.where(across_x >= across_y, ys, xs)  # position along the nearest wall
+    post = (np.abs(edge) < 0.2) & (np.mod(along + 1.0, 2.0) < 0.25)
     rgb[line] = (60.0, 60.0, 60.0)
     rgb[post] = (30.0, 30.0, 30.0)
     return rgb, safe & ~outside & ~line & ~post

@@ -20,6 +20,17 @@ to the scene file::
     labels: labels.png
     classes: classes.yaml
     metres: [120, 80]
+    walls: [[-20, 20], [-15, 15]]
+
+``walls`` (optional, scene files only) is the scene's own flight area in metres,
+``[[x_min, x_max], [y_min, y_max]]`` or a half-width ``h`` for +-h on both axes: the walls the
+MAV collides with, its reset area and the fence. Without it the scene flies inside the motion
+config's x and y ranges (the thesis's +-15 m).
+
+Like a procedural family's, the photo is fenced off at its walls by default
+(:func:`~safeland.sim.scenes.fence_off`; at +-``SceneConfig.fence`` for a scene without walls
+of its own): ground beyond them is drawn dimmed behind a fence line and is unsafe.
+``SceneConfig.fence = None`` keeps the photo and its mask as they are.
 
 Any problem (an unreadable file, sizes that differ, a class without a mapping, no metres)
 raises :class:`~safeland.config.ConfigError` naming the file.
@@ -35,11 +46,13 @@ from typing import Any
 import numpy as np
 
 from safeland.config import ConfigError, SceneConfig
-from safeland.sim.scene import Scene
+from safeland.sim.scene import Scene, check_walls
 
 __all__ = ["load_file_scene", "read_scene_file", "read_classes"]
 
 _FIELDS = ("image", "safe_mask", "labels", "classes", "metres")
+_KEYS = (*_FIELDS, "walls")
+"""Keys of a scene file: the file-scene fields of SceneConfig, and the scene's walls."""
 
 
 def _pillow():
@@ -86,14 +99,14 @@ def _read_mapping(path: str, what: str) -> Any:
 
 
 def read_scene_file(path: str) -> dict[str, Any]:
-    """The file-scene fields of a scene file, paths resolved against its folder."""
+    """The keys of a scene file, paths resolved against its folder, ``walls`` checked."""
     data = _read_mapping(path, "scene")
     if not isinstance(data, dict):
-        raise ConfigError(f"scene file {path!r} must hold a mapping of {list(_FIELDS)}")
-    unknown = sorted(set(data) - set(_FIELDS))
+        raise ConfigError(f"scene file {path!r} must hold a mapping of {list(_KEYS)}")
+    unknown = sorted(set(data) - set(_KEYS))
     if unknown:
         raise ConfigError(
-            f"scene file {path!r} has unknown key(s) {unknown}; keys are {list(_FIELDS)}"
+            f"scene file {path!r} has unknown key(s) {unknown}; keys are {list(_KEYS)}"
         )
     base = os.path.dirname(os.path.abspath(path))
     out = dict(data)
@@ -103,6 +116,8 @@ def read_scene_file(path: str) -> dict[str, Any]:
     if out.get("metres") is not None:
         m = out["metres"]
         out["metres"] = (float(m), float(m)) if isinstance(m, (int, float)) else tuple(m)
+    if out.get("walls") is not None:
+        out["walls"] = check_walls(out["walls"], f"scene file {path!r}: walls")
     return out
 
 
@@ -187,13 +202,14 @@ def load_file_scene(config: SceneConfig) -> Scene:
     if not config.name.lower().endswith((".json", ".yaml", ".yml")):
         return _load(config, os.path.basename(config.image or "file"))
     fields = read_scene_file(config.name)
+    walls = fields.pop("walls", None)
     try:
-        return _load(dataclasses.replace(config, **fields), config.name)
+        return _load(dataclasses.replace(config, **fields), config.name, walls)
     except ConfigError as exc:
         raise ConfigError(f"scene file {config.name!r}: {exc}") from None
 
 
-def _load(cfg: SceneConfig, name: str) -> Scene:
+def _load(cfg: SceneConfig, name: str, walls=None) -> Scene:
     if not cfg.image:
         raise ConfigError(
             f"a file scene needs SceneConfig.image (the orthophoto), got {cfg.image!r}"
@@ -229,9 +245,19 @@ def _load(cfg: SceneConfig, name: str) -> Scene:
             )
         safe = _safe_from_labels(other, cfg.classes, cfg.labels)
     w, h = cfg.metres
-    return Scene(
-        texture=texture,
-        safe=safe,
-        extent=(-w / 2.0, w / 2.0, -h / 2.0, h / 2.0),
-        name=name,
-    )
+    extent = (-w / 2.0, w / 2.0, -h / 2.0, h / 2.0)
+    if cfg.fence is not None:
+        texture, safe = _fenced(texture, safe, extent, walls or check_walls(cfg.fence, "fence"))
+    return Scene(texture=texture, safe=safe, extent=extent, name=name, walls=walls)
+
+
+def _fenced(texture: np.ndarray, safe: np.ndarray, extent, walls) -> tuple[np.ndarray, np.ndarray]:
+    """The photo fenced off at ``walls`` by the families' :func:`fence_off`."""
+    from safeland.sim.scenes import fence_off
+
+    x0, x1, y0, y1 = extent
+    h, w = safe.shape
+    xs = (x0 + (np.arange(w) + 0.5) * (x1 - x0) / w)[None, :]
+    ys = (y1 - (np.arange(h) + 0.5) * (y1 - y0) / h)[:, None]
+    rgb, safe = fence_off(texture.astype(np.float32), safe, xs, ys, walls)
+    return np.clip(np.rint(rgb), 0, 255).astype(np.uint8), safe
