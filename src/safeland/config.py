@@ -89,7 +89,8 @@ def value_like(sample: Any, text: str, label: str) -> Any:
 def parse_env_overrides(items: list[str] | tuple[str, ...], base: EnvConfig | None = None) -> dict:
     """``["section__field=VALUE", ...]`` (the CLI's ``--env``) -> keyword arguments of
     :meth:`EnvConfig.replace`, each value converted to the type the field has in ``base``
-    (default ``EnvConfig()``), e.g. ``scene__cache_size=512`` or ``randomize__noise=4``.
+    (default ``EnvConfig()``), e.g. ``scene__cache_size=512`` or ``randomize__noise=4``; a
+    field that may be None takes ``none`` (``scene__fence=none``).
 
     A malformed item, an unknown section or field, or a value of the wrong type raises
     :class:`ConfigError` naming it and what is allowed.
@@ -111,7 +112,11 @@ def parse_env_overrides(items: list[str] | tuple[str, ...], base: EnvConfig | No
         if name not in valid:
             raise ConfigError(f"--env: {type(sub).__name__} has no field {name!r}; fields are "
                               f"{valid}")  # fmt: skip
-        out[key] = value_like(getattr(sub, name), text, f"--env {key}")
+        optional = "None" in str(next(f.type for f in dataclasses.fields(sub) if f.name == name))
+        if optional and text.strip().lower() == "none":
+            out[key] = None  # e.g. scene__fence=none: no fence
+        else:
+            out[key] = value_like(getattr(sub, name), text, f"--env {key}")
     return out
 
 

@@ -41,14 +41,18 @@ class Agent:
     """Base class of the heuristic agents.
 
     Subclasses implement :meth:`act` on batched observations. ``needs_safe_mask`` tells the
-    evaluation to build the env with ``observe_safe_mask=True``; :meth:`seed` gives every batch
-    slot its own generator, so episode ``k`` plays the same whatever the batch size.
+    evaluation to build the env with ``observe_safe_mask=True``, ``needs_geofence`` with
+    ``task.observe_geofence``; :meth:`seed` gives every batch slot its own generator, so
+    episode ``k`` plays the same whatever the batch size.
     """
 
     name: str = "agent"
     """Registry name, e.g. ``random-down``."""
     needs_safe_mask: bool = False
     """Whether :meth:`predict` reads ``observation["safe_mask"]`` (privileged input)."""
+    needs_geofence: bool = False
+    """Whether :meth:`predict` reads ``observation["geofence"]``; the evaluation then
+    switches :attr:`~safeland.config.TaskConfig.observe_geofence` on."""
 
     def __init__(self, seed: int | None = None):
         self._default_rng = np.random.default_rng(seed)

@@ -4,7 +4,13 @@ Forster et al. (thesis 1.2) land at the safe point farthest from unsafe ground, 
 distance transform of a map of safe ground. This agent applies that rule to what its camera
 sees now, re-planning every step: it is given the ground-truth safe mask of the current view
 (``observe_safe_mask=True``; never the scene's map), so it is an upper reference for a policy
-that must detect safe ground from pixels.
+that must detect safe ground from pixels. The env's safe mask already counts ground beyond
+the flight area's walls as unsafe (it cannot be reached), so the planner never targets it.
+
+In the ``world`` action frame (the thesis's code) a move is along world axes while the image
+turns with the yaw, so the planner must know its heading to turn an image offset into a
+move: it then reads the heading from the ``geofence`` observation (cos yaw, sin yaw, as a
+compass gives it; ``needs_geofence``), which the evaluation switches on for it.
 """
 
 from __future__ import annotations
@@ -47,8 +53,9 @@ class ExplicitLSDAgent(Agent):
 
     Each step: threshold the view's safe mask (a pixel is safe when at least ``safe_level``
     of it is), pick :func:`landing_target`, convert its pixel offset from the image centre to
-    metres at the current altitude, and move one lattice step toward it along each body axis
-    whose offset exceeds both half a step and one pixel. It descends while the target lies in
+    metres at the current altitude, and move one lattice step toward it along each axis of
+    the action frame (body; or world, the offset turned by the observed heading) whose offset
+    exceeds both half a step and one pixel. It descends while the target lies in
     the central half of the view (so the target stays in sight) and otherwise holds altitude.
     A view with no safe pixel makes it climb to see more ground, up to the ceiling.
     """
@@ -69,6 +76,9 @@ class ExplicitLSDAgent(Agent):
         if not 0.0 < safe_level <= 1.0:
             raise ValueError(f"safe_level must be in (0, 1], got {safe_level!r}")
         self.safe_level = float(safe_level)
+        self.world_frame = self.motion.action_frame == "world"
+        self.needs_geofence = self.world_frame
+        """World-frame moves need the heading, read from ``observation["geofence"]``."""
 
     @classmethod
     def from_config(cls, config: EnvConfig, seed: int | None = None) -> ExplicitLSDAgent:
@@ -88,11 +98,26 @@ class ExplicitLSDAgent(Agent):
         pixel = 2.0 * z * self.camera.half_tan / w  # metres per pixel at altitude z
         bx = np.where(seen, (col + 0.5 - w / 2.0) * pixel, 0.0)  # body x: image right
         by = np.where(seen, (h / 2.0 - (row + 0.5)) * pixel, 0.0)  # body y: image up
+        mx, my = self._in_action_frame(observation, bx, by)
         # Offsets under half a step, or under one pixel (the target's resolution), are reached.
         dead = np.maximum(self.motion.step / 2.0, pixel)
-        dx = np.where(np.abs(bx) > dead, np.sign(bx), 0).astype(np.int64)
-        dy = np.where(np.abs(by) > dead, np.sign(by), 0).astype(np.int64)
+        dx = np.where(np.abs(mx) > dead, np.sign(mx), 0).astype(np.int64)
+        dy = np.where(np.abs(my) > dead, np.sign(my), 0).astype(np.int64)
         central = np.hypot(bx, by) <= 0.5 * z * self.camera.half_tan
         can_climb = z + self.motion.step < self.motion.ceiling
         dz = np.where(seen, np.where(central, -1, 0), np.where(can_climb, 1, 0)).astype(np.int64)
         return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)
+
+    def _in_action_frame(self, observation, bx: np.ndarray, by: np.ndarray):
+        """Body-frame offsets ``(N,)`` in the action frame: as they are for body-frame moves,
+        turned by the heading (``geofence``'s cos yaw, sin yaw) into the world frame."""
+        if not self.world_frame:
+            return bx, by
+        if "geofence" not in observation:
+            raise ValueError(
+                "explicit-lsd under motion.action_frame='world' needs its heading, "
+                "observation['geofence']: set task.observe_geofence=True"
+            )
+        fence = np.asarray(observation["geofence"], dtype=np.float64).reshape(len(bx), 4)
+        c, s = fence[:, 2], fence[:, 3]
+        return c * bx - s * by, s * bx + c * by

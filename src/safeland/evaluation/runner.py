@@ -254,6 +254,8 @@ def evaluate(
     ev = evaluation if evaluation is not None else EvaluationConfig()
     if cfg.task.early_termination:
         cfg = cfg.replace(task__early_termination=False)
+    if getattr(agent, "needs_geofence", False) and not cfg.task.observe_geofence:
+        cfg = cfg.replace(task__observe_geofence=True)  # e.g. explicit-lsd's heading
     name = name or getattr(agent, "name", type(agent).__name__)
     seeds = evaluation_seeds(ev.seed, ev.episodes)
     batch = min(ev.num_envs, ev.episodes)
