@@ -127,6 +127,12 @@ def test_parse_env_overrides_converts_to_the_field_types():
     }
     cfg = EnvConfig().replace(**{k: v for k, v in got.items() if k != "scene__image"})
     assert cfg.scene.cache_size == 512 and cfg.motion.x_range == (-10.0, 10.0)
+    # A field that may be None takes none; one that may not refuses it.
+    assert parse_env_overrides(["scene__fence=none", "scene__metres=None"]) == {
+        "scene__fence": None, "scene__metres": None,
+    }  # fmt: skip
+    with pytest.raises(ConfigError, match="camera__fov_deg must be float"):
+        parse_env_overrides(["camera__fov_deg=none"])
 
 
 @pytest.mark.parametrize(

@@ -3,16 +3,20 @@ import pytest
 
 from safeland.agents import ExplicitLSDAgent
 from safeland.agents.explicit_lsd import landing_target
-from safeland.config import EnvConfig
+from safeland.config import EnvConfig, EvaluationConfig, MotionConfig
 from safeland.envs import LandingEnv
 from safeland.sim.motion import LATTICE
 
 
-def _act(mask, z):
+def _act(mask, z, yaw=None):
     mask = np.asarray(mask, np.float32)[None]
     obs = {"image": np.zeros((1, 3) + mask.shape[1:], np.uint8), "altitude": [[z]],
            "safe_mask": mask}  # fmt: skip
-    a, _ = ExplicitLSDAgent().predict(obs)
+    agent = ExplicitLSDAgent()
+    if yaw is not None:  # world-frame moves, the heading in the geofence observation
+        obs["geofence"] = np.array([[0.0, 0.0, np.cos(yaw), np.sin(yaw)]], np.float32)
+        agent = ExplicitLSDAgent(motion=MotionConfig(action_frame="world"))
+    a, _ = agent.predict(obs)
     return tuple(LATTICE[a[0]])
 
 
@@ -59,3 +63,45 @@ def test_lands_safely_from_a_start_over_unsafe_ground():
         obs, _, terminated, truncated, info = env.step(int(action))
         done = terminated or truncated
     assert info["outcome"] == "success" and info["landable_fraction"] > 0.99
+
+
+def test_world_frame_moves_turn_the_image_offset_by_the_heading():
+    right = np.zeros((64, 64))
+    right[:, 40:] = 1.0  # safe ground at image right, i.e. body +x
+    assert _act(right, 10.0, yaw=0.0) == (1, 0, 0)  # body +x is world +x
+    assert _act(right, 10.0, yaw=np.pi / 2) == (0, 1, 0)  # ... is world +y
+    assert _act(right, 10.0, yaw=np.pi) == (-1, 0, 0)
+    assert _act(right, 10.0, yaw=np.radians(225)) == (-1, -1, 0)  # diagonal
+    assert _act(np.ones((64, 64)), 3.0, yaw=1.0) == (0, 0, -1)
+
+
+def test_world_frame_needs_the_heading():
+    world = EnvConfig().replace(motion__action_frame="world")
+    agent = ExplicitLSDAgent.from_config(world)
+    assert agent.needs_geofence and not ExplicitLSDAgent.from_config(EnvConfig()).needs_geofence
+    obs = {"image": np.zeros((1, 3, 8, 8)), "altitude": [[3.0]], "safe_mask": np.ones((1, 8, 8))}
+    with pytest.raises(ValueError, match="observe_geofence=True"):
+        agent.predict(obs)
+
+
+@pytest.mark.parametrize("frame", ["body", "world"])
+def test_lands_every_episode_in_either_action_frame(frame):
+    from safeland.evaluation import evaluate
+
+    cfg = EnvConfig().replace(motion__action_frame=frame)
+    result = evaluate(ExplicitLSDAgent.from_config(cfg), cfg, EvaluationConfig(episodes=16),
+                      progress=False)  # fmt: skip
+    assert result.config.task.observe_geofence == (frame == "world")  # switched on for it
+    assert result.summary()["successes"] == 16
+
+
+@pytest.mark.parametrize("fence", [15.0, None], ids=["fenced", "photo-as-is"])
+def test_never_targets_safe_ground_beyond_the_walls(past_the_walls_scene, fence):
+    """Most safe ground of this scene lies past the walls; only four patches are inside."""
+    from safeland.evaluation import evaluate
+
+    cfg = EnvConfig().replace(scene__name=str(past_the_walls_scene), scene__fence=fence)
+    result = evaluate(ExplicitLSDAgent.from_config(cfg), cfg, EvaluationConfig(episodes=16),
+                      progress=False)  # fmt: skip
+    assert result.summary()["outcomes"]["collision"] == 0
+    assert result.summary()["successes"] == 16

@@ -6,6 +6,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import safeland  # noqa: F401 - registers the ids
+from safeland.config import ConfigError
 from safeland.envs import LandingEnv
 from safeland.envs.core import STEP_INFO_KEYS
 from safeland.sim.motion import DOWN_ACTION, STATIONARY_ACTION, action_index
@@ -166,3 +167,48 @@ def test_render_top_down():
     track = np.nonzero(np.all(frame == (255, 255, 0), axis=2))
     assert len(track[1]) > 10  # its track, a horizontal line west of the MAV
     assert track[1].max() - track[1].min() > 20 and track[0].max() - track[0].min() <= 1
+
+
+def test_geofence_observation_at_known_poses():
+    assert "geofence" not in LandingEnv().observation_space.spaces  # off by default
+    env = LandingEnv(task__observe_geofence=True)
+    assert env.observation_space["geofence"] == gym.spaces.Box(-1, 1, (4,), np.float32)
+    obs, _ = env.reset(options={"pose": (7.5, -15.0, 10.0, math.pi / 2)})
+    np.testing.assert_allclose(obs["geofence"], [0.5, -1.0, 0.0, 1.0], atol=1e-7)
+    assert env.observation_space.contains(obs)
+    obs = env.step(action_index(1, 0, 0))[0]  # body +x is world +y at yaw pi / 2
+    np.testing.assert_allclose(obs["geofence"], [0.5, -1.0 + 0.2 / 15, 0.0, 1.0], atol=1e-6)
+    obs, _ = env.reset(options={"pose": (-15.0, 0.0, 10.0, math.pi)})
+    np.testing.assert_allclose(obs["geofence"], [-1.0, 0.0, -1.0, 0.0], atol=1e-7)
+
+
+def test_a_scene_files_walls_move_the_collision_boundary(tmp_path, past_the_walls_writer):
+    scene = str(past_the_walls_writer(tmp_path, 2.0, walls=[[-20, 20], [-20, 20]]))
+    env = LandingEnv(scene__name=scene, task__observe_geofence=True)
+    obs, _ = env.reset(options={"pose": (15.9, 0.0, 10.0, 0.0)})  # beyond the default walls
+    np.testing.assert_allclose(obs["geofence"][:2], [15.9 / 20, 0.0], atol=1e-6)
+    info = env.step(action_index(1, 0, 0))[4]
+    assert info["outcome"] == "running" and info["position"][0] == pytest.approx(16.1)
+    env.reset(options={"pose": (19.9, 0.0, 10.0, 0.0)})
+    assert env.step(action_index(1, 0, 0))[4]["outcome"] == "collision"
+    starts = np.array([env.reset(seed=s)[1]["position"] for s in range(200)])
+    assert np.abs(starts[:, :2]).max() > 19 and np.abs(starts[:, :2]).max() <= 20
+    with pytest.raises(ConfigError, match=r"x in \(-15.0, 15.0\)"):
+        LandingEnv().reset(options={"pose": (15.9, 0.0, 10.0, 0.0)})
+
+
+def test_ground_beyond_the_walls_is_unsafe_in_every_view(past_the_walls_scene):
+    from safeland.sim.camera import beyond_walls, landable_fraction
+
+    # The photo unfenced: its safe ground continues past the walls at x = 15 m.
+    env = LandingEnv(scene__name=str(past_the_walls_scene), scene__fence=None,
+                     observe_safe_mask=True)  # fmt: skip
+    obs, info = env.reset(options={"pose": (13.0, 0.0, 4.0, 0.3)})
+    raw = env.backend.render()[1]
+    beyond = beyond_walls(env.backend.poses()[0], np.array([0.3]), env.config.camera,
+                          env.core.walls)  # fmt: skip
+    assert 0.1 < beyond.mean() < 0.5 and raw[beyond].mean() > 0.95  # safe in the photo
+    assert not obs["safe_mask"][beyond[0]].any()
+    np.testing.assert_array_equal(obs["safe_mask"][~beyond[0]], raw[0][~beyond[0]])
+    assert info["landable_fraction"] == pytest.approx(landable_fraction(obs["safe_mask"][None])[0])
+    assert info["landable_fraction"] < landable_fraction(raw)[0] - 0.1

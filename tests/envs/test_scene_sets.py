@@ -18,21 +18,22 @@ def _run_vector(n, steps, seed, **kw):
     env = LandingVectorEnv(n, **kw)
     obs, info = env.reset(seed=seed)
     acts = np.random.default_rng(1).integers(0, 27, (steps, n))
-    images, scenes, rewards = [obs["image"]], [info["scene"]], []
+    images, scenes, rewards, outcomes = [obs["image"]], [info["scene"]], [], []
     for a in acts:
         obs, r, term, trunc, info = env.step(a)
         images.append(obs["image"])
         scenes.append(info["scene"])
         rewards.append(r)
-    return acts, np.array(images), np.array(scenes), np.array(rewards)
+        outcomes.append(info["outcome"])
+    return acts, np.array(images), np.array(scenes), np.array(rewards), np.array(outcomes)
 
 
-@pytest.mark.parametrize("extra", [{}, DR], ids=["plain", "randomised"])
-def test_vector_env_equals_single_envs(extra):
-    n, steps = 4, 40
-    acts, images, scenes, rewards = _run_vector(n, steps, 10, **SET, **extra)
+def _check_vector_equals_single_envs(n: int, steps: int, **kw) -> np.ndarray:
+    """Sub-env i of a vector env seeded 10 equals a single env seeded 10 + i, step by step
+    across autoresets; returns the vector env's outcomes ``(steps, n)``."""
+    acts, images, scenes, rewards, outcomes = _run_vector(n, steps, 10, **kw)
     for i in range(n):
-        env = LandingEnv(**SET, **extra)
+        env = LandingEnv(**kw)
         obs, info = env.reset(seed=10 + i)
         assert info["scene"] == scenes[0][i]
         assert np.array_equal(obs["image"], images[0][i])
@@ -43,6 +44,28 @@ def test_vector_env_equals_single_envs(extra):
             if term or trunc:
                 obs, info = env.reset()
             assert np.array_equal(obs["image"], images[t + 1][i]), (i, t)
+    return outcomes
+
+
+@pytest.mark.parametrize("extra", [{}, DR], ids=["plain", "randomised"])
+def test_vector_env_equals_single_envs(extra):
+    _check_vector_equals_single_envs(4, 40, **SET, **extra)
+
+
+def test_vector_env_equals_single_envs_with_walls_per_scene(tmp_path, past_the_walls_writer):
+    """Two scene files with walls of their own (+-0.5 m, so moves hit them, and a wide
+    rectangle) and the checkerboard with the motion config's +-15 m."""
+    small = past_the_walls_writer(tmp_path / "small", 2.0, walls=0.5)
+    wide = past_the_walls_writer(tmp_path / "wide", 2.0, walls=[[-25, 25], [-10, 10]])
+    spec = f"{small},{wide},checkerboard"
+    kw = dict(scene__name=spec, scene__texels_per_metre=5.0, task__max_steps=30)
+    outcomes = _check_vector_equals_single_envs(6, 60, **kw)
+    assert (outcomes == "collision").sum() >= 3  # at the +-0.5 m walls
+    env = LandingVectorEnv(6, **kw)
+    env.reset(seed=0, options={"scenes": [str(small), str(wide), "checkerboard"] * 2})
+    np.testing.assert_array_equal(
+        env.core.walls, [[-0.5, 0.5, -0.5, 0.5], [-25, 25, -10, 10], [-15, 15, -15, 15]] * 2
+    )
 
 
 def test_each_reset_draws_a_scene_from_the_set():

@@ -5,6 +5,7 @@ import pytest
 
 from safeland.config import CameraConfig
 from safeland.sim.camera import (
+    beyond_walls,
     footprint_width,
     landable_fraction,
     pixel_world_coordinates,
@@ -121,3 +122,17 @@ def test_batch_equals_one_by_one_and_index_selects():
         np.testing.assert_array_equal(s1[0], safe[i])
     sub, _ = render(scene, pos, yaw, cam, index=np.array([3, 1]))
     np.testing.assert_array_equal(sub, image[[3, 1]])
+
+
+def test_beyond_walls_marks_the_pixels_past_each_frames_walls():
+    cam = CameraConfig()  # 64 x 64, 90 degrees: 4 m of ground at 2 m, 1/16 m per pixel
+    pos = np.array([[14.0, 0, 2], [14.0, 0, 2], [0, 0, 2], [14.0, 0, 2]])
+    yaw = np.array([0.0, math.pi, 0.0, 0.0])
+    walls = np.array([[-15, 15, -15, 15]] * 3 + [[-20, 20, -20, 20.0]])
+    out = beyond_walls(pos, yaw, cam, walls)
+    cols = np.arange(64)
+    # x of column u is 14 + (u + 0.5 - 32) / 16 at yaw 0 (image right = east): u >= 48 lie
+    # beyond x = 15; at yaw pi image right is west, so u <= 15 do.
+    np.testing.assert_array_equal(out[0], np.broadcast_to(cols >= 48, (64, 64)))
+    np.testing.assert_array_equal(out[1], np.broadcast_to(cols <= 15, (64, 64)))
+    assert not out[2].any() and not out[3].any()  # far from its walls, or wider walls

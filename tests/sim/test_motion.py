@@ -10,6 +10,8 @@ from safeland.sim.motion import (
     STATIONARY_ACTION,
     action_index,
     apply_move,
+    flight_area,
+    geofence_position,
     lattice_delta,
     sample_reset_pose,
 )
@@ -64,3 +66,33 @@ def test_reset_pose_distribution():
     b = sample_reset_pose(np.random.default_rng(5), m)
     np.testing.assert_array_equal(a[0], b[0])
     assert a[1] == b[1]
+
+
+def test_each_mav_collides_with_its_own_walls():
+    m = MotionConfig()
+    walls = np.array([[-15, 15, -15, 15], [-20, 20, -20, 20], [-20, 20, -5, 5.0]])
+    pos = np.array([[14.9, 0, 10], [14.9, 0, 10], [0, 4.9, 10]])
+    delta = np.array([[0.2, 0, 0], [0.2, 0, 0], [0, 0.2, 0]])
+    new, collided = apply_move(pos, delta, m, walls)
+    np.testing.assert_array_equal(collided, [True, False, True])
+    np.testing.assert_allclose(new[:, :2], [[15, 0], [15.1, 0], [0, 5]])
+    new, collided = apply_move(np.array([[19.9, 0, 10.0]]), np.array([[0.2, 0, 0]]), m, walls[1])
+    assert collided[0] and new[0, 0] == 20.0
+
+
+def test_reset_area_is_the_flight_area():
+    m = MotionConfig()
+    np.testing.assert_array_equal(flight_area(m), [-15, 15, -15, 15])
+    walls = flight_area(m, (10.0, 30.0, -2.0, 2.0))
+    p = np.array([sample_reset_pose(np.random.default_rng(s), m, walls)[0] for s in range(300)])
+    assert 10 <= p[:, 0].min() and p[:, 0].max() <= 30 and -2 <= p[:, 1].min() <= p[:, 1].max() <= 2
+    # Walls equal to the motion config's draw the very same pose from one seed.
+    a = sample_reset_pose(np.random.default_rng(3), m)
+    b = sample_reset_pose(np.random.default_rng(3), m, flight_area(m))
+    np.testing.assert_array_equal(a[0], b[0])
+
+
+def test_geofence_position_at_known_poses():
+    walls = np.array([[-15, 15, -15, 15], [-20, 20, 0, 10], [-20, 20, 0, 10.0]])
+    pos = np.array([[15, -15, 3], [10, 5, 3], [-20, 2.5, 3.0]])
+    np.testing.assert_allclose(geofence_position(pos, walls), [[1, -1], [0.5, 0], [-1, -0.5]])

@@ -28,3 +28,15 @@ def test_mobilenet_reason_names_what_is_missing(tmp_path):
         assert "does not exist" in reason
     except ImportError:
         assert "torchvision" in reason
+
+
+def test_small_cnn_takes_the_geofence_when_observed():
+    space = observation_space(EnvConfig().replace(task__observe_geofence=True))
+    cnn = SmallCNN(space, image_features=32, channels=(4, 8, 8))
+    assert cnn.features_dim == 37
+    fence = torch.tensor([[0.5, -1.0, 1.0, 0.0], [0.0, 0.25, 0.0, -1.0]])
+    obs = {"image": torch.rand(2, 3, 64, 64), "altitude": torch.tensor([[12.5], [25.0]]),
+           "geofence": fence}  # fmt: skip
+    f = cnn(obs)
+    np.testing.assert_allclose(f[:, -5].detach().numpy(), [0.5, 1.0])  # altitude / ceiling
+    np.testing.assert_array_equal(f[:, -4:].detach().numpy(), fence.numpy())

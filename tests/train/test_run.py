@@ -169,3 +169,18 @@ def test_cli_hp_overrides_are_recorded_and_checked(tmp_path, capsys):
     assert main(["train", "--out", str(out), "--resume", "--hp", "ent_coef=0"]) == 2
     assert "--hp cannot change a run being resumed" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_a_run_with_the_geofence_observation_trains_and_evaluates(tmp_path):
+    from safeland.agents.sb3 import load_sb3_agent
+    from safeland.config import EnvConfig, EvaluationConfig
+    from safeland.evaluation import evaluate
+
+    cfg = EnvConfig().replace(task__observe_geofence=True, task__max_steps=20)
+    train(TINY, tmp_path / "run", seed=1, total_steps=64, config=cfg, progress=False)
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert record["env_config"]["task"]["observe_geofence"] is True
+    agent = load_sb3_agent(str(tmp_path / "run" / "model.zip"))
+    assert agent.observation_space["geofence"].shape == (4,)
+    result = evaluate(agent, cfg, EvaluationConfig(episodes=2, num_envs=2), progress=False)
+    assert result.num_episodes == 2

@@ -74,8 +74,9 @@ class LandingEnv(gym.Env):
     ## Starting State
     x, y uniform in [-15, 15] m (the walls; a scene file may give its own), z uniform in
     [5, 25] m, yaw a uniform integer number of degrees, as the thesis's code draws them.
-    ``reset(options={"pose": (x, y, z, yaw)})`` starts from a given pose instead. Over a scene set (``scene__name="urban:0-99"``) each
-    reset first draws the episode's scene; ``options={"scene": "urban:7"}`` picks it.
+    ``reset(options={"pose": (x, y, z, yaw)})`` starts from a given pose instead. Over a
+    scene set (``scene__name="urban:0-99"``) each reset first draws the episode's scene;
+    ``options={"scene": "urban:7"}`` picks it.
 
     ## Episode Termination
     ``terminated`` on touchdown (z < 0.6 m: success if l > 0.8, else an unsafe landing), on a

@@ -79,7 +79,8 @@ def beyond_walls(
     yaw = np.atleast_1d(np.asarray(yaw, dtype=np.float64))
     walls = np.broadcast_to(np.asarray(walls, dtype=np.float64), (len(position), 4))
     out = np.zeros((len(position), camera.height, camera.width), dtype=bool)
-    reach = 0.5 * pixel_ground_size(position[:, 2], camera) * math.hypot(camera.width, camera.height)
+    diagonal = math.hypot(camera.width, camera.height)
+    reach = 0.5 * pixel_ground_size(position[:, 2], camera) * diagonal  # centre to corner
     x, y = position[:, 0], position[:, 1]
     near = np.flatnonzero(
         (x - reach < walls[:, 0]) | (x + reach > walls[:, 1])

@@ -3,7 +3,9 @@
 Each is a ``BaseFeaturesExtractor`` over the env's ``Dict(image, altitude)`` observation, so
 PPO is customised through ``policy_kwargs`` only. SB3 has already divided the uint8 image by
 255 when an extractor sees it; the altitude is divided by the observation space's upper
-bound (the ceiling), so both inputs lie in [0, 1].
+bound (the ceiling), so both inputs lie in [0, 1]. When the space holds ``geofence``
+(``task.observe_geofence``: position in the flight area and heading, already in [-1, 1]),
+its four values are appended after the altitude.
 
 - :class:`SmallCNN`: the project's trainable image encoder, a three-layer strided CNN; what
   the ``fast`` preset uses, and the ``thesis`` preset's fallback when MobileNetV2 is missing.
@@ -42,12 +44,28 @@ class _AltitudeScale(nn.Module):
         return altitude * self.inv
 
 
+def _geofence_dim(observation_space: spaces.Dict) -> int:
+    """Width of the ``geofence`` entry of the observation space, 0 without one."""
+    space = observation_space.spaces.get("geofence")
+    return 0 if space is None else int(space.shape[0])
+
+
+def _scalars(
+    altitude: _AltitudeScale, observations: dict[str, torch.Tensor], geofence: bool
+) -> list[torch.Tensor]:
+    """The scaled altitude, then (with ``geofence``) the geofence observation."""
+    out = [altitude(observations["altitude"])]
+    if geofence:
+        out.append(observations["geofence"])
+    return out
+
+
 class SmallCNN(BaseFeaturesExtractor):
     """Trainable CNN on the image, concatenated with the scaled altitude.
 
     Three strided convolutions (``channels``, kernel 8/4/3, strides 4/2/1 at 64 x 64 as in
     the Nature DQN encoder, narrower), ReLU, then a linear layer to ``image_features``.
-    ``features_dim = image_features + 1``.
+    ``features_dim = image_features + 1`` (+ 4 with a ``geofence`` observation).
     """
 
     def __init__(
@@ -58,7 +76,9 @@ class SmallCNN(BaseFeaturesExtractor):
     ):
         image_space = observation_space["image"]
         c, h, w = image_space.shape
-        super().__init__(observation_space, features_dim=image_features + 1)
+        extra = 1 + _geofence_dim(observation_space)
+        super().__init__(observation_space, features_dim=image_features + extra)
+        self.geofence = extra > 1
         c1, c2, c3 = channels
         self.cnn = nn.Sequential(
             nn.Conv2d(c, c1, kernel_size=8, stride=4),
@@ -76,7 +96,7 @@ class SmallCNN(BaseFeaturesExtractor):
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         image = self.linear(self.cnn(observations["image"]))
-        return torch.cat([image, self.altitude(observations["altitude"])], dim=1)
+        return torch.cat([image, *_scalars(self.altitude, observations, self.geofence)], dim=1)
 
 
 def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
@@ -97,7 +117,8 @@ def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
 
 
 class MobileNetV2Features(BaseFeaturesExtractor):
-    """The thesis's observation: [z] followed by flattened frozen MobileNetV2 features.
+    """The thesis's observation: [z] followed by flattened frozen MobileNetV2 features (the
+    geofence, when observed, between them).
 
     ``weights_path`` is a ``state_dict`` file of torchvision's ``mobilenet_v2`` with ImageNet
     weights. The image is resized to 256, centre-cropped to 224 and normalised with the
@@ -116,7 +137,9 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         features = net.features.eval()
         for p in features.parameters():
             p.requires_grad_(False)
-        super().__init__(observation_space, features_dim=1 + 1280 * 7 * 7)
+        extra = 1 + _geofence_dim(observation_space)
+        super().__init__(observation_space, features_dim=extra + 1280 * 7 * 7)
+        self.geofence = extra > 1
         self.features = features
         self.altitude = _AltitudeScale(float(observation_space["altitude"].high[0]))
         self.register_buffer("mean", torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1))
@@ -129,4 +152,6 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         image = image[:, :, top : top + 224, top : top + 224]
         with torch.no_grad():
             f = self.features((image - self.mean) / self.std)
-        return torch.cat([self.altitude(observations["altitude"]), f.flatten(1)], dim=1)
+        return torch.cat(
+            [*_scalars(self.altitude, observations, self.geofence), f.flatten(1)], dim=1
+        )
