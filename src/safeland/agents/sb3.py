@@ -27,6 +27,7 @@ class SB3Agent:
     """
 
     needs_safe_mask = False
+    needs_geofence = False
 
     def __init__(self, model: Any, name: str):
         self.model = model

@@ -14,7 +14,8 @@ from safeland.backends.loopback.faults import Fault, FaultPlan
 from safeland.config import CameraConfig, EnvConfig
 from safeland.sim.camera import beyond_walls, render
 from safeland.sim.motion import flight_area
-from safeland.sim.scene import Scene, make_scene
+from safeland.sim.scene import Scene
+from safeland.sim.scenes.make import make_scene
 
 __all__ = ["LoopbackServer"]
 
