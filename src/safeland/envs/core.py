@@ -16,7 +16,7 @@ import numpy as np
 from safeland.backends.base import Backend
 from safeland.backends.builtin import BuiltinBackend
 from safeland.config import ConfigError, EnvConfig
-from safeland.sim.camera import beyond_walls, landable_fraction
+from safeland.sim.camera import clear_beyond_walls, landable_fraction
 from safeland.sim.motion import (
     NUM_ACTIONS,
     STATIONARY_ACTION,
@@ -224,10 +224,12 @@ class LandingCore:
             )  # fmt: skip
         self.image[sel] = image
         walls = self.walls[sel]
-        self.safe_view[sel] = np.where(
-            beyond_walls(position[sel], yaw[sel], self.config.camera, walls), np.float32(0), safe
-        )
-        self.landable[sel] = landable_fraction(self.safe_view[sel])
+        rows = self.safe_view if index is None else np.empty_like(safe, dtype=np.float32)
+        rows[...] = safe
+        clear_beyond_walls(rows, position[sel], yaw[sel], self.config.camera, walls)
+        if index is not None:
+            self.safe_view[index] = rows
+        self.landable[sel] = landable_fraction(rows)
         self.altitude[sel, 0] = position[sel, 2]
         if self.config.task.observe_geofence:
             self.geofence[sel, :2] = np.clip(geofence_position(position[sel], walls), -1.0, 1.0)

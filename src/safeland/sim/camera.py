@@ -25,6 +25,7 @@ __all__ = [
     "pixel_ground_size",
     "pixel_world_coordinates",
     "beyond_walls",
+    "clear_beyond_walls",
     "render",
     "landable_fraction",
 ]
@@ -64,34 +65,63 @@ WALL_TOLERANCE = 1e-6
 """Metres a pixel centre may lie past a wall and still count as inside it."""
 
 
+@numba.njit(cache=True)
+def _clear_beyond_walls_kernel(frames, position, yaw, walls, half_tan):
+    """Zero the pixels of ``frames`` ``(K, H, W)`` whose centres lie beyond their frame's
+    walls, in place; the geometry of :func:`pixel_world_coordinates`, term for term."""
+    k, height, width = frames.shape
+    half_diagonal = 0.5 * math.sqrt(width * width + height * height)
+    for j in range(k):
+        x, y, z = position[j, 0], position[j, 1], position[j, 2]
+        s = 2.0 * z * half_tan / width
+        x0, x1 = walls[j, 0] - WALL_TOLERANCE, walls[j, 1] + WALL_TOLERANCE
+        y0, y1 = walls[j, 2] - WALL_TOLERANCE, walls[j, 3] + WALL_TOLERANCE
+        reach = s * half_diagonal  # the footprint's corners, from its centre
+        if x - reach >= x0 and x + reach <= x1 and y - reach >= y0 and y + reach <= y1:
+            continue
+        c, sn = math.cos(yaw[j]), math.sin(yaw[j])
+        for v in range(height):
+            by = (height / 2.0 - (v + 0.5)) * s
+            for u in range(width):
+                bx = (u + 0.5 - width / 2.0) * s
+                px = x + c * bx - sn * by
+                py = y + sn * bx + c * by
+                if px < x0 or px > x1 or py < y0 or py > y1:
+                    frames[j, v, u] = 0
+
+
+def clear_beyond_walls(
+    frames: np.ndarray,
+    position: np.ndarray,
+    yaw: np.ndarray,
+    camera: CameraConfig,
+    walls: np.ndarray,
+) -> np.ndarray:
+    """Zero, in place, the pixels of ``frames`` ``(N, H, W)`` (e.g. safe masks) that show
+    ground beyond the walls, for poses ``(N, 3)``, ``(N,)`` and flight areas ``walls``
+    ``(N, 4)`` = ``(x_min, x_max, y_min, y_max)``; returns ``frames``.
+
+    A pixel lies beyond the walls when its centre (:func:`pixel_world_coordinates`) does by
+    more than :data:`WALL_TOLERANCE` (a centre on the wall, as at 45 degrees of yaw with the
+    MAV against it, stays inside whatever the last bits of the pose). Frames whose footprint
+    stays inside their walls are left as they are.
+    """
+    position = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 3)
+    yaw = np.ascontiguousarray(yaw, dtype=np.float64).reshape(-1)
+    walls = np.ascontiguousarray(walls, dtype=np.float64)
+    if walls.shape != (len(position), 4):
+        walls = np.ascontiguousarray(np.broadcast_to(walls, (len(position), 4)))
+    _clear_beyond_walls_kernel(frames, position, yaw, walls, camera.half_tan)
+    return frames
+
+
 def beyond_walls(
     position: np.ndarray, yaw: np.ndarray, camera: CameraConfig, walls: np.ndarray
 ) -> np.ndarray:
-    """Which pixels show ground beyond the walls, ``(N, H, W)`` bool, for poses ``(N, 3)``,
-    ``(N,)`` and flight areas ``walls`` ``(N, 4)`` = ``(x_min, x_max, y_min, y_max)``.
-
-    A pixel lies beyond the walls when its centre does (:func:`pixel_world_coordinates`) by
-    more than :data:`WALL_TOLERANCE` (a centre on the wall, as at 45 degrees of yaw with the MAV
-    against it, stays inside whatever the last bits of the pose); only frames whose footprint
-    reaches a wall are computed, the others are all False.
-    """
-    position = np.atleast_2d(np.asarray(position, dtype=np.float64))
-    yaw = np.atleast_1d(np.asarray(yaw, dtype=np.float64))
-    walls = np.broadcast_to(np.asarray(walls, dtype=np.float64), (len(position), 4))
-    out = np.zeros((len(position), camera.height, camera.width), dtype=bool)
-    diagonal = math.hypot(camera.width, camera.height)
-    reach = 0.5 * pixel_ground_size(position[:, 2], camera) * diagonal  # centre to corner
-    x, y = position[:, 0], position[:, 1]
-    near = np.flatnonzero(
-        (x - reach < walls[:, 0]) | (x + reach > walls[:, 1])
-        | (y - reach < walls[:, 2]) | (y + reach > walls[:, 3])
-    )  # fmt: skip
-    if near.size:
-        px, py = pixel_world_coordinates(position[near], yaw[near], camera)
-        lo = walls[near][:, :, None, None] - WALL_TOLERANCE
-        hi = walls[near][:, :, None, None] + WALL_TOLERANCE
-        out[near] = (px < lo[:, 0]) | (px > hi[:, 1]) | (py < lo[:, 2]) | (py > hi[:, 3])
-    return out
+    """Which pixels show ground beyond the walls, ``(N, H, W)`` bool (see
+    :func:`clear_beyond_walls`)."""
+    inside = np.ones((len(np.atleast_2d(position)), camera.height, camera.width), dtype=np.bool_)
+    return ~clear_beyond_walls(inside, position, yaw, camera, walls)
 
 
 @numba.njit(cache=True, fastmath=True, inline="always")

@@ -86,12 +86,13 @@ def apply_move(
     """
     target = position + delta
     w = flight_area(motion) if walls is None else np.asarray(walls, dtype=np.float64)
-    w = np.broadcast_to(w, (len(target), 4))
-    lo = np.stack([w[:, 0], w[:, 2], np.zeros(len(target))], axis=1)
-    hi = np.stack([w[:, 1], w[:, 3], np.full(len(target), motion.ceiling)], axis=1)
-    clipped = np.clip(target, lo, hi)
-    out_xy = (target[:, :2] < lo[:, :2]) | (target[:, :2] > hi[:, :2])
-    collided = out_xy.any(axis=1) | (target[:, 2] > motion.ceiling)
+    x0, x1, y0, y1 = (w[..., k] for k in range(4))  # scalars, or (N,) per MAV
+    x, y, z = target[:, 0], target[:, 1], target[:, 2]
+    collided = (x < x0) | (x > x1) | (y < y0) | (y > y1) | (z > motion.ceiling)
+    clipped = np.empty_like(target)
+    np.clip(x, x0, x1, out=clipped[:, 0])
+    np.clip(y, y0, y1, out=clipped[:, 1])
+    np.clip(z, 0.0, motion.ceiling, out=clipped[:, 2])
     return clipped, collided
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from safeland.backends.loopback.faults import Fault, FaultPlan
 from safeland.config import CameraConfig, EnvConfig
-from safeland.sim.camera import beyond_walls, render
+from safeland.sim.camera import clear_beyond_walls, render
 from safeland.sim.motion import flight_area
 from safeland.sim.scene import Scene
 from safeland.sim.scenes.make import make_scene
@@ -52,8 +52,7 @@ class LoopbackServer:
         pose, heading = np.asarray(position, dtype=np.float64)[None], np.array([yaw])
         image, safe = render(self.scene, pose, heading, self.camera)
         walls = flight_area(self.config.motion, self.scene.walls)
-        safe[beyond_walls(pose, heading, self.camera, walls)] = 0.0
-        return image, safe
+        return image, clear_beyond_walls(safe, pose, heading, self.camera, walls)
 
     def _listen(self, host: str, port: int, lifetime: float) -> None:
         """Listen on ``host:port`` (0 picks a free port), stop after ``lifetime`` seconds."""
