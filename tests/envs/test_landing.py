@@ -180,6 +180,7 @@ def test_geofence_observation_at_known_poses():
     np.testing.assert_allclose(obs["geofence"], [0.5, -1.0 + 0.2 / 15, 0.0, 1.0], atol=1e-6)
     obs, _ = env.reset(options={"pose": (-15.0, 0.0, 10.0, math.pi)})
     np.testing.assert_allclose(obs["geofence"], [-1.0, 0.0, -1.0, 0.0], atol=1e-7)
+    check_env(LandingEnv(task__observe_geofence=True), skip_render_check=True)
 
 
 def test_a_scene_files_walls_move_the_collision_boundary(tmp_path, past_the_walls_writer):
@@ -212,3 +213,17 @@ def test_ground_beyond_the_walls_is_unsafe_in_every_view(past_the_walls_scene):
     np.testing.assert_array_equal(obs["safe_mask"][~beyond[0]], raw[0][~beyond[0]])
     assert info["landable_fraction"] == pytest.approx(landable_fraction(obs["safe_mask"][None])[0])
     assert info["landable_fraction"] < landable_fraction(raw)[0] - 0.1
+
+
+def test_checkerboard_cells_beyond_narrowed_walls_are_unsafe_for_every_backend(engine_double):
+    from safeland.config import EnvConfig
+
+    # Walls at x = +-10 m cut the board: the safe cell (10..15, -10..-5) lies beyond them.
+    cfg = EnvConfig().replace(motion__x_range=(-10.0, 10.0))
+    pose = (9.5, -7.5, 2.0, 0.0)  # the view spans x 7.5..11.5: unsafe cell, then that one
+    for backend in ("builtin", engine_double(cfg, 1)):
+        env = LandingEnv(cfg, backend=backend, observe_safe_mask=True)
+        obs, info = env.reset(options={"pose": pose})
+        assert info["landable_fraction"] == 0.0 and not obs["safe_mask"].any()
+    wide = LandingEnv(observe_safe_mask=True)  # the thesis's +-15 m: that cell is reachable
+    assert wide.reset(options={"pose": pose})[1]["landable_fraction"] == pytest.approx(0.375)

@@ -44,3 +44,14 @@ def test_the_landers_are_built_for_the_config_in_use():
     assert ExplicitLSDAgent().predict(obs)[0].tolist() == [right_and_down]
     for name in ("explicit-lsd", "hover"):
         assert SCRIPTED_POLICIES[name](cfg).predict(obs)[0].tolist() == [down], name
+
+
+def test_world_frame_landers_observe_their_heading():
+    from safeland.train.incentives import run_policy
+
+    world = EnvConfig().replace(motion__action_frame="world")
+    starts = [(-7.5, -12.5, 8.0, 0.3), (2.0, 4.0, 12.0, 2.5)]  # over a red cell, and another
+    for name in ("explicit-lsd", "hover"):
+        assert SCRIPTED_POLICIES[name](world).needs_geofence, name
+    *_, outcome = run_policy("explicit-lsd", "fast", starts, config=world)
+    assert outcome.tolist() == ["success", "success"]
