@@ -181,6 +181,8 @@ def test_a_run_with_the_geofence_observation_trains_and_evaluates(tmp_path):
     record = json.loads((tmp_path / "run" / "run.json").read_text())
     assert record["env_config"]["task"]["observe_geofence"] is True
     agent = load_sb3_agent(str(tmp_path / "run" / "model.zip"))
-    assert agent.observation_space["geofence"].shape == (4,)
-    result = evaluate(agent, cfg, EvaluationConfig(episodes=2, num_envs=2), progress=False)
-    assert result.num_episodes == 2
+    assert agent.observation_space["geofence"].shape == (4,) and agent.needs_geofence
+    # Evaluated in a config without it, the policy still gets the observation it knows.
+    plain = EnvConfig().replace(task__max_steps=20)
+    result = evaluate(agent, plain, EvaluationConfig(episodes=2, num_envs=2), progress=False)
+    assert result.num_episodes == 2 and result.config.task.observe_geofence

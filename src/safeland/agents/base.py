@@ -142,7 +142,7 @@ class Agent:
 class PredictorAgent:
     """A bare predictor (e.g. a raw SB3 model) with the rest of :class:`AgentProtocol`: its
     class name, no safe mask, the observation space it declares when that is a gymnasium
-    ``Dict`` (an SB3 model's is), and no seeding."""
+    ``Dict`` (an SB3 model's is; the geofence when that space holds one), and no seeding."""
 
     needs_safe_mask = False
     needs_geofence = False
@@ -154,6 +154,9 @@ class PredictorAgent:
         self.name = name or type(predictor).__name__
         space = getattr(predictor, "observation_space", None)
         self.observation_space = space if isinstance(space, spaces.Dict) else None
+        self.needs_geofence = self.observation_space is not None and (
+            "geofence" in self.observation_space.spaces
+        )
 
     def seed(self, seeds: Sequence[int]) -> None:
         """A bare predictor brings no per-episode seeding of its own."""

@@ -35,6 +35,8 @@ class SB3Agent:
         self.observation_space = model.observation_space
         spaces = getattr(self.observation_space, "spaces", None)
         self.observation_keys = tuple(spaces) if isinstance(spaces, dict) else None
+        self.needs_geofence = "geofence" in (self.observation_keys or ())
+        """A policy trained with ``task.observe_geofence`` is evaluated with it."""
 
     def seed(self, seeds: Sequence[int]) -> None:
         """Seed SB3's random state (used only by ``deterministic=False``) from the batch."""
