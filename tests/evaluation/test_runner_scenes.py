@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from safeland.agents import make_agent
 from safeland.cli import main
@@ -56,3 +57,18 @@ def test_cli_refuses_training_scenes(tmp_path, capsys):
                  "--no-progress"])  # fmt: skip
     assert code == 0
     assert set(json.loads((out / "summary.json").read_text())["families"]) == {"glacier"}
+
+
+@pytest.mark.slow
+def test_past_the_walls_scene_explicit_lsd_and_the_shipped_policy(tmp_path, past_the_walls_writer):
+    """The measurement of the README's past-the-walls table, fenced (the default): 50
+    episodes, seed 0, at 10 texels per metre."""
+    from importlib.resources import files
+
+    cfg = EnvConfig().replace(scene__name=str(past_the_walls_writer(tmp_path)))
+    ev = EvaluationConfig(episodes=50, seed=0)
+    lsd = evaluate(make_agent("explicit-lsd", cfg), cfg, ev, progress=False).summary()
+    assert lsd["outcomes"]["collision"] == 0 and lsd["successes"] == 50
+    shipped = str(files("safeland") / "data" / "fast-scenes-64.zip")
+    ppo = evaluate(make_agent(shipped, cfg), cfg, ev, progress=False).summary()
+    assert ppo["outcomes"]["collision"] <= 1  # <= 2 % of the episodes
