@@ -20,7 +20,17 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Agent", "AgentProtocol", "Predictor", "PredictorAgent", "as_agent", "batch_size"]
+from safeland.config import EnvConfig
+
+__all__ = [
+    "Agent",
+    "AgentProtocol",
+    "Predictor",
+    "PredictorAgent",
+    "as_agent",
+    "batch_size",
+    "config_for",
+]
 
 
 class Predictor(Protocol):
@@ -44,6 +54,9 @@ class AgentProtocol(Predictor, Protocol):
     needs_safe_mask: bool
     """Whether ``predict`` reads ``observation["safe_mask"]``: the env is then built with
     ``observe_safe_mask=True``."""
+    needs_geofence: bool
+    """Whether ``predict`` reads ``observation["geofence"]``: the env is then built with
+    ``task.observe_geofence`` (:func:`config_for`)."""
     observation_space: Any
     """The gymnasium ``Dict`` space the agent was trained on (the runner hands it only these
     keys and checks their shapes), or None for an agent that takes any observation."""
@@ -73,14 +86,18 @@ class Agent:
     """Base class of the heuristic agents.
 
     Subclasses implement :meth:`act` on batched observations. ``needs_safe_mask`` tells the
-    evaluation to build the env with ``observe_safe_mask=True``; :meth:`seed` gives every batch
-    slot its own generator, so episode ``k`` plays the same whatever the batch size.
+    evaluation to build the env with ``observe_safe_mask=True``, ``needs_geofence`` with
+    ``task.observe_geofence``; :meth:`seed` gives every batch slot its own generator, so
+    episode ``k`` plays the same whatever the batch size.
     """
 
     name: str = "agent"
     """Registry name, e.g. ``random-down``."""
     needs_safe_mask: bool = False
     """Whether :meth:`predict` reads ``observation["safe_mask"]`` (privileged input)."""
+    needs_geofence: bool = False
+    """Whether :meth:`predict` reads ``observation["geofence"]``; :func:`config_for` then
+    switches :attr:`~safeland.config.TaskConfig.observe_geofence` on."""
     observation_space: Any = None
     """Heuristics take any observation that has the keys they read."""
 
@@ -125,9 +142,10 @@ class Agent:
 class PredictorAgent:
     """A bare predictor (e.g. a raw SB3 model) with the rest of :class:`AgentProtocol`: its
     class name, no safe mask, the observation space it declares when that is a gymnasium
-    ``Dict`` (an SB3 model's is), and no seeding."""
+    ``Dict`` (an SB3 model's is; the geofence when that space holds one), and no seeding."""
 
     needs_safe_mask = False
+    needs_geofence = False
 
     def __init__(self, predictor: Predictor, name: str | None = None):
         from gymnasium import spaces
@@ -136,6 +154,9 @@ class PredictorAgent:
         self.name = name or type(predictor).__name__
         space = getattr(predictor, "observation_space", None)
         self.observation_space = space if isinstance(space, spaces.Dict) else None
+        self.needs_geofence = self.observation_space is not None and (
+            "geofence" in self.observation_space.spaces
+        )
 
     def seed(self, seeds: Sequence[int]) -> None:
         """A bare predictor brings no per-episode seeding of its own."""
@@ -157,3 +178,11 @@ def as_agent(agent: Predictor) -> AgentProtocol:
             f"got {type(agent).__name__}"
         )
     return PredictorAgent(agent)
+
+
+def config_for(agent: AgentProtocol, config: EnvConfig) -> EnvConfig:
+    """``config`` with the observations ``agent`` reads switched on: ``task.observe_geofence``
+    for an agent that ``needs_geofence`` (explicit-lsd's heading under world-frame moves)."""
+    if agent.needs_geofence and not config.task.observe_geofence:
+        return config.replace(task__observe_geofence=True)
+    return config

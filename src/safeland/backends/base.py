@@ -82,5 +82,11 @@ class Backend(abc.ABC):
                 f"scene index must be 0 for a backend with one scene, got {scene_index.tolist()}"
             )
 
+    def walls(self) -> np.ndarray | None:
+        """Flight area ``(N, 4)`` of each MAV as ``(x_min, x_max, y_min, y_max)`` metres, when
+        it depends on the MAV's scene; None (the default): the motion config's x and y ranges
+        for every MAV."""
+        return None
+
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release engine connections or processes."""
