@@ -109,6 +109,10 @@ class Recipe:
     (a stage that is no PPO run, such as an encoder's pre-training, keeps its own directory
     under ``job.out`` and skips itself when its output is there)."""
 
+    companions: Callable[[TrainJob], dict[str, str]] | None = None
+    """Agents evaluated beside the job's model on the same episodes, by row label, e.g. the
+    ``explicit-learned`` planner on the job's own segmenter."""
+
     def model(self, job: TrainJob) -> Path:
         return self.run_dirs(job)[-1] / "model.zip"
 
@@ -178,7 +182,64 @@ def fast_finetune(
     return Recipe(name, description, run_dirs, train)
 
 
-RECIPES: dict[str, Recipe] = {r.name: r for r in (fast_finetune(),)}
+def segmenter_dagger(
+    name: str = "segmenter-dagger", segmenter_steps: int = 2000, iterations: int = 16,
+    epochs: float = 4.0,
+) -> Recipe:  # fmt: skip
+    """The privileged recipe: a safe-ground segmenter trained on rendered views of the job's
+    scenes (``safeland train-segmenter``), then an image-only student on that frozen encoder
+    distilled from explicit-lsd by DAgger (``safeland distill``)."""
+    from safeland.train.distill import DistillConfig
+    from safeland.train.presets import train_preset
+
+    preset = train_preset("fast").replace(encoder="segmenter", torch_threads=1, numba_threads=1)
+    schedule = DistillConfig(iterations=iterations, epochs=epochs)
+
+    def segmenter_path(job: TrainJob) -> Path:
+        return job.out / f"seed{job.seed}-segmenter.pt"
+
+    def run_dirs(job: TrainJob) -> list[Path]:
+        return [job.out / f"seed{job.seed}-dagger"]
+
+    def train(job: TrainJob) -> None:
+        from safeland.sim.scenes.make import SceneCollection
+        from safeland.train.distill import distill
+        from safeland.train.segmenter import SegmenterTraining, save_segmenter, train_segmenter
+
+        seg = segmenter_path(job)
+        if seg.is_file():
+            _log(f"reusing {seg}")
+        else:
+            _log(f"training the segmenter {seg} ({segmenter_steps} steps) ...")
+            col = SceneCollection(job.scenes, job.config.scene)
+            net, record = train_segmenter(
+                [col[i] for i in range(len(col))], camera=job.config.camera,
+                motion=job.config.motion, training=SegmenterTraining(steps=segmenter_steps),
+                seed=job.seed, progress=job.progress,
+            )  # fmt: skip
+            save_segmenter(net, seg, {**record, "train_scenes": job.scenes})
+        (run,) = run_dirs(job)
+        if (run / "model.zip").is_file():
+            _log(f"reusing {run / 'model.zip'}")
+            return
+        if run.exists():
+            aside = run.with_name(f"{run.name}.unfinished-{time.strftime('%Y%m%d-%H%M%S')}")
+            run.rename(aside)
+            _log(f"{run} was not finished: moved to {aside}, starting again")
+        _log(f"distilling explicit-lsd into {run} ...")
+        distill(preset, run, config=job.config, seed=job.seed, schedule=schedule,
+                segmenter=str(seg), progress=job.progress)  # fmt: skip
+
+    def companions(job: TrainJob) -> dict[str, str]:
+        return {"explicit-learned": f"explicit-learned:{segmenter_path(job)}"}
+
+    description = (
+        f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from explicit-lsd"
+    )
+    return Recipe(name, description, run_dirs, train, companions)
+
+
+RECIPES: dict[str, Recipe] = {r.name: r for r in (fast_finetune(), segmenter_dagger())}
 """Training recipes by name (``--recipe``)."""
 
 
@@ -485,6 +546,20 @@ def run_study(args: argparse.Namespace) -> dict:
             _log(f"[{i}/{len(jobs)}] {job.label} on {ev.scene}: {s['successes']}/"
                  f"{s['episodes']}")  # fmt: skip
     baselines = []
+    for job in jobs:
+        if job.model is not None or recipe.companions is None:
+            continue
+        tj = train_job(job, args, config)
+        for label, agent in recipe.companions(tj).items():
+            row = [Evaluation(agent, ev.family, ev.scene, ev.out.parent.with_name(
+                       f"{ev.out.parent.name}-{label}") / ev.family)
+                   for ev in plan_evaluations(job, args, config)]  # fmt: skip
+            for ev in row:
+                s = run_evaluation(ev, args, config)
+                _log(f"{job.label} {label} on {ev.scene}: {s['successes']}/{s['episodes']}")
+            baselines.append(
+                (f"{job.label} {label}", set(parse_scene_set(job.scenes).families), row)
+            )
     for name in () if args.no_baselines else BASELINES:
         row = [Evaluation(name, f, f"{f}:{args.eval_scenes}", args.out / "baselines" / name / f)
                for f in args.families]  # fmt: skip
@@ -522,6 +597,13 @@ def print_tables(args: argparse.Namespace, study: dict) -> None:
 def training_figures(run_dir: Path) -> str:
     """A finished training run's steps, wall time and speed, from its ``run.json``."""
     record = json.loads((run_dir / "run.json").read_text())
+    if record.get("method") == "dagger":
+        fin = record["finished"]
+        seg_wall = record.get("segmenter_meta", {}).get("wall_s", 0.0)
+        return (
+            f"segmenter {seg_wall:,.0f} s + {run_dir.name} {fin['states']:,} labelled states in "
+            f"{fin['wall_s']:,.0f} s (total {seg_wall + fin['wall_s']:,.0f} s)"
+        )
     seg = record["segments"]
     wall = sum(x.get("wall_s", 0.0) for x in seg)
     steps = record["finished"]["num_timesteps"]

@@ -209,3 +209,14 @@ def test_given_models_get_one_directory_each(tmp_path):
     assert (a.model, a.scenes) == ("runs/a/model.zip", bench.TRAIN_SCENES)
     (ev, *_) = bench.plan_evaluations(a, args, EnvConfig())
     assert ev.agent == "runs/a/model.zip" and ev.out == tmp_path / "models" / a.name / "meadow"
+
+
+def test_segmenter_dagger_recipe_layout(tmp_path):
+    from safeland.config import EnvConfig
+
+    recipe = bench.RECIPES["segmenter-dagger"]
+    job = bench.TrainJob("meadow:0-1", 3, tmp_path, EnvConfig())
+    assert recipe.model(job) == tmp_path / "seed3-dagger" / "model.zip"
+    assert recipe.companions(job) == {
+        "explicit-learned": f"explicit-learned:{tmp_path / 'seed3-segmenter.pt'}"
+    }
