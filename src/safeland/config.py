@@ -28,6 +28,7 @@ __all__ = [
     "REWARD_PRESETS",
     "reward_preset",
     "ACTION_FRAMES",
+    "MAX_MODEL_BYTES",
     "EVALUATION_SEED_OFFSET",
     "EVALUATION_SEED_STRIDE",
     "EvaluationConfig",
@@ -116,6 +117,10 @@ def parse_env_overrides(items: list[str] | tuple[str, ...], base: EnvConfig | No
 
 
 ACTION_FRAMES = ("body", "world")
+
+MAX_MODEL_BYTES = 1 << 30
+"""Largest model ``.zip`` loaded (and the most its members may unpack to), bytes: 1 GiB, well
+above a thesis-preset policy with its frozen MobileNetV2 (about 30 MB)."""
 
 EVALUATION_SEED_OFFSET = 1_000_000_000
 """Evaluation episodes are seeded at or above this number, training envs strictly below it.

@@ -54,7 +54,7 @@ def test_shape_mismatch_names_the_key(saved_model):
 def test_unloadable_file(tmp_path):
     bad = tmp_path / "bad.zip"
     bad.write_bytes(b"not a zip")
-    with pytest.raises(ValueError, match="could not load .*bad.zip"):
+    with pytest.raises(ValueError, match="bad.zip.* not a readable zip"):
         make_agent(str(bad))
 
 

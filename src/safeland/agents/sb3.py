@@ -1,6 +1,6 @@
-"""Trained Stable-Baselines3 policies as agents: load a saved ``.zip`` with SB3's own loader.
+"""Trained Stable-Baselines3 policies as agents: load a saved ``.zip`` that never runs code.
 
-SB3 is imported only here and only when a model is loaded (``pip install 'safeland[sb3]'``).
+SB3 is imported only when a model is loaded (``pip install 'safeland[sb3]'``).
 """
 
 from __future__ import annotations
@@ -13,10 +13,7 @@ import numpy as np
 
 from safeland.agents.base import batch_size
 
-__all__ = ["SB3Agent", "load_sb3_agent", "SB3_ALGORITHMS"]
-
-SB3_ALGORITHMS = ("PPO", "A2C", "DQN")
-"""Algorithms tried, in order, when loading a model without naming its algorithm."""
+__all__ = ["SB3Agent", "load_sb3_agent"]
 
 
 class SB3Agent:
@@ -27,6 +24,8 @@ class SB3Agent:
     """
 
     needs_safe_mask = False
+    sha256: str | None = None
+    """SHA-256 of the model file the policy was loaded from (None: built in memory)."""
 
     def __init__(self, model: Any, name: str):
         self.model = model
@@ -54,35 +53,19 @@ class SB3Agent:
 
 
 def load_sb3_agent(path: str | Path, algorithm: str | None = None, device: str = "cpu") -> SB3Agent:
-    """Load a model saved by ``model.save(path)``.
+    """Load a model saved by ``model.save(path)`` without unpickling anything in it
+    (:mod:`safeland.agents.model_file`).
 
-    ``algorithm`` names the SB3 class (e.g. ``"PPO"``); without it each of
-    :data:`SB3_ALGORITHMS` is tried in turn. Raises FileNotFoundError for a missing file and
-    ValueError when no algorithm can load it.
+    ``algorithm`` names the SB3 class (e.g. ``"PPO"``); without it the algorithm is read from
+    the file's settings. Raises FileNotFoundError for a missing file and
+    :class:`~safeland.agents.model_file.ModelFileError` (a ValueError) naming the file and the
+    entry when it cannot be loaded. The agent's ``sha256`` is the hash of the bytes loaded.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"agent model file {str(path)!r} does not exist")
-    try:
-        import stable_baselines3
-    except ImportError as exc:
-        raise ImportError(
-            f"loading the trained policy {str(path)!r} needs Stable-Baselines3: "
-            "pip install 'safeland[sb3]'"
-        ) from exc
-    names = (algorithm,) if algorithm else SB3_ALGORITHMS
-    errors = []
-    for algo in names:
-        cls = getattr(stable_baselines3, str(algo), None)
-        if cls is None:
-            raise ValueError(
-                f"algorithm must be a Stable-Baselines3 class such as {list(SB3_ALGORITHMS)}, "
-                f"got {algo!r}"
-            )
-        try:
-            model = cls.load(str(path), device=device)
-        except Exception as exc:  # noqa: BLE001 - try the next algorithm, report all at the end
-            errors.append(f"{algo}: {type(exc).__name__}: {exc}")
-            continue
-        return SB3Agent(model, name=path.stem)
-    raise ValueError(f"could not load {str(path)!r} as any of {list(names)}: " + "; ".join(errors))
+    from safeland.agents.model_file import load_model, read_model_file
+
+    if device != "cpu":
+        raise ValueError(f"device must be 'cpu', got {device!r}")
+    model_file = read_model_file(path)
+    agent = SB3Agent(load_model(model_file, algorithm), name=Path(path).stem)
+    agent.sha256 = model_file.sha256
+    return agent

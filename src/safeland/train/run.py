@@ -20,7 +20,6 @@ import platform
 import subprocess
 import sys
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -204,32 +203,26 @@ def build_model(
 
 
 def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
-    """``PPO.load(path)``, raising :class:`CheckpointError` naming ``path`` if it is missing,
-    truncated or not an SB3 PPO zip."""
-    from stable_baselines3 import PPO
+    """The PPO model of the SB3 zip at ``path``, loaded without unpickling anything
+    (:mod:`safeland.agents.model_file`); raises :class:`CheckpointError` naming ``path`` and
+    the entry if it is missing, truncated, not an SB3 PPO zip or holds an object safeland
+    does not rebuild."""
+    model, _ = _load_zip(path, env, **kwargs)
+    return model
+
+
+def _load_zip(path: str | Path, env: Any = None, **kwargs: Any) -> tuple[Any, str]:
+    """``(PPO model, SHA-256 of the bytes it was loaded from)`` of the zip at ``path``."""
+    from safeland.agents.model_file import ModelFileError, load_model, read_model_file
 
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint {str(path)!r} does not exist")
     try:
-        with zipfile.ZipFile(path) as zf:
-            bad = zf.testzip()
-            names = set(zf.namelist())
-        if bad is not None:
-            raise CheckpointError(f"checkpoint {str(path)!r} is corrupted (bad member {bad!r})")
-        missing = {"data", "policy.pth"} - names
-        if missing:
-            raise CheckpointError(
-                f"checkpoint {str(path)!r} is not an SB3 model zip (missing {sorted(missing)})"
-            )
-        return PPO.load(path, env=env, device="cpu", **kwargs)
-    except CheckpointError:
-        raise
-    except Exception as exc:  # zipfile.BadZipFile, EOFError, pickle/torch errors
-        raise CheckpointError(
-            f"checkpoint {str(path)!r} is truncated or corrupted and cannot be loaded: "
-            f"{type(exc).__name__}: {exc}"
-        ) from exc
+        model_file = read_model_file(path)
+        return load_model(model_file, "PPO", env, for_training=True, **kwargs), model_file.sha256
+    except ModelFileError as exc:
+        raise CheckpointError(str(exc)) from None
 
 
 def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
@@ -239,10 +232,8 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
     Raises :class:`CheckpointError` naming ``path`` if it is missing, not an SB3 zip, or holds
     a network of another shape (naming the first parameters that differ).
     """
-    import hashlib
-
     path = Path(path)
-    source = load_checkpoint(path)  # validates the file, naming it
+    source, sha256 = _load_zip(path)  # validates the file, naming it; hashed before loading
     theirs = source.policy.state_dict()
     ours = model.policy.state_dict()
     differ = sorted(
@@ -257,11 +248,7 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
         )
     model.policy.load_state_dict(theirs)
     model.policy.optimizer.load_state_dict(source.policy.optimizer.state_dict())
-    return {
-        "path": str(path),
-        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
-        "num_timesteps": int(source.num_timesteps),
-    }
+    return {"path": str(path), "sha256": sha256, "num_timesteps": int(source.num_timesteps)}
 
 
 def _write_json(path: Path, doc: dict) -> None:

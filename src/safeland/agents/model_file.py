@@ -1,0 +1,293 @@
+"""Read a Stable-Baselines3 model ``.zip`` without running any code it carries.
+
+An SB3 zip holds ``data`` (JSON: the algorithm's settings), ``policy.pth``,
+``policy.optimizer.pth`` and ``pytorch_variables.pth`` (tensors), and two text files. SB3's
+own loader unpickles every ``data`` entry marked ``:serialized:`` (the policy class, its
+keyword arguments, the spaces, the schedules, buffers): a pickle can run any code, so a model
+file from someone else would be a program. Here the file is read once into memory and hashed,
+its ``data`` JSON is parsed, and every ``:serialized:`` entry is rebuilt from the readable
+fields SB3 writes beside the pickle (a space's shape and dtype, a schedule's numbers, the
+names of the extractor and activation classes, checked against an allow-list), then handed to
+SB3's ``load(..., custom_objects=...)``, which then takes the rebuilt value instead of
+deserialising the entry. The tensors are loaded by torch with ``weights_only=True`` (a
+restricted unpickler that builds tensors and plain containers only). An entry that cannot be
+rebuilt so refuses the file with one line naming the file and the entry.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import re
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from safeland.config import MAX_MODEL_BYTES
+
+__all__ = ["ModelFile", "ModelFileError", "read_model_file", "load_model", "algorithm_of"]
+
+_MEMBERS = ("data", "policy.pth")
+"""Members every SB3 model zip has."""
+
+
+class ModelFileError(ValueError):
+    """A model file cannot be loaded safely; the message names the file and the entry."""
+
+
+@dataclass(frozen=True)
+class ModelFile:
+    """The bytes of a model zip, read once, their SHA-256 and the parsed ``data`` JSON."""
+
+    path: Path
+    raw: bytes
+    sha256: str
+    data: dict[str, Any]
+
+    def fail(self, entry: str, why: str) -> ModelFileError:
+        """The error refusing this file because of ``entry``."""
+        return ModelFileError(f"model file {str(self.path)!r}: entry {entry!r} {why}")
+
+
+def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> ModelFile:
+    """Read ``path`` into memory (at most ``max_bytes``), hash it and parse its ``data``."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"model file {str(path)!r} does not exist")
+    size = path.stat().st_size
+    if size > max_bytes:
+        raise ModelFileError(f"model file {str(path)!r} is {size} bytes, over {max_bytes}")
+    raw = path.read_bytes()
+    try:
+        with zipfile.ZipFile(io.BytesIO(raw)) as zf:
+            infos = {i.filename: i for i in zf.infolist()}
+            missing = [m for m in _MEMBERS if m not in infos]
+            if missing:
+                raise ModelFileError(
+                    f"model file {str(path)!r} is not a Stable-Baselines3 model zip "
+                    f"(missing {missing})"
+                )
+            unpacked = sum(i.file_size for i in infos.values())
+            if unpacked > max_bytes:
+                raise ModelFileError(
+                    f"model file {str(path)!r} unpacks to {unpacked} bytes, over {max_bytes}"
+                )
+            bad = zf.testzip()
+            if bad is not None:
+                raise ModelFileError(f"model file {str(path)!r} is corrupted (member {bad!r})")
+            text = zf.read("data").decode("utf-8")
+    except (zipfile.BadZipFile, EOFError, OSError, UnicodeDecodeError) as exc:
+        raise ModelFileError(
+            f"model file {str(path)!r} is not a readable zip: {type(exc).__name__}: {exc}"
+        ) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ModelFileError(f"model file {str(path)!r}: entry 'data' is not JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise ModelFileError(f"model file {str(path)!r}: entry 'data' is not a JSON object")
+    return ModelFile(path, raw, hashlib.sha256(raw).hexdigest(), data)
+
+
+def algorithm_of(model: ModelFile) -> str:
+    """The SB3 algorithm that wrote ``model``, from the settings its ``data`` holds."""
+    data = model.data
+    if "clip_range" in data:
+        return "PPO"
+    if "target_update_interval" in data:
+        return "DQN"
+    if "n_steps" in data:
+        return "A2C"
+    raise model.fail("data", "holds no PPO, A2C or DQN settings (clip_range, n_steps, ...)")
+
+
+# --- rebuilding the :serialized: entries -------------------------------------------------
+
+_BOX = re.compile(r"'(\w+)': Box\(([^,()\[\]]+), ([^,()\[\]]+), \(([\d, ]*)\), (\w+)\)")
+_DTYPES = ("uint8", "float32", "float64", "int64")
+_SCHEDULE_TEXT = {
+    "ConstantSchedule": re.compile(r"ConstantSchedule\(val=([^,()]+)\)"),
+    "LinearSchedule": re.compile(
+        r"LinearSchedule\(start=([^,()]+), end=([^,()]+), end_fraction=([^,()]+)\)"
+    ),
+}
+
+
+def _observation_space(model: ModelFile, entry: dict) -> Any:
+    """The ``Dict`` of ``Box`` spaces from its readable ``spaces`` text."""
+    from gymnasium import spaces
+
+    text = entry.get("spaces")
+    if "spaces.dict.Dict" not in str(entry.get(":type:")) or not isinstance(text, str):
+        raise model.fail(
+            "observation_space",
+            f"is a {entry.get(':type:')}, not the Dict of Box spaces safeland's env gives",
+        )
+    boxes = {}
+    for key, low, high, shape, dtype in _BOX.findall(text):
+        if dtype not in _DTYPES:
+            raise model.fail("observation_space", f"has a Box of dtype {dtype!r}")
+        dims = tuple(int(d) for d in shape.replace(" ", "").split(",") if d)
+        boxes[key] = spaces.Box(float(low), float(high), dims, dtype=np.dtype(dtype))
+    rebuilt = "{" + ", ".join(f"'{k}': {b}" for k, b in boxes.items()) + "}"
+    if not boxes or rebuilt != text:
+        raise model.fail("observation_space", f"is not a Dict of scalar-bounded Boxes: {text!r}")
+    return spaces.Dict(boxes)
+
+
+def _action_space(model: ModelFile, entry: dict) -> Any:
+    from gymnasium import spaces
+
+    if "spaces.discrete.Discrete" not in str(entry.get(":type:")):
+        raise model.fail("action_space", f"is a {entry.get(':type:')}, not Discrete")
+    try:
+        return spaces.Discrete(int(entry["n"]), start=int(entry.get("start", 0)))
+    except (KeyError, TypeError, ValueError):
+        raise model.fail("action_space", "has no readable size n") from None
+
+
+def _allowed_classes() -> dict[str, type]:
+    """Classes a policy's keyword arguments may name, by SB3's ``str(cls)`` spelling."""
+    import torch
+    from stable_baselines3.common import torch_layers
+
+    from safeland.train.extractors import MobileNetV2Features, SmallCNN
+
+    classes = [SmallCNN, MobileNetV2Features, torch_layers.CombinedExtractor,
+               torch_layers.NatureCNN, torch_layers.FlattenExtractor, torch.nn.Tanh,
+               torch.nn.ReLU, torch.nn.LeakyReLU, torch.nn.ELU, torch.nn.GELU,
+               torch.optim.Adam, torch.optim.AdamW, torch.optim.RMSprop, torch.optim.SGD]  # fmt: skip
+    return {str(c): c for c in classes}
+
+
+_CLASS_KWARGS = ("features_extractor_class", "activation_fn", "optimizer_class")
+
+
+def _policy_kwargs(model: ModelFile, entry: dict) -> dict[str, Any]:
+    """The policy's keyword arguments: JSON values as they are, classes by allow-listed name."""
+    allowed = _allowed_classes()
+    out: dict[str, Any] = {}
+    for key, value in entry.items():
+        if key.startswith(":"):
+            continue
+        if key in _CLASS_KWARGS:
+            if value not in allowed:
+                raise model.fail(f"policy_kwargs.{key}", f"names {value!r}, not one of "
+                                 f"{sorted(allowed)}")  # fmt: skip
+            out[key] = allowed[value]
+        elif isinstance(value, str) and value.startswith("<"):
+            raise model.fail(f"policy_kwargs.{key}", f"holds an object ({value!r})")
+        else:
+            out[key] = value
+    return out
+
+
+def _schedule(model: ModelFile, key: str, entry: dict, for_training: bool) -> Any:
+    """A learning-rate, clip-range or exploration schedule from its readable numbers."""
+    from stable_baselines3.common import utils
+
+    kind = str(entry.get(":type:"))
+    try:
+        if kind.endswith(".LinearSchedule'>"):
+            return utils.LinearSchedule(
+                float(entry["start"]), float(entry["end"]), float(entry["end_fraction"])
+            )
+        if kind.endswith(".ConstantSchedule'>"):
+            return utils.ConstantSchedule(float(entry["val"]))
+        if kind.endswith(".FloatSchedule'>"):
+            text = str(entry.get("value_schedule"))
+            for name, pattern in _SCHEDULE_TEXT.items():
+                match = pattern.fullmatch(text)
+                if match:
+                    inner = getattr(utils, name)(*(float(v) for v in match.groups()))
+                    return utils.FloatSchedule(inner)
+    except (KeyError, TypeError, ValueError, AttributeError):
+        pass
+    if not for_training:
+        return 0.0  # prediction never reads a schedule
+    raise model.fail(key, f"is a schedule ({kind}) whose numbers cannot be read")
+
+
+_NOT_FOR_PREDICTION = (
+    "_last_obs", "_last_episode_starts", "_last_original_obs", "ep_info_buffer",
+    "ep_success_buffer", "rollout_buffer_class", "replay_buffer_class", "action_noise",
+)  # fmt: skip
+"""Entries SB3 rebuilds itself when they are None (buffers, the last observation)."""
+_SCHEDULES = ("learning_rate", "lr_schedule", "clip_range", "clip_range_vf",
+              "exploration_schedule")  # fmt: skip
+
+
+def custom_objects(model: ModelFile, algo_cls: type, for_training: bool) -> dict[str, Any]:
+    """A replacement for every ``:serialized:`` entry of ``model``'s ``data``, so SB3's
+    loader deserialises none; raises :class:`ModelFileError` naming an entry it cannot
+    rebuild."""
+    builders: dict[str, Callable[[dict], Any]] = {
+        "observation_space": lambda e: _observation_space(model, e),
+        "action_space": lambda e: _action_space(model, e),
+        "policy_kwargs": lambda e: _policy_kwargs(model, e),
+        "policy_class": lambda e: _policy_class(model, algo_cls, e),
+    }
+    out: dict[str, Any] = {}
+    for key, entry in model.data.items():
+        if not (isinstance(entry, dict) and ":serialized:" in entry):
+            continue
+        if key in builders:
+            out[key] = builders[key](entry)
+        elif key in _SCHEDULES:
+            out[key] = _schedule(model, key, entry, for_training)
+        elif key in _NOT_FOR_PREDICTION:
+            out[key] = None
+        elif key == "train_freq" and not for_training:
+            out[key] = 4  # DQN's training frequency: prediction never reads it
+        else:
+            raise model.fail(key, "is a pickled object that safeland does not rebuild")
+    return out
+
+
+def _policy_class(model: ModelFile, algo_cls: type, entry: dict) -> type:
+    """SB3's multi-input policy of ``algo_cls`` (safeland's observations are a Dict)."""
+    module = str(entry.get("__module__", ""))
+    if not module.startswith("stable_baselines3."):
+        raise model.fail("policy_class", f"is not a Stable-Baselines3 policy ({module!r})")
+    return algo_cls.policy_aliases["MultiInputPolicy"]
+
+
+def load_model(
+    model: ModelFile,
+    algorithm: str | None = None,
+    env: Any = None,
+    *,
+    for_training: bool = False,
+    **kwargs: Any,
+) -> Any:
+    """The SB3 model ``model`` holds, loaded with every pickled entry replaced (see the module
+    docstring) on the CPU; ``env`` and ``kwargs`` as SB3's ``load`` takes them. Raises
+    :class:`ModelFileError` naming the file and what does not fit."""
+    try:
+        import stable_baselines3
+    except ImportError as exc:
+        raise ImportError(
+            f"loading the model {str(model.path)!r} needs Stable-Baselines3: "
+            "pip install 'safeland[sb3]'"
+        ) from exc
+    name = algorithm or algorithm_of(model)
+    algo_cls = getattr(stable_baselines3, str(name), None)
+    if not isinstance(algo_cls, type):
+        raise ValueError(f"--algo must be a Stable-Baselines3 class such as PPO, A2C or DQN, "
+                         f"got {name!r}")  # fmt: skip
+    custom = custom_objects(model, algo_cls, for_training)
+    try:
+        return algo_cls.load(
+            io.BytesIO(model.raw), env=env, device="cpu", custom_objects=custom, **kwargs
+        )
+    except Exception as exc:  # noqa: BLE001 - torch, SB3 and space errors: one line naming it
+        why = " ".join(str(exc).split())[:300]
+        raise ModelFileError(
+            f"model file {str(model.path)!r} cannot be loaded as a {name} model for this env: "
+            f"{type(exc).__name__}: {why}"
+        ) from None
