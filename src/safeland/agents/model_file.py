@@ -158,10 +158,11 @@ def _allowed_classes() -> dict[str, type]:
 
     from safeland.train.extractors import MobileNetV2Features, SmallCNN
 
+    nn, optim = torch.nn, torch.optim
     classes = [SmallCNN, MobileNetV2Features, torch_layers.CombinedExtractor,
-               torch_layers.NatureCNN, torch_layers.FlattenExtractor, torch.nn.Tanh,
-               torch.nn.ReLU, torch.nn.LeakyReLU, torch.nn.ELU, torch.nn.GELU,
-               torch.optim.Adam, torch.optim.AdamW, torch.optim.RMSprop, torch.optim.SGD]  # fmt: skip
+               torch_layers.NatureCNN, torch_layers.FlattenExtractor, nn.Tanh, nn.ReLU,
+               nn.LeakyReLU, nn.ELU, nn.GELU, optim.Adam, optim.AdamW, optim.RMSprop,
+               optim.SGD]  # fmt: skip
     return {str(c): c for c in classes}
 
 
