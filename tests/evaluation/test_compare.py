@@ -5,7 +5,7 @@ import numpy as np
 from safeland.agents import JustLandAgent, RandomAgent
 from safeland.config import EnvConfig, EvaluationConfig
 from safeland.evaluation import compare, read_result
-from safeland.evaluation.compare import agent_dir_names
+from safeland.evaluation.compare import agent_labels
 
 
 def test_same_episodes_for_every_agent_and_one_table(tmp_path):
@@ -25,4 +25,7 @@ def test_same_episodes_for_every_agent_and_one_table(tmp_path):
 
 
 def test_dir_names_are_unique():
-    assert agent_dir_names(["a", "b", "a", "a"]) == ["a", "b", "a-2", "a-3"]
+    assert agent_labels(["a", "b", "a", "a"]) == ["a", "b", "a-2", "a-3"]
+    assert agent_labels(["..", ".", "", "a/b", "A", "figures", "a-2", "a"]) == [
+        "agent", "agent-2", "agent-3", "a-b", "A", "figures-2", "a-2", "a-3"
+    ]  # fmt: skip

@@ -52,8 +52,16 @@ def test_existing_directory_is_never_overwritten_silently(result, tmp_path):
     with pytest.raises(FileExistsError, match=f"{out}.*--overwrite"):
         write_result(result, out)
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
-    write_result(result, out, overwrite=True)
-    assert (out / "notes.txt").read_text() == "keep me" and (out / "summary.json").is_file()
+    with pytest.raises(FileExistsError, match="notes.txt"):
+        write_result(result, out, overwrite=True)  # not a file safeland wrote
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+    (out / "notes.txt").unlink()
+    write_result(result, out)
+    (out / "figures").mkdir()
+    (out / "figures" / "success.png").write_bytes(b"old figure")
+    write_result(result, out, overwrite=True)  # the folder is emptied: no stale figures
+    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
     prepare_output_dir(tmp_path / "empty")  # missing is fine
     (tmp_path / "file").write_text("x")
     with pytest.raises(FileExistsError, match="not a directory"):

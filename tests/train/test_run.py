@@ -169,3 +169,14 @@ def test_cli_hp_overrides_are_recorded_and_checked(tmp_path, capsys):
     assert main(["train", "--out", str(out), "--resume", "--hp", "ent_coef=0"]) == 2
     assert "--hp cannot change a run being resumed" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_new_run_refuses_a_folder_that_is_not_a_run(tmp_path, capsys):
+    out = tmp_path / "someone"
+    out.mkdir()
+    (out / "model.zip").write_bytes(b"someone's model")
+    assert main(["train", "--out", str(out), "--total-steps", "64", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "holds no safeland run" in err and len(err.strip().splitlines()) == 1
+    assert (out / "model.zip").read_bytes() == b"someone's model"
+    assert sorted(p.name for p in out.iterdir()) == ["model.zip"]

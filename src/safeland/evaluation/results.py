@@ -16,7 +16,10 @@ import csv
 import json
 import math
 import os
-from collections.abc import Sequence
+import shutil
+import tempfile
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +30,11 @@ from safeland.evaluation.runner import EPISODE_FIELDS, OUTCOMES, STEP_FIELDS, Ev
 
 __all__ = [
     "RESULT_FILES",
+    "COMPARISON_STEM",
     "prepare_output_dir",
+    "staged_dir",
     "write_result",
+    "write_result_files",
     "read_result",
     "read_summary",
     "markdown_table",
@@ -39,21 +45,89 @@ RESULT_FILES = ("summary.json", "summary.md", "episodes.csv", "trajectories.npz"
 """Files :func:`write_result` writes into an evaluation directory."""
 
 
-def prepare_output_dir(out: str | Path, overwrite: bool = False) -> Path:
-    """Check that ``out`` may be written: it must not exist or be empty, unless ``overwrite``.
+COMPARISON_STEM = "comparison"
+"""File stem of the comparison table in a compare directory (``.md``, ``.csv``, ``.json``)."""
 
-    Raises FileExistsError naming the directory (nothing is touched). Call it before running
-    episodes so that a long evaluation does not end in a refusal.
+_OWN_FILES = frozenset(RESULT_FILES) | {f"{COMPARISON_STEM}{s}" for s in (".md", ".csv", ".json")}
+_FIGURES = "figures"
+
+
+def foreign_entry(directory: Path) -> Path | None:
+    """The first entry of ``directory`` that no evaluation or comparison writes (None if all
+    are its own): result and table files, ``figures/`` of images, agents' result folders.
+    Symbolic links are never its own."""
+    for entry in sorted(directory.iterdir()):
+        if entry.is_symlink():
+            return entry
+        if entry.is_file() and (entry.name in _OWN_FILES or entry.name.endswith(".tmp")):
+            continue
+        if entry.is_dir() and entry.name == _FIGURES:
+            odd = [p for p in entry.iterdir() if p.is_symlink() or not p.is_file()
+                   or p.suffix not in (".png", ".gif")]  # fmt: skip
+            if odd:
+                return odd[0]
+            continue
+        if entry.is_dir() and (entry / "summary.json").is_file():
+            inner = foreign_entry(entry)
+            if inner is None:
+                continue
+            return inner
+        return entry
+    return None
+
+
+def prepare_output_dir(out: str | Path, overwrite: bool = False) -> Path:
+    """Check that ``out`` may be written: it must not exist or be empty, or with ``overwrite``
+    hold only what an evaluation or comparison writes (:func:`foreign_entry`), all of which
+    the new results replace.
+
+    Raises FileExistsError naming the directory or the foreign file (nothing is touched).
+    Call it before running episodes so that a long evaluation does not end in a refusal.
     """
     out = Path(out)
+    if out.is_symlink():
+        raise FileExistsError(f"output path {str(out)!r} is a symbolic link; name a folder")
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"output path {str(out)!r} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not overwrite:
-        raise FileExistsError(
-            f"output directory {str(out)!r} already exists and is not empty; choose another "
-            "--out or pass --overwrite to replace its results"
-        )
+    if out.is_dir() and any(out.iterdir()):
+        if not overwrite:
+            raise FileExistsError(
+                f"output directory {str(out)!r} already exists and is not empty; choose another "
+                "--out or pass --overwrite to replace its results"
+            )
+        foreign = foreign_entry(out)
+        if foreign is not None:
+            raise FileExistsError(
+                f"--overwrite replaces only results safeland wrote, and {str(out)!r} holds "
+                f"{str(foreign)!r}: choose another --out"
+            )
     return out
+
+
+@contextmanager
+def staged_dir(out: str | Path) -> Iterator[Path]:
+    """A new hidden sibling folder of ``out`` to write into; when the block ends without an
+    error it takes ``out``'s place by a rename (the old ``out`` is renamed away first and
+    removed after), so a kill never leaves ``out`` looking complete with missing files. On
+    an error the sibling is removed and ``out`` is left as it was."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
+    try:
+        yield tmp
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o777 & ~mask)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = None
+    if out.is_dir() and any(out.iterdir()):
+        old = tmp.with_suffix(".old")
+        os.rename(out, old)
+    os.rename(tmp, out)  # onto a missing or empty folder: one step
+    if old is not None:
+        shutil.rmtree(old)
 
 
 def _json_ready(value: Any) -> Any:
@@ -73,9 +147,17 @@ def _write_text(path: Path, text: str) -> None:
 
 
 def write_result(result: EvaluationResult, out: str | Path, overwrite: bool = False) -> Path:
-    """Write ``result``'s files into ``out`` (created); see the module docstring."""
+    """Write ``result``'s files into ``out`` (see the module docstring), staged in a sibling
+    folder and renamed into place (:func:`staged_dir`); ``overwrite`` as
+    :func:`prepare_output_dir` allows."""
     out = prepare_output_dir(out, overwrite)
-    out.mkdir(parents=True, exist_ok=True)
+    with staged_dir(out) as tmp:
+        write_result_files(result, tmp)
+    return out
+
+
+def write_result_files(result: EvaluationResult, out: Path) -> None:
+    """``result``'s files into the existing folder ``out``."""
     summary = result.summary()
     _write_text(out / "summary.json", json.dumps(_json_ready(summary), indent=2) + "\n")
     table = markdown_table([summary])
@@ -84,20 +166,17 @@ def write_result(result: EvaluationResult, out: str | Path, overwrite: bool = Fa
     _write_text(out / "summary.md", table)
     config = {"env": result.config.to_dict(), "evaluation": vars(result.evaluation).copy()}
     _write_text(out / "config.json", json.dumps(config, indent=2) + "\n")
-    with open(out / "episodes.csv.tmp", "w", newline="") as fh:
+    with open(out / "episodes.csv", "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(EPISODE_FIELDS)
         columns = [result.episodes[f] for f in EPISODE_FIELDS]
         for row in zip(*columns, strict=True):
             writer.writerow([_csv_cell(v) for v in row])
-    os.replace(out / "episodes.csv.tmp", out / "episodes.csv")
     arrays = {f: result.steps[f] for f in STEP_FIELDS}
     arrays["offsets"] = result.offsets
     arrays.update({f"episode/{f}": result.episodes[f] for f in EPISODE_FIELDS})
-    with open(out / "trajectories.npz.tmp", "wb") as fh:
+    with open(out / "trajectories.npz", "wb") as fh:
         np.savez_compressed(fh, **arrays)
-    os.replace(out / "trajectories.npz.tmp", out / "trajectories.npz")
-    return out
 
 
 def _csv_cell(value: Any) -> Any:

@@ -251,6 +251,23 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
     return {"path": str(path), "sha256": sha256, "num_timesteps": int(source.num_timesteps)}
 
 
+def check_new_run_dir(out: Path) -> None:
+    """Refuse (FileExistsError naming it) an ``out`` that is a file, a link, already holds a
+    run, or holds anything else: a new run starts in a missing or empty folder only."""
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise FileExistsError(f"--out {str(out)!r} exists and is not a folder")
+    if (out / RUN_FILE).exists():
+        raise FileExistsError(
+            f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
+            f"or choose another --out"
+        )
+    if out.is_dir() and any(out.iterdir()):
+        raise FileExistsError(
+            f"--out {str(out)!r} is not empty and holds no safeland run ({RUN_FILE}); a new "
+            "run starts in a missing or empty folder: choose another --out"
+        )
+
+
 def _write_json(path: Path, doc: dict) -> None:
     from safeland.train.callbacks import atomic_save
 
@@ -312,11 +329,7 @@ def train(
         encoder = record["encoder"]
         mobilenet_weights = record.get("mobilenet_weights")
     else:
-        if (out / RUN_FILE).exists():
-            raise FileExistsError(
-                f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
-                f"or choose another --out"
-            )
+        check_new_run_dir(out)
         reward = reward if reward is not None else preset.reward
         env_config = training_env_config(config, reward)
         budget = int(total_steps if total_steps is not None else preset.total_steps)
