@@ -1,7 +1,7 @@
 """Evaluate several agents on the same episodes and write one comparison table.
 
-``DIR/<label>/`` holds each agent's evaluation directory (:func:`agent_labels`); ``DIR/comparison.{md,csv,json}``
-the table. Every agent flies the same seeds, hence the same starts.
+``DIR/<label>/`` holds each agent's evaluation directory (:func:`agent_labels`);
+``DIR/comparison.{md,csv,json}`` the table. Every agent flies the same seeds, hence the same starts.
 """
 
 from __future__ import annotations
