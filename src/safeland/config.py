@@ -12,7 +12,12 @@ This module imports nothing else of safeland.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import numbers
+import types
+import typing
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,8 +38,10 @@ __all__ = [
     "EVALUATION_SEED_STRIDE",
     "EvaluationConfig",
     "RandomizationConfig",
-    "value_like",
-    "parse_env_overrides",
+    "check_fields",
+    "field_types",
+    "replace_fields",
+    "from_mapping",
 ]
 
 
@@ -49,71 +56,126 @@ def require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
         raise ConfigError(f"{field_name} must be {allowed}, got {value!r}")
 
 
-_require = require
+@functools.cache
+def field_types(cls: type) -> dict[str, Any]:
+    """The evaluated type annotation of each field of dataclass ``cls``."""
+    return typing.get_type_hints(cls)
 
 
-def value_like(sample: Any, text: str, label: str) -> Any:
-    """``text`` (from a command line) as a value of ``sample``'s type, for field ``label``.
-
-    bool: ``true``/``false``; int (``1_000`` allowed); float; tuple: comma-separated items of
-    its first item's type; None (an unset optional path): the text, or None for ``none``;
-    anything else: the text. A value that does not parse raises :class:`ConfigError` naming
-    ``label`` and the expected form.
-    """
-    text = text.strip()
-    if isinstance(sample, tuple):
-        item = sample[0] if sample else 0.0
-        parts = [t for t in text.split(",") if t.strip()]
-        try:
-            return tuple(value_like(item, t, label) for t in parts)
-        except ConfigError:
-            kind = "integers" if isinstance(item, int) else "numbers"
-            raise ConfigError(
-                f"{label} must be a comma-separated list of {kind}, got {text!r}"
-            ) from None
-    try:
-        if isinstance(sample, bool):
-            if text.lower() not in ("true", "false"):
-                raise ValueError(text)
-            return text.lower() == "true"
-        if isinstance(sample, int):
-            return int(text.replace("_", ""))
-        if isinstance(sample, float):
-            return float(text.replace("_", ""))
-    except ValueError:
-        raise ConfigError(f"{label} must be {type(sample).__name__}, got {text!r}") from None
-    if sample is None and text.lower() == "none":
-        return None
-    return text
+def _describe(hint: Any) -> str:
+    """``hint`` in words, as an error message says what a field allows."""
+    args = typing.get_args(hint)
+    if hint is bool:
+        return "true or false"
+    if hint is int:
+        return "an integer"
+    if hint is float:
+        return "a finite number"
+    if hint is str:
+        return "a string"
+    if hint is type(None):
+        return "null (None)"
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        return " or ".join(_describe(a) for a in args)
+    if typing.get_origin(hint) is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of ({_describe(args[0])})"
+        return f"a list of {len(args)} ({', '.join(_describe(a) for a in args)})"
+    if dataclasses.is_dataclass(hint):
+        return f"a {hint.__name__} (a mapping of its fields)"
+    return getattr(hint, "__name__", str(hint))
 
 
-def parse_env_overrides(items: list[str] | tuple[str, ...], base: EnvConfig | None = None) -> dict:
-    """``["section__field=VALUE", ...]`` (the CLI's ``--env``) -> keyword arguments of
-    :meth:`EnvConfig.replace`, each value converted to the type the field has in ``base``
-    (default ``EnvConfig()``), e.g. ``scene__cache_size=512`` or ``randomize__noise=4``.
+_WRONG = object()
 
-    A malformed item, an unknown section or field, or a value of the wrong type raises
-    :class:`ConfigError` naming it and what is allowed.
-    """
-    base = base if base is not None else EnvConfig()
-    sections = [f.name for f in dataclasses.fields(EnvConfig)]
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        key = key.strip()
-        section, _, name = key.partition("__")
-        if not sep or not name or not text.strip():
-            raise ConfigError(f"--env takes SECTION__FIELD=VALUE (e.g. scene__cache_size=512), "
-                              f"got {item!r}")  # fmt: skip
-        if section not in sections:
-            raise ConfigError(f"--env section must be one of {sections}, got {section!r}")
-        sub = getattr(base, section)
-        valid = sorted(f.name for f in dataclasses.fields(sub))
-        if name not in valid:
-            raise ConfigError(f"--env: {type(sub).__name__} has no field {name!r}; fields are "
-                              f"{valid}")  # fmt: skip
-        out[key] = value_like(getattr(sub, name), text, f"--env {key}")
-    return out
+
+def _checked(value: Any, hint: Any) -> Any:
+    """``value`` as a value of type ``hint`` (int as float, a list as a tuple), or ``_WRONG``."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint is bool:
+        return value if isinstance(value, bool) else _WRONG
+    if hint is int:
+        ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+        return int(value) if ok else _WRONG
+    if hint is float:
+        ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+        return float(value) if ok and math.isfinite(value) else _WRONG
+    if hint is str:
+        return value if isinstance(value, str) else _WRONG
+    if hint is type(None):
+        return None if value is None else _WRONG
+    if isinstance(hint, types.UnionType) or origin is typing.Union:
+        for arm in sorted(args, key=lambda a: a is not type(None)):
+            got = _checked(value, arm)
+            if got is not _WRONG:
+                return got
+        return _WRONG
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            return _WRONG
+        items = args[:1] * len(value) if len(args) == 2 and args[1] is Ellipsis else args
+        if len(items) != len(value):
+            return _WRONG
+        got = tuple(_checked(v, h) for v, h in zip(value, items, strict=True))
+        return _WRONG if any(g is _WRONG for g in got) else got
+    if dataclasses.is_dataclass(hint):
+        return value if isinstance(value, hint) else _WRONG
+    return value
+
+
+def check_fields(obj: Any) -> None:
+    """Check every field of the frozen dataclass ``obj`` against its annotation and normalise
+    it (an integer given for a float becomes a float, a list a tuple): booleans are only
+    ``True``/``False``, numbers never booleans, floats finite (no NaN, no infinity). Raises
+    :class:`ConfigError` naming the field, what it allows and the value. Every config and
+    options dataclass calls it first in ``__post_init__``."""
+    cls = type(obj)
+    hints = field_types(cls)
+    for f in dataclasses.fields(cls):
+        value = getattr(obj, f.name)
+        got = _checked(value, hints[f.name])
+        require(got is not _WRONG, f"{cls.__name__}.{f.name}", _describe(hints[f.name]), value)
+        if got is not value:
+            object.__setattr__(obj, f.name, got)
+
+
+def replace_fields(obj: Any, changes: Mapping[str, Any]) -> Any:
+    """``dataclasses.replace(obj, **changes)``; a field ``obj`` does not have raises
+    :class:`ConfigError` naming it and the fields there are."""
+    valid = sorted(f.name for f in dataclasses.fields(obj))
+    unknown = sorted(set(changes) - set(valid))
+    if unknown:
+        raise ConfigError(f"{type(obj).__name__} has no field {unknown[0]!r}; fields are {valid}")
+    return dataclasses.replace(obj, **changes)
+
+
+def from_mapping(cls: type, data: Any, label: str | None = None) -> Any:
+    """``cls(**data)`` for a mapping read from a file or a record: a value that is not a
+    mapping, an unknown or missing field, or a wrong value raises :class:`ConfigError` naming
+    the field; a field whose type is a dataclass is built from a nested mapping."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(
+            f"{label or cls.__name__} must be a mapping of {cls.__name__} fields, got {data!r}"
+        )
+    hints = field_types(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ConfigError(f"{cls.__name__} has no field {unknown[0]!r}; fields are {sorted(names)}")
+    kwargs = {
+        k: from_mapping(hints[k], v, f"{cls.__name__}.{k}")
+        if dataclasses.is_dataclass(hints[k])
+        else v
+        for k, v in data.items()
+    }
+    missing = sorted(
+        f.name for f in dataclasses.fields(cls)
+        if f.name not in kwargs and f.default is dataclasses.MISSING
+        and f.default_factory is dataclasses.MISSING
+    )  # fmt: skip
+    if missing:
+        raise ConfigError(f"{cls.__name__} lacks field {missing[0]!r}")
+    return cls(**kwargs)
 
 
 ACTION_FRAMES = ("body", "world")
@@ -196,25 +258,26 @@ class SceneConfig:
     20 texels per metre); the others are regenerated when drawn again."""
 
     def __post_init__(self) -> None:
-        _require(
+        check_fields(self)
+        require(
             isinstance(self.name, str) and self.name.strip() != "",
             "SceneConfig.name",
             "a non-empty string",
             self.name,
         )
-        _require(self.size > 0, "SceneConfig.size", "> 0 metres", self.size)
-        _require(self.footprint > 0, "SceneConfig.footprint", "> 0 metres", self.footprint)
-        _require(
+        require(self.size > 0, "SceneConfig.size", "> 0 metres", self.size)
+        require(self.footprint > 0, "SceneConfig.footprint", "> 0 metres", self.footprint)
+        require(
             self.fence is None or self.fence > 0, "SceneConfig.fence", "None or > 0 m", self.fence
         )
-        _require(
+        require(
             0 < self.max_slope_deg < 90,
             "SceneConfig.max_slope_deg",
             "in (0, 90) degrees",
             self.max_slope_deg,
         )
-        _require(self.max_roughness > 0, "SceneConfig.max_roughness", "> 0 m", self.max_roughness)
-        _require(self.cache_size >= 1, "SceneConfig.cache_size", ">= 1", self.cache_size)
+        require(self.max_roughness > 0, "SceneConfig.max_roughness", "> 0 m", self.max_roughness)
+        require(self.cache_size >= 1, "SceneConfig.cache_size", ">= 1", self.cache_size)
         if self.metres is not None:
             m = self.metres
             ok = (
@@ -222,17 +285,17 @@ class SceneConfig:
                 and len(m) == 2
                 and all(isinstance(v, (int, float)) and v > 0 for v in m)
             )
-            _require(ok, "SceneConfig.metres", "(width, height) in metres, both > 0", m)
+            require(ok, "SceneConfig.metres", "(width, height) in metres, both > 0", m)
             object.__setattr__(self, "metres", (float(m[0]), float(m[1])))
-        _require(self.cells >= 1, "SceneConfig.cells", "an integer >= 1", self.cells)
-        _require(self.cell_size > 0, "SceneConfig.cell_size", "> 0 metres", self.cell_size)
-        _require(
+        require(self.cells >= 1, "SceneConfig.cells", "an integer >= 1", self.cells)
+        require(self.cell_size > 0, "SceneConfig.cell_size", "> 0 metres", self.cell_size)
+        require(
             self.texels_per_metre > 0,
             "SceneConfig.texels_per_metre",
             "> 0",
             self.texels_per_metre,
         )
-        _require(self.margin >= 0, "SceneConfig.margin", ">= 0 metres", self.margin)
+        require(self.margin >= 0, "SceneConfig.margin", ">= 0 metres", self.margin)
 
 
 @dataclass(frozen=True)
@@ -247,19 +310,20 @@ class CameraConfig:
     """Image height in pixels. Pixels are square: the vertical FOV follows the aspect ratio."""
 
     def __post_init__(self) -> None:
-        _require(
+        check_fields(self)
+        require(
             0.0 < self.fov_deg < 180.0,
             "CameraConfig.fov_deg",
             "in the open interval (0, 180) degrees",
             self.fov_deg,
         )
-        _require(
+        require(
             isinstance(self.width, int) and self.width >= 1,
             "CameraConfig.width",
             "an integer >= 1 pixels",
             self.width,
         )
-        _require(
+        require(
             isinstance(self.height, int) and self.height >= 1,
             "CameraConfig.height",
             "an integer >= 1 pixels",
@@ -294,8 +358,9 @@ class MotionConfig:
     ``False`` draws it uniform in [0, 2 pi)."""
 
     def __post_init__(self) -> None:
-        _require(self.step > 0, "MotionConfig.step", "> 0 metres", self.step)
-        _require(
+        check_fields(self)
+        require(self.step > 0, "MotionConfig.step", "> 0 metres", self.step)
+        require(
             self.action_frame in ACTION_FRAMES,
             "MotionConfig.action_frame",
             f"one of {ACTION_FRAMES}",
@@ -303,11 +368,11 @@ class MotionConfig:
         )
         for name in ("x_range", "y_range", "z_range"):
             lo, hi = getattr(self, name)
-            _require(lo < hi, f"MotionConfig.{name}", "(low, high) with low < high", (lo, hi))
-        _require(
+            require(lo < hi, f"MotionConfig.{name}", "(low, high) with low < high", (lo, hi))
+        require(
             self.z_range[0] > 0, "MotionConfig.z_range", "above the floor (low > 0)", self.z_range
         )
-        _require(
+        require(
             self.ceiling >= self.z_range[1],
             "MotionConfig.ceiling",
             f">= the top of z_range ({self.z_range[1]})",
@@ -331,20 +396,21 @@ class TaskConfig:
     """Stationary actions in one episode that end it under early termination."""
 
     def __post_init__(self) -> None:
-        _require(
+        check_fields(self)
+        require(
             self.touchdown_height > 0,
             "TaskConfig.touchdown_height",
             "> 0 metres",
             self.touchdown_height,
         )
-        _require(
+        require(
             0.0 <= self.success_threshold < 1.0,
             "TaskConfig.success_threshold",
             "in [0, 1)",
             self.success_threshold,
         )
-        _require(self.max_steps >= 1, "TaskConfig.max_steps", "an integer >= 1", self.max_steps)
-        _require(
+        require(self.max_steps >= 1, "TaskConfig.max_steps", "an integer >= 1", self.max_steps)
+        require(
             self.trigger_limit >= 1,
             "TaskConfig.trigger_limit",
             "an integer >= 1",
@@ -384,9 +450,8 @@ class RewardConfig:
     Training switches :attr:`TaskConfig.early_termination` on from it; evaluation never does."""
 
     def __post_init__(self) -> None:
-        _require(
-            self.height_scale > 0, "RewardConfig.height_scale", "> 0 metres", self.height_scale
-        )
+        check_fields(self)
+        require(self.height_scale > 0, "RewardConfig.height_scale", "> 0 metres", self.height_scale)
         for name in (
             "landed_reward",
             "unsafe_landing_penalty",
@@ -394,7 +459,7 @@ class RewardConfig:
             "timeout_penalty",
             "early_stop_penalty",
         ):
-            _require(
+            require(
                 getattr(self, name) >= 0,
                 f"RewardConfig.{name}",
                 ">= 0 (a magnitude)",
@@ -476,9 +541,10 @@ class RandomizationConfig:
     in pixels is uniform in [0, blur]."""
 
     def __post_init__(self) -> None:
+        check_fields(self)
         for name, hi in (("exposure", 4.0), ("colour", 1.0), ("noise", 128.0), ("blur", 8.0)):
             value = getattr(self, name)
-            _require(0.0 <= value <= hi, f"RandomizationConfig.{name}", f"in [0, {hi}]", value)
+            require(0.0 <= value <= hi, f"RandomizationConfig.{name}", f"in [0, {hi}]", value)
 
     @property
     def enabled(self) -> bool:
@@ -498,20 +564,7 @@ class EnvConfig:
     randomize: RandomizationConfig = field(default_factory=RandomizationConfig)
 
     def __post_init__(self) -> None:
-        for name, cls in (
-            ("scene", SceneConfig),
-            ("camera", CameraConfig),
-            ("motion", MotionConfig),
-            ("task", TaskConfig),
-            ("reward", RewardConfig),
-            ("randomize", RandomizationConfig),
-        ):
-            _require(
-                isinstance(getattr(self, name), cls),
-                f"EnvConfig.{name}",
-                f"a {cls.__name__}",
-                getattr(self, name),
-            )
+        check_fields(self)
 
     def replace(self, **changes: Any) -> EnvConfig:
         """A copy with fields changed; nested fields by ``section__field=value``.
@@ -522,60 +575,29 @@ class EnvConfig:
         top: dict[str, Any] = {}
         nested: dict[str, dict[str, Any]] = {}
         for key, value in changes.items():
-            if "__" in key:
-                section, sub = key.split("__", 1)
+            section, sep, sub = key.partition("__")
+            if sep:
                 nested.setdefault(section, {})[sub] = value
             else:
                 top[key] = value
         if isinstance(top.get("reward"), str):
             top["reward"] = reward_preset(top["reward"])
+        sections = [f.name for f in dataclasses.fields(self)]
         for section, subs in nested.items():
-            if section not in {f.name for f in dataclasses.fields(self)}:
-                raise ConfigError(
-                    f"EnvConfig section must be one of scene, camera, motion, task, reward, "
-                    f"randomize; "
-                    f"got {section!r}"
-                )
-            base = top.get(section, getattr(self, section))
-            valid = {f.name for f in dataclasses.fields(base)}
-            for sub in subs:
-                if sub not in valid:
-                    raise ConfigError(
-                        f"{type(base).__name__} has no field {sub!r}; fields are {sorted(valid)}"
-                    )
-            top[section] = dataclasses.replace(base, **subs)
-        return dataclasses.replace(self, **top)
+            if section not in sections:
+                raise ConfigError(f"EnvConfig section must be one of {sections}, got {section!r}")
+            top[section] = replace_fields(top.get(section, getattr(self, section)), subs)
+        return replace_fields(self, top)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-serialisable dict of the whole configuration."""
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> EnvConfig:
-        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
-        sections = {
-            "scene": SceneConfig,
-            "camera": CameraConfig,
-            "motion": MotionConfig,
-            "task": TaskConfig,
-            "reward": RewardConfig,
-            "randomize": RandomizationConfig,
-        }
-        kwargs: dict[str, Any] = {}
-        for key, value in data.items():
-            if key not in sections:
-                raise ConfigError(f"EnvConfig key must be one of {sorted(sections)}, got {key!r}")
-            sub_cls = sections[key]
-            valid = {f.name for f in dataclasses.fields(sub_cls)}
-            unknown = set(value) - valid
-            if unknown:
-                raise ConfigError(
-                    f"{sub_cls.__name__} has no field(s) {sorted(unknown)}; fields are "
-                    f"{sorted(valid)}"
-                )
-            value = {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
-            kwargs[key] = sub_cls(**value)
-        return cls(**kwargs)
+    def from_dict(cls, data: Any) -> EnvConfig:
+        """Inverse of :meth:`to_dict`: a mapping of sections, each a mapping of fields (missing
+        ones take their defaults); anything else raises :class:`ConfigError` naming it."""
+        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)
@@ -594,19 +616,20 @@ class EvaluationConfig:
     """Passed to ``predict``: trained policies act greedily, as SB3's ``evaluate_policy``."""
 
     def __post_init__(self) -> None:
-        _require(
+        check_fields(self)
+        require(
             isinstance(self.episodes, int) and 1 <= self.episodes <= EVALUATION_SEED_STRIDE,
             "EvaluationConfig.episodes",
             f"an integer in [1, {EVALUATION_SEED_STRIDE}]",
             self.episodes,
         )
-        _require(
+        require(
             isinstance(self.seed, int) and self.seed >= 0,
             "EvaluationConfig.seed",
             "an integer >= 0",
             self.seed,
         )
-        _require(
+        require(
             isinstance(self.num_envs, int) and self.num_envs >= 1,
             "EvaluationConfig.num_envs",
             "an integer >= 1",

@@ -19,7 +19,8 @@ from safeland.agents.model_file import (  # noqa: E402
     read_model_file,
 )
 from safeland.cli import main  # noqa: E402
-from safeland.train.presets import parse_overrides, train_preset  # noqa: E402
+from safeland.cli._assignments import parse_hp_overrides  # noqa: E402
+from safeland.train.presets import train_preset  # noqa: E402
 from safeland.train.run import train  # noqa: E402
 
 TINY_HP = [
@@ -27,7 +28,7 @@ TINY_HP = [
     "image_features=16", "pi_layers=16", "vf_layers=16", "checkpoint_every=64",
     "torch_threads=1",
 ]  # fmt: skip
-TINY = train_preset("fast").replace(**parse_overrides(TINY_HP))
+TINY = train_preset("fast").replace(**parse_hp_overrides(TINY_HP))
 
 
 class _Payload:

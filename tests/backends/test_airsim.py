@@ -106,7 +106,7 @@ def test_port_closed():
 
 
 def test_options_are_checked():
-    with pytest.raises(ConfigError, match="unknown airsim backend option"):
+    with pytest.raises(ConfigError, match="AirSimOptions has no field .prot."):
         LandingEnv(backend="airsim", backend_kwargs={"prot": 1})
     with pytest.raises(ConfigError, match="AirSimOptions.timeout"):
         LandingEnv(backend="airsim", backend_kwargs={"timeout": 0.5})

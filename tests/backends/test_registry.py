@@ -18,7 +18,7 @@ def test_unknown_backend_lists_the_names():
 
 
 def test_unknown_option_lists_the_options():
-    with pytest.raises(ConfigError, match="unknown unrealcv backend option.*'prot'.*'port'"):
+    with pytest.raises(ConfigError, match="UnrealCVOptions has no field 'prot'.*'port'"):
         create("unrealcv", EnvConfig(), 1, prot=9000)
 
 

@@ -100,7 +100,7 @@ def test_bad_settings_name_the_key(data, message):
     ("fields", "message"),
     [
         ({"attempts": 0}, "{}.attempts must be an integer >= 1, got 0"),
-        ({"attempts": 2.0}, "{}.attempts must be an integer >= 1, got 2.0"),
+        ({"attempts": 2.0}, "{}.attempts must be an integer, got 2.0"),
         ({"backoff": -0.5}, "{}.backoff must be >= 0 seconds, got -0.5"),
         (
             {"backoff": 2.0, "backoff_max": 1.0},
@@ -130,7 +130,7 @@ def test_backend_options_replace_fields_of_the_given_or_default_options():
     assert opts == UnrealCVOptions(port=(9001, 9002), timeout=2.0, safe_objects=("A", "B"))
     assert backend_options("airsim") == AirSimOptions()
     assert backend_options("airsim", None, port=41452) == AirSimOptions(port=41452)
-    with pytest.raises(ConfigError, match=r"unknown airsim backend option\(s\) \['backend'\]"):
+    with pytest.raises(ConfigError, match="AirSimOptions has no field 'backend'"):
         backend_options("airsim", None, backend="x")
     with pytest.raises(ConfigError, match="UnrealCVOptions.port must be a TCP port"):
         backend_options("unrealcv", None, port=0)

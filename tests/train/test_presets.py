@@ -66,43 +66,6 @@ def test_import_train_does_not_import_torch():
     assert out.stdout.strip() == "False"
 
 
-def test_parse_overrides_converts_to_the_field_types():
-    from safeland.train.presets import parse_overrides
-
-    got = parse_overrides(
-        ["lr_schedule=linear", "ent_coef=0.005", "n_steps=128", "cnn_channels=32,64,64",
-         "share_features_extractor=false", "total_steps=1_000_000"]
-    )  # fmt: skip
-    assert got == {
-        "lr_schedule": "linear",
-        "ent_coef": 0.005,
-        "n_steps": 128,
-        "cnn_channels": (32, 64, 64),
-        "share_features_extractor": False,
-        "total_steps": 1_000_000,
-    }
-    p = train_preset("fast").replace(**got)
-    assert p.lr_schedule == "linear" and p.cnn_channels == (32, 64, 64)
-
-
-@pytest.mark.parametrize(
-    "item,match",
-    [
-        ("ent_coef", "FIELD=VALUE"),
-        ("learning_rat=1e-3", "no field 'learning_rat'.*learning_rate"),
-        ("name=x", "no field 'name'"),
-        ("n_steps=1.5", "n_steps must be int"),
-        ("cnn_channels=a,b", "cnn_channels must be a comma-separated list"),
-        ("share_features_extractor=yes", "share_features_extractor must be bool"),
-    ],
-)
-def test_parse_overrides_rejects_bad_items(item, match):
-    from safeland.train.presets import parse_overrides
-
-    with pytest.raises(ConfigError, match=match):
-        parse_overrides([item])
-
-
 def test_lr_schedule_is_validated():
     assert train_preset("fast").lr_schedule == "constant"
     with pytest.raises(ConfigError, match="TrainPreset.lr_schedule.*linear"):

@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from safeland.config import ConfigError, EnvConfig, require
+from safeland.config import ConfigError, EnvConfig, check_fields, replace_fields, require
 
 __all__ = [
     "UnrealCVOptions",
@@ -88,6 +89,7 @@ class UnrealCVOptions:
     """Seconds to wait for a launched binary to accept the connection."""
 
     def __post_init__(self) -> None:
+        check_fields(self)
         ports = self.port if isinstance(self.port, tuple) else (self.port,)
         require(
             len(ports) >= 1 and all(isinstance(p, int) and 0 < p < 65536 for p in ports),
@@ -161,6 +163,7 @@ class AirSimOptions:
     """Whether uncompressed images arrive as BGR (some AirSim builds) rather than RGB."""
 
     def __post_init__(self) -> None:
+        check_fields(self)
         require(0 < self.port < 65536, "AirSimOptions.port", "a TCP port in 1..65535", self.port)
         require(
             isinstance(self.timeout, int) and self.timeout >= 1,
@@ -189,18 +192,8 @@ def backend_options(backend: str, options: Any = None, /, **fields: Any) -> Any:
     """``options`` (default: the defaults of ``BACKEND_OPTIONS[backend]``) with ``fields``
     replaced, lists given as tuples; an unknown field is a :class:`ConfigError` naming it and
     every option."""
-    cls = BACKEND_OPTIONS[backend]
-    opts = options or cls()
-    if fields:
-        valid = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(fields) - valid)
-        if unknown:
-            raise ConfigError(
-                f"unknown {backend} backend option(s) {unknown}; options are {sorted(valid)}"
-            )
-        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
-        opts = dataclasses.replace(opts, **fields)
-    return opts
+    opts = options or BACKEND_OPTIONS[backend]()
+    return replace_fields(opts, fields) if fields else opts
 
 
 # Task keys of a settings file, gym-unrealcv spelling -> (EnvConfig field, unit kind).
@@ -246,6 +239,14 @@ class EngineSettings:
         return {"options": self.options}
 
 
+def _length(value: Any, key: str, source: str) -> float:
+    """A settings file's length ``value`` of ``key``, a finite number (ConfigError naming it)."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok:
+        raise ConfigError(f"{source}: {key} must be a finite number, got {value!r}")
+    return float(value)
+
+
 def _tupled(value: Any) -> Any:
     if isinstance(value, list):
         return tuple(_tupled(v) for v in value)
@@ -272,9 +273,9 @@ def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
             continue
         if key in _TASK_KEYS:
             target, kind = _TASK_KEYS[key]
-            overrides[target] = float(value) * scale if kind == "length" else value
+            overrides[target] = _length(value, key, source) * scale if kind == "length" else value
         elif key == "collision_th":
-            opts["collision_tolerance"] = float(value) * scale
+            opts["collision_tolerance"] = _length(value, key, source) * scale
         elif key in opt_fields:
             opts[key] = _tupled(value)
         else:
@@ -287,7 +288,7 @@ def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
                 f"{source}: reset_area must be [x_min, x_max, y_min, y_max, z_min, z_max], "
                 f"got {area!r}"
             )
-        x0, x1, y0, y1, z0, z1 = (float(v) * scale for v in area)
+        x0, x1, y0, y1, z0, z1 = (_length(v, "reset_area", source) * scale for v in area)
         overrides["motion__x_range"] = (x0, x1)
         overrides["motion__y_range"] = (y0, y1)
         overrides["motion__z_range"] = (z0, z1)
@@ -303,8 +304,6 @@ def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
     try:
         options = opt_cls(**opts)
     except ConfigError as exc:
-        raise ConfigError(f"{source}: {exc}") from None
-    except TypeError as exc:
         raise ConfigError(f"{source}: {exc}") from None
     settings = EngineSettings(backend, options, overrides, source)
     try:

@@ -6,13 +6,13 @@ import argparse
 import json
 from pathlib import Path
 
+from safeland.cli._assignments import parse_env_overrides
 from safeland.config import (
     EVALUATION_SEED_OFFSET,
     EVALUATION_SEED_STRIDE,
     REWARD_PRESETS,
     EnvConfig,
     EvaluationConfig,
-    parse_env_overrides,
 )
 
 DEFAULTS = EvaluationConfig()

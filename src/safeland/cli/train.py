@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from safeland.cli._assignments import parse_env_overrides, parse_hp_overrides
 from safeland.config import REWARD_PRESETS, ConfigError
-from safeland.train.presets import TRAIN_PRESETS, parse_overrides, train_preset
+from safeland.train.presets import TRAIN_PRESETS, train_preset
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -72,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     if args.hp:
         if args.resume:
             raise ConfigError("--hp cannot change a run being resumed (its preset is recorded)")
-        preset = preset.replace(**parse_overrides(args.hp))
+        preset = preset.replace(**parse_hp_overrides(args.hp))
     if args.reward is not None and args.reward not in REWARD_PRESETS:
         raise ConfigError(f"--reward must be one of {sorted(REWARD_PRESETS)}, got {args.reward!r}")
     if args.total_steps is not None and args.total_steps < 1:
@@ -81,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--env cannot change a run being resumed (its config is recorded)")
     config = None
     if args.scene is not None or args.env:
-        from safeland.config import EnvConfig, parse_env_overrides
+        from safeland.config import EnvConfig
         from safeland.sim.scenes.spec import parse_scene_set
 
         changes = parse_env_overrides(args.env)

@@ -14,13 +14,12 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from safeland.config import REWARD_PRESETS, ConfigError, value_like
+from safeland.config import REWARD_PRESETS, ConfigError, check_fields, replace_fields, require
 
 __all__ = [
     "TrainPreset",
     "TRAIN_PRESETS",
     "train_preset",
-    "parse_overrides",
     "ENCODERS",
     "ACTIVATIONS",
     "LR_SCHEDULES",
@@ -29,11 +28,6 @@ __all__ = [
 ENCODERS = ("cnn", "mobilenet-v2")
 ACTIVATIONS = ("tanh", "relu", "leaky-relu")
 LR_SCHEDULES = ("constant", "linear")
-
-
-def _require(ok: bool, name: str, allowed: str, value: Any) -> None:
-    if not ok:
-        raise ConfigError(f"TrainPreset.{name} must be {allowed}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -99,45 +93,30 @@ class TrainPreset:
     run continues it; extending the budget on resume stretches it)."""
 
     def __post_init__(self) -> None:
-        _require(
-            self.reward in REWARD_PRESETS, "reward", f"one of {sorted(REWARD_PRESETS)}", self.reward
-        )
-        for name in ("num_envs", "total_steps", "n_steps", "batch_size", "n_epochs"):
-            value = getattr(self, name)
-            _require(isinstance(value, int) and value >= 1, name, "an integer >= 1", value)
-        _require(
-            self.batch_size <= self.n_steps * self.num_envs,
-            "batch_size",
-            f"<= n_steps * num_envs = {self.n_steps * self.num_envs}",
-            self.batch_size,
-        )
-        _require(self.learning_rate > 0, "learning_rate", "> 0", self.learning_rate)
-        _require(0 < self.gamma <= 1, "gamma", "in (0, 1]", self.gamma)
-        _require(0 <= self.gae_lambda <= 1, "gae_lambda", "in [0, 1]", self.gae_lambda)
-        _require(self.clip_range > 0, "clip_range", "> 0", self.clip_range)
-        _require(
-            self.activation in ACTIVATIONS, "activation", f"one of {ACTIVATIONS}", self.activation
-        )
-        _require(self.encoder in ENCODERS, "encoder", f"one of {ENCODERS}", self.encoder)
-        _require(self.torch_threads >= 0, "torch_threads", "an integer >= 0", self.torch_threads)
-        _require(self.numba_threads >= 0, "numba_threads", "an integer >= 0", self.numba_threads)
-        _require(self.checkpoint_every >= 0, "checkpoint_every", ">= 0", self.checkpoint_every)
-        _require(
-            self.lr_schedule in LR_SCHEDULES,
-            "lr_schedule",
-            f"one of {LR_SCHEDULES}",
-            self.lr_schedule,
-        )
+        check_fields(self)
+        rollout = self.n_steps * self.num_envs
+        checks = [
+            ("reward", self.reward in REWARD_PRESETS, f"one of {sorted(REWARD_PRESETS)}"),
+            *((n, getattr(self, n) >= 1, "an integer >= 1")
+              for n in ("num_envs", "total_steps", "n_steps", "batch_size", "n_epochs")),
+            ("batch_size", self.batch_size <= rollout, f"<= n_steps * num_envs = {rollout}"),
+            ("learning_rate", self.learning_rate > 0, "> 0"),
+            ("gamma", 0 < self.gamma <= 1, "in (0, 1]"),
+            ("gae_lambda", 0 <= self.gae_lambda <= 1, "in [0, 1]"),
+            ("clip_range", self.clip_range > 0, "> 0"),
+            ("activation", self.activation in ACTIVATIONS, f"one of {ACTIVATIONS}"),
+            ("encoder", self.encoder in ENCODERS, f"one of {ENCODERS}"),
+            ("torch_threads", self.torch_threads >= 0, "an integer >= 0"),
+            ("numba_threads", self.numba_threads >= 0, "an integer >= 0"),
+            ("checkpoint_every", self.checkpoint_every >= 0, ">= 0"),
+            ("lr_schedule", self.lr_schedule in LR_SCHEDULES, f"one of {LR_SCHEDULES}"),
+        ]  # fmt: skip
+        for name, ok, allowed in checks:
+            require(ok, f"TrainPreset.{name}", allowed, getattr(self, name))
 
     def replace(self, **changes: Any) -> TrainPreset:
         """A copy with fields changed (validated again); unknown fields raise ConfigError."""
-        valid = {f.name for f in dataclasses.fields(self)}
-        unknown = set(changes) - valid
-        if unknown:
-            raise ConfigError(
-                f"TrainPreset has no field(s) {sorted(unknown)}; fields are {sorted(valid)}"
-            )
-        return dataclasses.replace(self, **changes)
+        return replace_fields(self, changes)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-serialisable dict of the preset."""
@@ -213,29 +192,6 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
     ),
 }
 """Training presets by name."""
-
-
-def parse_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
-    """``["FIELD=VALUE", ...]`` (``safeland train --hp``) -> ``{field: value}`` for
-    :meth:`TrainPreset.replace`, each value converted to the field's type.
-
-    Numbers, booleans (``true``/``false``), strings and comma-separated tuples
-    (``cnn_channels=32,64,64``) are accepted; a malformed item, an unknown field or a value
-    of the wrong type raises :class:`ConfigError` naming the field and what it allows.
-    """
-    fields = {f.name for f in dataclasses.fields(TrainPreset)}
-    out: dict[str, Any] = {}
-    for item in items:
-        name, sep, text = item.partition("=")
-        name, text = name.strip(), text.strip()
-        if not sep or not name or not text:
-            raise ConfigError(f"--hp takes FIELD=VALUE, got {item!r}")
-        if name not in fields or name == "name":
-            allowed = sorted(fields - {"name"})
-            raise ConfigError(f"--hp: TrainPreset has no field {name!r}; fields are {allowed}")
-        sample = getattr(TRAIN_PRESETS["fast"], name)
-        out[name] = value_like(sample, text, f"--hp {name}")
-    return out
 
 
 def train_preset(name: str) -> TrainPreset:

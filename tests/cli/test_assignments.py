@@ -1,0 +1,72 @@
+import pytest
+
+from safeland.cli._assignments import parse_env_overrides, parse_hp_overrides
+from safeland.config import ConfigError, EnvConfig
+from safeland.train.presets import train_preset
+
+
+def test_parse_env_overrides_converts_to_the_field_types():
+    got = parse_env_overrides(
+        ["scene__cache_size=512", "randomize__noise=4", "motion__x_range=-10,10",
+         "scene__safe_first=false", "scene__image=ortho.png", "camera__fov_deg=60"]
+    )  # fmt: skip
+    assert got == {
+        "scene__cache_size": 512,
+        "randomize__noise": 4.0,
+        "motion__x_range": (-10.0, 10.0),
+        "scene__safe_first": False,
+        "scene__image": "ortho.png",
+        "camera__fov_deg": 60.0,
+    }
+    cfg = EnvConfig().replace(**{k: v for k, v in got.items() if k != "scene__image"})
+    assert cfg.scene.cache_size == 512 and cfg.motion.x_range == (-10.0, 10.0)
+
+
+@pytest.mark.parametrize(
+    "item,match",
+    [
+        ("scene__cache_size", "SECTION__FIELD=VALUE"),
+        ("cache_size=3", "SECTION__FIELD=VALUE"),
+        ("world__size=3", "section must be one of .*scene"),
+        ("scene__cach=3", "SceneConfig has no field 'cach'.*cache_size"),
+        ("randomize__noise=loud", "randomize__noise must be float"),
+        ("motion__x_range=a,b", "x_range must be a comma-separated list of numbers"),
+        ("scene__safe_first=yes", "safe_first must be bool"),
+    ],
+)
+def test_parse_env_overrides_rejects_bad_items(item, match):
+    with pytest.raises(ConfigError, match=match):
+        parse_env_overrides([item])
+
+
+def test_parse_hp_overrides_converts_to_the_field_types():
+    got = parse_hp_overrides(
+        ["lr_schedule=linear", "ent_coef=0.005", "n_steps=128", "cnn_channels=32,64,64",
+         "share_features_extractor=false", "total_steps=1_000_000"]
+    )  # fmt: skip
+    assert got == {
+        "lr_schedule": "linear",
+        "ent_coef": 0.005,
+        "n_steps": 128,
+        "cnn_channels": (32, 64, 64),
+        "share_features_extractor": False,
+        "total_steps": 1_000_000,
+    }
+    p = train_preset("fast").replace(**got)
+    assert p.lr_schedule == "linear" and p.cnn_channels == (32, 64, 64)
+
+
+@pytest.mark.parametrize(
+    "item,match",
+    [
+        ("ent_coef", "FIELD=VALUE"),
+        ("learning_rat=1e-3", "no field 'learning_rat'.*learning_rate"),
+        ("name=x", "no field 'name'"),
+        ("n_steps=1.5", "n_steps must be int"),
+        ("cnn_channels=a,b", "cnn_channels must be a comma-separated list"),
+        ("share_features_extractor=yes", "share_features_extractor must be bool"),
+    ],
+)
+def test_parse_hp_overrides_rejects_bad_items(item, match):
+    with pytest.raises(ConfigError, match=match):
+        parse_hp_overrides([item])
