@@ -48,9 +48,9 @@ def test_bad_input_exits_2_naming_it_and_writes_nothing(tmp_path, capsys, argv, 
 
 @pytest.mark.parametrize("episodes", ["0", "-3", "ten"])
 def test_episodes_validated_by_the_parser(tmp_path, capsys, episodes):
-    with pytest.raises(SystemExit) as exc:
-        main(["evaluate", "--agent", "random", "--episodes", episodes, "--out", str(tmp_path)])
-    assert exc.value.code == 2 and "--episodes must be an integer" in capsys.readouterr().err
+    code = main(["evaluate", "--agent", "random", "--episodes", episodes, "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "--episodes must be an integer" in err and len(err.splitlines()) == 1
 
 
 def test_config_file_from_a_previous_evaluation(tmp_path, capsys):

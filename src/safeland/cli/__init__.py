@@ -2,7 +2,8 @@
 
 Each subcommand lives in its own module ``safeland.cli.<name>`` exposing
 ``add_arguments(parser)`` and ``run(args) -> int``; :data:`COMMANDS` lists them. Library
-errors (``ConfigError``, ``ValueError``, ``FileNotFoundError``, ``FileExistsError``) become a
+errors (``ConfigError`` and every ``ValueError``, ``OSError`` such as ``FileNotFoundError``,
+``FileExistsError`` or ``PermissionError``, ``ImportError``) and refused arguments become a
 one-line message on stderr and exit code 2.
 """
 
@@ -11,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import typing
 
 __all__ = ["main", "COMMANDS"]
 
@@ -27,8 +29,20 @@ COMMANDS: dict[str, str] = {
 }
 
 
+class UsageError(Exception):
+    """A command line argparse refused; the message is the one line to print."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are one line (``PROG: error: ...``, exit code 2)
+    raised as :class:`UsageError` instead of a usage block and ``sys.exit``."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="safeland", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="safeland", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, help_text in COMMANDS.items():
         module = importlib.import_module(f"safeland.cli.{name.replace('-', '_')}")
@@ -40,13 +54,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(exc, file=sys.stderr)
+        return 2
     try:
         return int(args._module.run(args) or 0)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except (ValueError, FileNotFoundError, FileExistsError, ImportError) as exc:
+    except (ValueError, OSError, ImportError) as exc:  # OSError: a file that cannot be read
         print(f"safeland {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -18,7 +18,9 @@ from safeland.config import (
 DEFAULTS = EvaluationConfig()
 
 
-def _int_at_least(low: int, flag: str):
+def int_at_least(low: int, flag: str):
+    """An argparse ``type`` taking an integer >= ``low`` for ``flag``."""
+
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -35,7 +37,7 @@ def _add_int_argument(parser: argparse.ArgumentParser, flag: str, low: int, defa
                       help: str) -> None:  # fmt: skip
     """An integer ``flag`` that must be at least ``low``; ``help`` gets the default appended."""
     parser.add_argument(
-        flag, type=_int_at_least(low, flag), default=default, help=f"{help} (default {default})"
+        flag, type=int_at_least(low, flag), default=default, help=f"{help} (default {default})"
     )
 
 

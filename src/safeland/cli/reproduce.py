@@ -5,19 +5,30 @@ from __future__ import annotations
 
 import argparse
 
+from safeland.cli._evaluation_args import int_at_least
 from safeland.train.presets import TRAIN_PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="reproduction directory (reruns resume)")
     parser.add_argument(
-        "--budget", type=int, default=None, help="env steps per training run (default: preset's)"
+        "--budget",
+        type=int_at_least(1, "--budget"),
+        default=None,
+        help="env steps per training run (default: preset's)",
     )
-    parser.add_argument("--seeds", type=int, default=3, help="training seeds per configuration")
+    parser.add_argument(
+        "--seeds", type=int_at_least(1, "--seeds"), default=3, help="training seeds per reward"
+    )
     parser.add_argument(
         "--preset", default="thesis", help=f"training preset, one of {', '.join(TRAIN_PRESETS)}"
     )
-    parser.add_argument("--episodes", type=int, default=50, help="evaluation episodes per agent")
+    parser.add_argument(
+        "--episodes",
+        type=int_at_least(1, "--episodes"),
+        default=50,
+        help="evaluation episodes per agent",
+    )
     parser.add_argument("--mobilenet-weights", default=None, help="MobileNetV2 weights file")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -27,8 +38,6 @@ def run(args: argparse.Namespace) -> int:
     from safeland.train.presets import train_preset
 
     train_preset(args.preset)  # validate before any work
-    if args.budget is not None and args.budget < 1:
-        raise ValueError(f"--budget must be an integer >= 1, got {args.budget}")
     report = reproduce(
         args.out,
         budget=args.budget,

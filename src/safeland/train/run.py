@@ -24,8 +24,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from safeland.config import EnvConfig, reward_preset
-from safeland.train.presets import TrainPreset
+from safeland.config import (
+    EVALUATION_SEED_OFFSET,
+    ConfigError,
+    EnvConfig,
+    from_mapping,
+    require,
+    reward_preset,
+)
+from safeland.train.presets import ENCODERS, TrainPreset
 
 __all__ = [
     "CheckpointError",
@@ -275,14 +282,59 @@ def _write_json(path: Path, doc: dict) -> None:
     atomic_save(lambda f: f.write(data), path)
 
 
+def check_seed(seed: Any) -> None:
+    """A training seed is an integer in [0, EVALUATION_SEED_OFFSET): evaluation episodes are
+    seeded from there on, so no training env ever starts as an evaluation episode does."""
+    require(
+        isinstance(seed, int) and not isinstance(seed, bool)
+        and 0 <= seed < EVALUATION_SEED_OFFSET,
+        "the training seed (--seed)",
+        f"an integer in [0, {EVALUATION_SEED_OFFSET:_}) (evaluation seeds start there)",
+        seed,
+    )  # fmt: skip
+
+
 def _read_run(out: Path) -> dict:
     path = out / RUN_FILE
     if not path.is_file():
         raise CheckpointError(f"{str(path)!r} does not exist: {str(out)!r} holds no run to resume")
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from exc
+        record = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from None
+    if not isinstance(record, dict):
+        raise CheckpointError(f"run record {str(path)!r} is not a JSON object")
+    return record
+
+
+_RUN_FIELDS = {"preset": dict, "reward": str, "seed": int, "total_steps": int,
+               "env_config": dict, "encoder": str, "segments": list}  # fmt: skip
+
+
+def _resumed(out: Path, record: dict) -> tuple:
+    """``(preset, reward, seed, env config, encoder, MobileNet weights)`` of a run record,
+    every field checked: a missing or wrong one raises :class:`CheckpointError` naming
+    ``run.json`` and the field."""
+    path = str(out / RUN_FILE)
+    for name, kind in _RUN_FIELDS.items():
+        value = record.get(name)
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise CheckpointError(
+                f"run record {path!r}: {name} must be a JSON {kind.__name__}, got {value!r}"
+            )
+    weights = record.get("mobilenet_weights")
+    try:
+        require(record["total_steps"] >= 1, "total_steps", "an integer >= 1", record["total_steps"])
+        require(weights is None or isinstance(weights, str), "mobilenet_weights", "a path or null",
+                weights)  # fmt: skip
+        require(record["encoder"] in ENCODERS, "encoder", f"one of {ENCODERS}", record["encoder"])
+        reward_preset(record["reward"])
+        check_seed(record["seed"])
+        preset = from_mapping(TrainPreset, record["preset"], "preset")
+        env_config = EnvConfig.from_dict(record["env_config"])
+    except ConfigError as exc:
+        raise CheckpointError(f"run record {path!r}: {exc}") from None
+    return preset, record["reward"], record["seed"], env_config, record["encoder"], weights
 
 
 def train(
@@ -317,17 +369,11 @@ def train(
     out = Path(out)
     if resume and init_from is not None:
         raise ValueError("--init-from starts a new run; it cannot be combined with --resume")
+    check_seed(seed)
     if resume:
         record = _read_run(out)
-        preset = TrainPreset(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in record["preset"].items()}
-        )
-        reward = record["reward"]
-        seed = int(record["seed"])
-        env_config = EnvConfig.from_dict(record["env_config"])
+        preset, reward, seed, env_config, encoder, mobilenet_weights = _resumed(out, record)
         budget = int(total_steps if total_steps is not None else record["total_steps"])
-        encoder = record["encoder"]
-        mobilenet_weights = record.get("mobilenet_weights")
     else:
         check_new_run_dir(out)
         reward = reward if reward is not None else preset.reward
