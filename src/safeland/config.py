@@ -256,6 +256,12 @@ class SceneConfig:
     cache_size: int = 256
     """Scene sets: how many generated scenes are kept in memory (about 6 MB each at 40 m and
     20 texels per metre); the others are regenerated when drawn again."""
+    max_scenes: int = 100_000
+    """Most scenes one scene set may name (checked on the spec's ranges before any list of
+    names is built: ``urban:0-99999999`` is refused at once)."""
+    max_image_pixels: int = 50_000_000
+    """Most pixels (width x height) of a file scene's image, mask or label image, read from
+    the file's header before anything is decoded (50 megapixels: about 1.5 GB of arrays)."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -278,6 +284,13 @@ class SceneConfig:
         )
         require(self.max_roughness > 0, "SceneConfig.max_roughness", "> 0 m", self.max_roughness)
         require(self.cache_size >= 1, "SceneConfig.cache_size", ">= 1", self.cache_size)
+        require(self.max_scenes >= 1, "SceneConfig.max_scenes", ">= 1", self.max_scenes)
+        require(
+            self.max_image_pixels >= 1,
+            "SceneConfig.max_image_pixels",
+            ">= 1",
+            self.max_image_pixels,
+        )
         if self.metres is not None:
             m = self.metres
             ok = (
@@ -296,6 +309,14 @@ class SceneConfig:
             self.texels_per_metre,
         )
         require(self.margin >= 0, "SceneConfig.margin", ">= 0 metres", self.margin)
+        side = max(self.size, self.cells * self.cell_size + 2 * self.margin)
+        texels = (side * self.texels_per_metre) ** 2
+        require(
+            texels <= self.max_image_pixels,
+            "SceneConfig.texels_per_metre x ground side",
+            f"at most max_image_pixels = {self.max_image_pixels} texels",
+            f"({side} m x {self.texels_per_metre})^2 = {texels:.0f}",
+        )
 
 
 @dataclass(frozen=True)
@@ -308,6 +329,12 @@ class CameraConfig:
     """Image width in pixels."""
     height: int = 64
     """Image height in pixels. Pixels are square: the vertical FOV follows the aspect ratio."""
+    max_pixels: int = 1 << 20
+    """Most pixels (width x height) of one camera image: 1024 x 1024 (one env holds about
+    30 bytes per pixel in its buffers)."""
+    max_batch_pixels: int = 1 << 25
+    """Most pixels of all images of one batched env together (num_envs x width x height,
+    about 1 GB of buffers), checked before any is allocated."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -328,6 +355,23 @@ class CameraConfig:
             "CameraConfig.height",
             "an integer >= 1 pixels",
             self.height,
+        )
+        require(
+            self.width * self.height <= self.max_pixels,
+            "CameraConfig.width x height",
+            f"at most max_pixels = {self.max_pixels} pixels",
+            f"{self.width} x {self.height}",
+        )
+
+    def check_batch(self, num_envs: int) -> None:
+        """Refuse ``num_envs`` images of this size above :attr:`max_batch_pixels`."""
+        pixels = num_envs * self.width * self.height
+        require(
+            pixels <= self.max_batch_pixels,
+            "num_envs x CameraConfig.width x height",
+            f"at most CameraConfig.max_batch_pixels = {self.max_batch_pixels} (fewer envs at "
+            "once, e.g. --num-envs, or a smaller camera)",
+            f"{num_envs} x {self.width} x {self.height} = {pixels}",
         )
 
     @property

@@ -255,3 +255,21 @@ def test_missing_binary_is_a_config_error():
 
     with pytest.raises(ConfigError, match="env_bin '/no/such/engine' does not exist"):
         LandingEnv(backend="unrealcv", backend_kwargs=dict(env_bin="/no/such/engine"))
+
+
+def test_a_frame_larger_than_the_camera_allows_is_refused_before_it_is_read():
+    import struct
+
+    from safeland.backends.settings import UnrealCVOptions
+    from safeland.backends.unrealcv import _FrameTooLarge, max_frame_bytes, read_frame
+    from safeland.config import CameraConfig
+
+    limit = max_frame_bytes(CameraConfig(), UnrealCVOptions())
+    assert limit == 16 * 320 * 240 + (1 << 20)  # the window resolution is the larger
+    a, b = socket.socketpair()
+    with a, b:
+        a.sendall(struct.pack("<II", 0x9E2B83C1, 5) + b"hello")
+        assert read_frame(b, limit) == b"hello"
+        a.sendall(struct.pack("<II", 0x9E2B83C1, 4_000_000_000))  # ~4 GB announced
+        with pytest.raises(_FrameTooLarge, match="4000000000 bytes"):
+            read_frame(b, limit)

@@ -87,6 +87,10 @@ class UnrealCVOptions:
     """Extra command-line arguments of the launched binary."""
     launch_wait: float = 30.0
     """Seconds to wait for a launched binary to accept the connection."""
+    max_frame_bytes: int | None = None
+    """Largest reply frame read from the engine, bytes; None: 16 bytes a pixel of the larger
+    of the camera and ``resolution``, plus 1 MiB. A header announcing more drops the
+    connection before the payload is read."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -98,6 +102,12 @@ class UnrealCVOptions:
             self.port,
         )
         require(self.timeout > 0, "UnrealCVOptions.timeout", "> 0 seconds", self.timeout)
+        require(
+            self.max_frame_bytes is None or self.max_frame_bytes >= 1024,
+            "UnrealCVOptions.max_frame_bytes",
+            "None or >= 1024 bytes",
+            self.max_frame_bytes,
+        )
         _require_retries(self)
         require(
             len(self.safe_objects) >= 1 and all(isinstance(s, str) for s in self.safe_objects),

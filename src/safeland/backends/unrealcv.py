@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 import socket
+import struct
 import subprocess
 import threading
 import time
@@ -75,11 +76,60 @@ class _ReplyError(ValueError):
     """A reply that cannot be the answer to the command (retried after a re-dial)."""
 
 
+class _FrameTooLarge(Exception):
+    """A frame header announced more bytes than an image of the camera's size can take."""
+
+
+_MAGIC = 0x9E2B83C1
+"""First four bytes of every UnrealCV frame (uint32), then the payload size (uint32)."""
+
+
+def max_frame_bytes(camera: CameraConfig, options: UnrealCVOptions) -> int:
+    """Largest UnrealCV frame read: an uncompressed 4-channel float32 image (16 bytes a
+    pixel, more than a PNG or ``.npy`` of it takes) of the larger of the camera and the window
+    ``resolution``, plus 1 MiB; ``options.max_frame_bytes`` when set."""
+    if options.max_frame_bytes is not None:
+        return options.max_frame_bytes
+    pixels = max(camera.width * camera.height, options.resolution[0] * options.resolution[1])
+    return 16 * pixels + (1 << 20)
+
+
+def read_frame(sock: socket.socket, max_bytes: int) -> bytes | None:
+    """The payload of one UnrealCV frame from ``sock``; None on a closed connection, a
+    timeout or a bad magic number. A size over ``max_bytes`` raises :class:`_FrameTooLarge`
+    before a byte of the payload is read."""
+
+    def exact(n: int) -> bytes | None:
+        chunks, left = [], n
+        while left:
+            chunk = sock.recv(min(left, 1 << 20))
+            if not chunk:
+                return None
+            chunks.append(chunk)
+            left -= len(chunk)
+        return b"".join(chunks)
+
+    try:
+        head = exact(8)
+        if head is None:
+            return None
+        magic, size = struct.unpack("<II", head)
+        if magic != _MAGIC:
+            return None
+        if size > max_bytes:
+            raise _FrameTooLarge(
+                f"the engine announced a frame of {size} bytes, over the {max_bytes} an image "
+                "of the camera's size can take (UnrealCVOptions.max_frame_bytes)"
+            )
+        return exact(size)
+    except OSError:  # timeouts included
+        return None
+
+
 def _bounded_client_class() -> type:
     """A subclass of ``unrealcv.Client`` that dials and shakes hands within a timeout and
     reports a dead connection at once instead of re-reading it for a minute."""
     unrealcv = _import_unrealcv()
-    SocketMessage = unrealcv.SocketMessage
 
     class BoundedClient(unrealcv.Client):
         RECONNECT_ATTEMPTS = 0
@@ -89,7 +139,7 @@ def _bounded_client_class() -> type:
             try:
                 sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
                 sock.settimeout(timeout)
-                message = SocketMessage.ReceivePayload(sock)  # None on timeout or bad frame
+                message = read_frame(sock, self.max_frame_bytes)  # None: timeout, bad frame
                 if message is None or not message.startswith(b"connected"):
                     raise ConnectionError(
                         f"no UnrealCV handshake within {timeout:g} s"
@@ -106,9 +156,15 @@ def _bounded_client_class() -> type:
             self.t = threading.Thread(target=self.receive_loop_queue, daemon=True)
             self.t.start()
 
+        max_frame_bytes = 1 << 20
+
         def receive(self):
             sock = self.sock
-            message = SocketMessage.ReceivePayload(sock) if sock is not None else None
+            try:
+                message = read_frame(sock, self.max_frame_bytes) if sock is not None else None
+            except _FrameTooLarge as exc:
+                self.recv_data_q.put(ConnectionError(str(exc)))
+                return None
             if not message:
                 self.recv_data_q.put(ConnectionError("connection closed or malformed frame"))
                 return None
@@ -137,8 +193,10 @@ def _bounded_client_class() -> type:
 class UnrealCVConnection:
     """One UnrealCV endpoint: requests with a timeout, re-dialling on every failed try."""
 
-    def __init__(self, host: str, port: int, options: UnrealCVOptions):
+    def __init__(self, host: str, port: int, options: UnrealCVOptions, max_frame: int = 1 << 24):
         self.host, self.port, self.options = host, int(port), options
+        self.max_frame = int(max_frame)
+        """Largest frame read (:func:`max_frame_bytes`)."""
         self._client_cls = _bounded_client_class()
         self._client: Any = None
         self.dials = 0
@@ -151,6 +209,7 @@ class UnrealCVConnection:
 
     def _dial(self) -> Any:
         client = self._client_cls((self.host, self.port))
+        client.max_frame_bytes = self.max_frame
         client.connect_within(self.options.timeout)
         self.dials += 1
         return client
@@ -259,7 +318,8 @@ class UnrealCVBackend(Backend):
                 f"{options.port!r}"
             )
         self._process: subprocess.Popen | None = None
-        self.connections = [UnrealCVConnection(options.host, p, options) for p in ports]
+        frame = max_frame_bytes(camera, options)
+        self.connections = [UnrealCVConnection(options.host, p, options, frame) for p in ports]
         try:
             if options.env_bin:
                 self._launch()

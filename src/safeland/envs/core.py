@@ -108,6 +108,7 @@ def build_core(
     if render_mode not in (None, *render_modes):
         raise ValueError(f"render_mode must be None or one of {render_modes}, got {render_mode!r}")
     cfg = resolve_config(config, reward, **overrides)
+    cfg.camera.check_batch(int(num_envs))  # before any buffer is allocated
     engine = make_backend(backend, cfg, int(num_envs), scene=scene, **(backend_kwargs or {}))
     return LandingCore(cfg, engine, observe_safe_mask)
 

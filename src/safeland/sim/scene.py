@@ -212,7 +212,7 @@ def make_scene(config: SceneConfig | None = None, name: str | None = None) -> Sc
     family, sep, seed = name.partition(":")
     if sep and family in FAMILIES and seed.isdigit():
         return family_scene(family, int(seed), cfg)
-    names = parse_scene_set(name).names  # raises naming the allowed forms
+    names = parse_scene_set(name, cfg.max_scenes).names  # raises naming the allowed forms
     raise ConfigError(
         f"SceneConfig.name {name!r} names a set of {len(names)} scenes; "
         f"use make_scenes (or one scene such as {names[0]!r})"

@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import warnings
 from typing import Any
 
 import numpy as np
@@ -52,14 +53,26 @@ def _pillow():
     return Image
 
 
-def _read_image(path: str, what: str):
+def _read_image(path: str, what: str, max_pixels: int):
+    """The image at ``path``, refused before decoding when its header announces more than
+    ``max_pixels`` pixels (:attr:`SceneConfig.max_image_pixels`)."""
     Image = _pillow()
     if not os.path.isfile(path):
         raise ConfigError(f"{what} file {path!r} does not exist")
     try:
-        with Image.open(path) as im:
-            im.load()
-            return im.copy()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(path) as im:  # reads the header only
+                width, height = im.size
+                if width * height > max_pixels:
+                    raise ConfigError(
+                        f"{what} file {path!r} is {width} x {height} pixels, more than "
+                        f"SceneConfig.max_image_pixels = {max_pixels}"
+                    )
+                im.load()
+                return im.copy()
+    except ConfigError:
+        raise
     except Exception as exc:  # Pillow raises several types for bad files
         raise ConfigError(f"{what} file {path!r} is not a readable image: {exc}") from None
 
@@ -209,10 +222,12 @@ def _load(cfg: SceneConfig, name: str) -> Scene:
             f"SceneConfig.labels (+ classes), got safe_mask={cfg.safe_mask!r}, "
             f"labels={cfg.labels!r}"
         )
-    photo = _read_image(cfg.image, "image")
+    photo = _read_image(cfg.image, "image", cfg.max_image_pixels)
     texture = np.asarray(photo.convert("RGB"), dtype=np.uint8)
     other_path = cfg.safe_mask or cfg.labels
-    other = _read_image(other_path, "safe_mask" if cfg.safe_mask else "labels")
+    other = _read_image(
+        other_path, "safe_mask" if cfg.safe_mask else "labels", cfg.max_image_pixels
+    )
     if other.size != photo.size:
         raise ConfigError(
             f"{'safe_mask' if cfg.safe_mask else 'labels'} file {other_path!r} is "

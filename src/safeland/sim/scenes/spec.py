@@ -60,7 +60,9 @@ def _parse_seeds(entry: str, text: str) -> range:
     return range(first, last + 1)
 
 
-def _entry_names(entry: str) -> list[str]:
+def _entry_names(entry: str, room: int, spec: str) -> list[str]:
+    """The names of one entry of a set, refusing a range of more than ``room`` seeds before
+    any list of names is built."""
     entry = entry.strip()
     if not entry:
         raise ConfigError(f"scene set has an empty entry; a set looks like {_allowed()}")
@@ -70,7 +72,13 @@ def _entry_names(entry: str) -> list[str]:
         return [os.path.normpath(entry)]
     family, sep, seeds = entry.partition(":")
     if sep and family in _families():
-        return [f"{family}:{s}" for s in _parse_seeds(entry, seeds)]
+        seed_range = _parse_seeds(entry, seeds)
+        if len(seed_range) > room:
+            raise ConfigError(
+                f"scene set {spec!r} names more than SceneConfig.max_scenes scenes (entry "
+                f"{entry!r} alone has {len(seed_range)}); name fewer or raise the limit"
+            )
+        return [f"{family}:{s}" for s in seed_range]
     raise ConfigError(f"SceneConfig.name must be one of {_allowed()}, got {entry!r}")
 
 
@@ -105,16 +113,18 @@ class SceneSet:
         return out
 
 
-def parse_scene_set(spec: str | SceneSet) -> SceneSet:
+def parse_scene_set(spec: str | SceneSet, max_scenes: int | None = None) -> SceneSet:
     """The scenes a spec such as ``urban:0-99,meadow:0-49`` names; raises ConfigError naming
-    the bad entry and the allowed forms."""
+    the bad entry and the allowed forms, or when it names more than ``max_scenes`` scenes
+    (default :attr:`SceneConfig.max_scenes`'s default)."""
     if isinstance(spec, SceneSet):
         return spec
     if not isinstance(spec, str) or not spec.strip():
         raise ConfigError(f"scene set must be a non-empty string like {_allowed()}, got {spec!r}")
+    limit = SceneConfig().max_scenes if max_scenes is None else max_scenes
     seen: dict[str, None] = {}
     for entry in spec.split(","):
-        for name in _entry_names(entry):
+        for name in _entry_names(entry, limit - len(seen), spec):
             seen.setdefault(name, None)
     return SceneSet(tuple(seen), spec)
 
@@ -146,8 +156,8 @@ class SceneCollection(Sequence):
     least-recently-used cache of ``config.cache_size`` scenes."""
 
     def __init__(self, scenes: str | SceneSet, config: SceneConfig | None = None):
-        self.set = parse_scene_set(scenes)
         self.config = config or SceneConfig()
+        self.set = parse_scene_set(scenes, self.config.max_scenes)
         self._cache: OrderedDict[int, object] = OrderedDict()
 
     @property
