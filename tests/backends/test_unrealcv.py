@@ -273,3 +273,29 @@ def test_a_frame_larger_than_the_camera_allows_is_refused_before_it_is_read():
         a.sendall(struct.pack("<II", 0x9E2B83C1, 4_000_000_000))  # ~4 GB announced
         with pytest.raises(_FrameTooLarge, match="4000000000 bytes"):
             read_frame(b, limit)
+
+
+@pytest.mark.parametrize("case", ["missing", "not-executable", "ini-symlink"])
+def test_launch_refuses_a_bad_binary_before_writing(tmp_path, case):
+    import os
+
+    from safeland.backends.unrealcv import check_binary, write_unrealcv_ini
+    from safeland.config import ConfigError
+
+    binary = tmp_path / "Game.sh"
+    victim = tmp_path / "elsewhere.txt"
+    victim.write_text("precious")
+    if case != "missing":
+        binary.write_text("#!/bin/sh\n")
+    if case == "ini-symlink":
+        os.chmod(binary, 0o755)
+        (tmp_path / "unrealcv.ini").symlink_to(victim)
+        check_binary(str(binary))
+        with pytest.raises(ConfigError, match="symbolic link"):
+            write_unrealcv_ini(str(binary), 9000, 320, 240)
+    else:
+        with pytest.raises(ConfigError, match="does not exist" if case == "missing" else
+                           "not executable"):  # fmt: skip
+            check_binary(str(binary))
+    assert victim.read_text() == "precious"
+    assert not (tmp_path / "unrealcv.ini").exists() or case == "ini-symlink"

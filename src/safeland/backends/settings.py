@@ -78,7 +78,10 @@ class UnrealCVOptions:
     color_tolerance: int = 3
     """Per-channel tolerance when matching object-mask colours (gym-unrealcv uses 3)."""
     env_bin: str | None = None
-    """Path of the packaged Unreal binary to launch; ``None`` connects to a running one."""
+    """Path of the packaged Unreal binary to launch; ``None`` connects to a running one. This
+    file is **executed** (with ``env_map``, ``-ResX``/``-ResY`` and ``launch_args``) and
+    ``unrealcv.ini`` is written beside it: a settings file naming one is a program to run,
+    to be trusted as such."""
     env_map: str | None = None
     """Map to open when launching (passed as the first argument)."""
     resolution: tuple[int, int] = (320, 240)

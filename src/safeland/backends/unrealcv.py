@@ -289,10 +289,29 @@ def _fmt(values: Any) -> str:
     return " ".join(f"{float(v):.10f}" for v in values)
 
 
+def check_binary(binary: str) -> None:
+    """Refuse (ConfigError naming it) a ``binary`` that is missing, not a file or not
+    executable: checked before anything is written or launched."""
+    if not os.path.isfile(binary):
+        raise ConfigError(f"UnrealCVOptions.env_bin {binary!r} does not exist or is not a file")
+    if not os.access(binary, os.X_OK):
+        raise ConfigError(f"UnrealCVOptions.env_bin {binary!r} is not executable (chmod +x)")
+
+
 def write_unrealcv_ini(binary: str, port: int, width: int, height: int) -> str:
-    """Write ``unrealcv.ini`` beside ``binary`` (port and window size) and return its path."""
+    """Write ``unrealcv.ini`` beside ``binary`` (port and window size) and return its path.
+
+    The file is never written through a symbolic link (refused with a ConfigError), so a
+    settings file cannot aim the write at a file elsewhere."""
     path = os.path.join(os.path.dirname(os.path.abspath(binary)), "unrealcv.ini")
-    with open(path, "w", encoding="utf-8") as f:
+    flags = os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0)
+    if os.path.islink(path):
+        raise ConfigError(f"{path!r} is a symbolic link; refusing to write unrealcv.ini there")
+    try:
+        fd = os.open(path, flags, 0o644)
+    except OSError as exc:
+        raise ConfigError(f"cannot write {path!r} beside UnrealCVOptions.env_bin: {exc}") from None
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
         f.write(f"[UnrealCV.Core]\nPort={port}\nWidth={width}\nHeight={height}\n")
     return path
 
@@ -339,8 +358,7 @@ class UnrealCVBackend(Backend):
         opts = self.options
         if self.num_envs != 1:
             raise ConfigError("UnrealCVOptions.env_bin launches one engine: use num_envs=1")
-        if not os.path.isfile(opts.env_bin):
-            raise ConfigError(f"UnrealCVOptions.env_bin {opts.env_bin!r} does not exist")
+        check_binary(opts.env_bin)
         width, height = opts.resolution
         write_unrealcv_ini(opts.env_bin, opts.ports[0], width, height)
         argv = [opts.env_bin] + ([opts.env_map] if opts.env_map else [])
