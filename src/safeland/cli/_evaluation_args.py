@@ -11,6 +11,7 @@ from safeland.config import (
     EVALUATION_SEED_OFFSET,
     EVALUATION_SEED_STRIDE,
     REWARD_PRESETS,
+    ConfigError,
     EnvConfig,
     EvaluationConfig,
 )
@@ -106,6 +107,23 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def read_config_file(path: Path) -> EnvConfig:
+    """The EnvConfig of a ``--config`` JSON file (``EnvConfig.to_dict()``, or an evaluation
+    directory's ``config.json`` with it under ``env``); every error names the file."""
+    if not path.is_file():
+        raise FileNotFoundError(f"--config file {str(path)!r} does not exist")
+    try:
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"--config file {str(path)!r} is not JSON: {exc}") from None
+    if isinstance(data, dict) and "env" in data:
+        data = data["env"]  # an evaluation directory's config.json
+    try:
+        return EnvConfig.from_dict(data)
+    except ConfigError as exc:
+        raise ConfigError(f"--config file {str(path)!r}: {exc}") from None
+
+
 def env_config(args: argparse.Namespace) -> EnvConfig:
     """The EnvConfig from ``--config``, ``--scene`` and ``--reward``; the scene is checked,
     and with ``--train-scenes`` found disjoint from the training scenes."""
@@ -114,13 +132,7 @@ def env_config(args: argparse.Namespace) -> EnvConfig:
 
     cfg = EnvConfig()
     if args.config is not None:
-        if not args.config.is_file():
-            raise FileNotFoundError(f"--config file {str(args.config)!r} does not exist")
-        try:
-            data = json.loads(args.config.read_text())
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"--config file {str(args.config)!r} is not JSON: {exc}") from None
-        cfg = EnvConfig.from_dict(data.get("env", data))
+        cfg = read_config_file(args.config)
     changes = parse_env_overrides(args.env, cfg)
     if args.scene is not None:
         changes["scene__name"] = args.scene

@@ -18,6 +18,7 @@ import math
 import os
 import shutil
 import tempfile
+import zipfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -25,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import EnvConfig, EvaluationConfig
+from safeland.config import ConfigError, EnvConfig, EvaluationConfig, from_mapping
 from safeland.evaluation.runner import EPISODE_FIELDS, OUTCOMES, STEP_FIELDS, EvaluationResult
 
 __all__ = [
@@ -187,33 +188,75 @@ def _csv_cell(value: Any) -> Any:
     return value
 
 
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_bytes().decode("utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"result file {str(path)!r} is not JSON: {exc}") from None
+
+
 def read_summary(directory: str | Path) -> dict[str, Any]:
-    """``DIR/summary.json``; FileNotFoundError names the file when it is missing."""
+    """``DIR/summary.json``; FileNotFoundError names the file when it is missing, ValueError
+    when it is not a JSON object."""
     path = Path(directory) / "summary.json"
     if not path.is_file():
         raise FileNotFoundError(
             f"{str(path)!r} not found: {str(directory)!r} is not an evaluation directory "
             "(run safeland evaluate first)"
         )
-    return json.loads(path.read_text())
+    summary = _read_json(path)
+    if not isinstance(summary, dict) or not isinstance(summary.get("agent"), str):
+        raise ValueError(f"result file {str(path)!r} is not a summary (no agent name)")
+    return summary
+
+
+def _read_trajectories(path: Path) -> tuple[dict, np.ndarray, dict]:
+    """``(steps, offsets, episodes)`` of a ``trajectories.npz`` (never unpickled), checked
+    to be consistent; ValueError names the file."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            steps = {f: np.asarray(data[f]) for f in STEP_FIELDS}
+            offsets = np.asarray(data["offsets"])
+            episodes = {f: np.asarray(data[f"episode/{f}"]) for f in EPISODE_FIELDS}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(
+            f"result file {str(path)!r} is truncated or not safeland trajectories: "
+            f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+        ) from None
+    rows = {len(v) for v in steps.values()}
+    ok = (
+        offsets.ndim == 1 and offsets.dtype.kind in "iu" and len(offsets) >= 1
+        and offsets[0] == 0 and bool(np.all(np.diff(offsets) >= 0))
+        and len(rows) == 1 and offsets[-1] == rows.pop()
+        and all(len(v) == len(offsets) - 1 for v in episodes.values())
+    )  # fmt: skip
+    if not ok:
+        raise ValueError(f"result file {str(path)!r}: offsets, steps and episodes disagree")
+    return steps, offsets, episodes
 
 
 def read_result(directory: str | Path) -> EvaluationResult:
-    """The :class:`EvaluationResult` an evaluation directory holds."""
+    """The :class:`EvaluationResult` an evaluation directory holds; a missing, truncated or
+    inconsistent file raises an error naming it."""
     directory = Path(directory)
     summary = read_summary(directory)
     for name in ("config.json", "trajectories.npz"):
         if not (directory / name).is_file():
             raise FileNotFoundError(f"{str(directory / name)!r} not found (incomplete results)")
-    config = json.loads((directory / "config.json").read_text())
-    with np.load(directory / "trajectories.npz") as data:
-        steps = {f: data[f] for f in STEP_FIELDS}
-        offsets = data["offsets"]
-        episodes = {f: data[f"episode/{f}"] for f in EPISODE_FIELDS}
+    path = directory / "config.json"
+    config = _read_json(path)
+    try:
+        if not isinstance(config, dict):
+            raise ConfigError("must map env and evaluation to their configs")
+        env = EnvConfig.from_dict(config.get("env"))
+        evaluation = from_mapping(EvaluationConfig, config.get("evaluation"))
+    except ConfigError as exc:
+        raise ConfigError(f"result file {str(path)!r}: {exc}") from None
+    steps, offsets, episodes = _read_trajectories(directory / "trajectories.npz")
     return EvaluationResult(
         agent=summary["agent"],
-        config=EnvConfig.from_dict(config["env"]),
-        evaluation=EvaluationConfig(**config["evaluation"]),
+        config=env,
+        evaluation=evaluation,
         episodes=episodes,
         steps=steps,
         offsets=offsets,
