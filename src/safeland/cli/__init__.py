@@ -65,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     except (ValueError, OSError, ImportError) as exc:  # OSError: a file that cannot be read
-        print(f"safeland {args.command}: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # one line, whatever the library wrote
+        print(f"safeland {args.command}: error: {message}", file=sys.stderr)
         return 2
 
 

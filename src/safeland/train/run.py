@@ -218,13 +218,15 @@ def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
     return model
 
 
-def _load_zip(path: str | Path, env: Any = None, **kwargs: Any) -> tuple[Any, str]:
+def _load_zip(
+    path: str | Path, env: Any = None, what: str = "checkpoint", **kwargs: Any
+) -> tuple[Any, str]:
     """``(PPO model, SHA-256 of the bytes it was loaded from)`` of the zip at ``path``."""
     from safeland.agents.model_file import ModelFileError, load_model, read_model_file
 
     path = Path(path)
     if not path.is_file():
-        raise CheckpointError(f"checkpoint {str(path)!r} does not exist")
+        raise CheckpointError(f"{what} {str(path)!r} does not exist")
     try:
         model_file = read_model_file(path)
         return load_model(model_file, "PPO", env, for_training=True, **kwargs), model_file.sha256
@@ -240,7 +242,9 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
     a network of another shape (naming the first parameters that differ).
     """
     path = Path(path)
-    source, sha256 = _load_zip(path)  # validates the file, naming it; hashed before loading
+    source, sha256 = _load_zip(
+        path, what="--init-from model file"
+    )  # validates the file, naming it; hashed before loading
     theirs = source.policy.state_dict()
     ours = model.policy.state_dict()
     differ = sorted(

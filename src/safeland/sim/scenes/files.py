@@ -61,7 +61,7 @@ def _read_image(path: str, what: str, max_pixels: int):
         raise ConfigError(f"{what} file {path!r} does not exist")
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # checked below
             with Image.open(path) as im:  # reads the header only
                 width, height = im.size
                 if width * height > max_pixels:
@@ -73,6 +73,11 @@ def _read_image(path: str, what: str, max_pixels: int):
                 return im.copy()
     except ConfigError:
         raise
+    except Image.DecompressionBombError as exc:
+        raise ConfigError(
+            f"{what} file {path!r}: {exc} (and more than SceneConfig.max_image_pixels = "
+            f"{max_pixels})"
+        ) from None
     except Exception as exc:  # Pillow raises several types for bad files
         raise ConfigError(f"{what} file {path!r} is not a readable image: {exc}") from None
 
