@@ -92,8 +92,9 @@ def run_dir(record_change=None, text=None):
     def build(i, o):
         from safeland.train.presets import train_preset
 
-        record = {"preset": train_preset("fast").to_dict(), "reward": "fast", "seed": 0, "total_steps": 64,
-                  "env_config": {}, "encoder": "cnn", "segments": []}  # fmt: skip
+        record = {"preset": train_preset("fast").to_dict(), "reward": "fast", "seed": 0,
+                  "total_steps": 64, "env_config": {}, "encoder": "cnn",
+                  "segments": []}  # fmt: skip
         record.update(record_change or {})
         _write(i, "run/run.json", text if text is not None else record)
         return ["train", "--resume", "--no-progress", "--out", str(i / "run")]
