@@ -274,7 +274,8 @@ class LandingCore:
                 f"got shape {a.shape}"
             )
         if not np.issubdtype(a.dtype, np.integer):
-            if np.issubdtype(a.dtype, np.floating) and np.all(a == np.round(a)):
+            whole = np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a))
+            if whole and np.all(a == np.round(a)):
                 a = a.astype(np.int64)
             else:
                 raise ValueError(
