@@ -274,8 +274,9 @@ class LandingCore:
                 f"got shape {a.shape}"
             )
         if not np.issubdtype(a.dtype, np.integer):
-            whole = np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a))
-            if whole and np.all(a == np.round(a)):
+            floating = np.issubdtype(a.dtype, np.floating)
+            whole = floating and np.all((a >= 0) & (a < NUM_ACTIONS) & (a == np.round(a)))
+            if whole:  # NaN and out-of-range floats fail here, before any cast
                 a = a.astype(np.int64)
             else:
                 raise ValueError(
