@@ -34,8 +34,6 @@ __all__ = [
     "reward_preset",
     "ACTION_FRAMES",
     "MAX_MODEL_BYTES",
-    "EVALUATION_SEED_OFFSET",
-    "EVALUATION_SEED_STRIDE",
     "EvaluationConfig",
     "RandomizationConfig",
     "check_fields",
@@ -183,18 +181,6 @@ ACTION_FRAMES = ("body", "world")
 MAX_MODEL_BYTES = 1 << 30
 """Largest model ``.zip`` loaded (and the most its members may unpack to), bytes: 1 GiB, well
 above a thesis-preset policy with its frozen MobileNetV2 (about 30 MB)."""
-
-EVALUATION_SEED_OFFSET = 1_000_000_000
-"""Evaluation episodes are seeded at or above this number, training envs strictly below it.
-
-Episode ``k`` of an evaluation with seed ``S`` starts from the pose drawn by a generator
-seeded with ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``
-(``LandingEnv.reset(seed=...)`` with that seed gives the same start), so evaluation starts
-never share a seed with training's sub-envs, and evaluations with different seeds share no
-episode."""
-
-EVALUATION_SEED_STRIDE = 1_000_000
-"""Seeds reserved per evaluation seed: at most this many episodes per evaluation."""
 
 
 @dataclass(frozen=True)
@@ -652,7 +638,8 @@ class EvaluationConfig:
     """Episodes per agent."""
     seed: int = 0
     """Evaluation seed S >= 0; episode k is seeded
-    ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``."""
+    ``EVALUATION_SEED_OFFSET + S * EVALUATION_SEED_STRIDE + k``
+    (:mod:`safeland.evaluation.seeds`)."""
     num_envs: int = 50
     """Episodes flown side by side in one batched env. Episode k plays the same for any value
     (per-episode seeds for env and heuristic agents), except a stochastic trained policy."""
@@ -662,9 +649,9 @@ class EvaluationConfig:
     def __post_init__(self) -> None:
         check_fields(self)
         require(
-            isinstance(self.episodes, int) and 1 <= self.episodes <= EVALUATION_SEED_STRIDE,
+            isinstance(self.episodes, int) and self.episodes >= 1,
             "EvaluationConfig.episodes",
-            f"an integer in [1, {EVALUATION_SEED_STRIDE}]",
+            "an integer >= 1 (at most EVALUATION_SEED_STRIDE, see safeland.evaluation.seeds)",
             self.episodes,
         )
         require(

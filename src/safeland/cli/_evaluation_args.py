@@ -8,13 +8,12 @@ from pathlib import Path
 
 from safeland.cli._assignments import parse_env_overrides
 from safeland.config import (
-    EVALUATION_SEED_OFFSET,
-    EVALUATION_SEED_STRIDE,
     REWARD_PRESETS,
     ConfigError,
     EnvConfig,
     EvaluationConfig,
 )
+from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET, EVALUATION_SEED_STRIDE
 
 DEFAULTS = EvaluationConfig()
 
@@ -127,7 +126,7 @@ def read_config_file(path: Path) -> EnvConfig:
 def env_config(args: argparse.Namespace) -> EnvConfig:
     """The EnvConfig from ``--config``, ``--scene`` and ``--reward``; the scene is checked,
     and with ``--train-scenes`` found disjoint from the training scenes."""
-    from safeland.sim.scene import make_scenes
+    from safeland.sim.scenes.make import make_scenes
     from safeland.sim.scenes.spec import check_disjoint
 
     cfg = EnvConfig()

@@ -5,7 +5,7 @@
 ``DIR/episodes.csv``    one row per episode (:data:`EPISODE_FIELDS`)
 ``DIR/trajectories.npz`` every step of every episode (:data:`STEP_FIELDS`, ``offsets``) and
                         the episode columns (``episode/<field>``), exact
-``DIR/config.json``     the environment and evaluation configuration
+``DIR/config.json``     the environment and evaluation configuration and the backend's name
 
 Figures are drawn from these files alone (:mod:`safeland.plots`).
 """
@@ -165,7 +165,11 @@ def write_result_files(result: EvaluationResult, out: Path) -> None:
     if len(summary.get("families", {})) > 1:
         table += "\n" + family_table(summary)
     _write_text(out / "summary.md", table)
-    config = {"env": result.config.to_dict(), "evaluation": vars(result.evaluation).copy()}
+    config = {
+        "env": result.config.to_dict(),
+        "evaluation": vars(result.evaluation).copy(),
+        "backend": result.backend,
+    }
     _write_text(out / "config.json", json.dumps(config, indent=2) + "\n")
     with open(out / "episodes.csv", "w", newline="") as fh:
         writer = csv.writer(fh)
@@ -250,6 +254,9 @@ def read_result(directory: str | Path) -> EvaluationResult:
             raise ConfigError("must map env and evaluation to their configs")
         env = EnvConfig.from_dict(config.get("env"))
         evaluation = from_mapping(EvaluationConfig, config.get("evaluation"))
+        backend = config.get("backend", "builtin")
+        if not isinstance(backend, str):
+            raise ConfigError(f"backend must be a backend's name, got {backend!r}")
     except ConfigError as exc:
         raise ConfigError(f"result file {str(path)!r}: {exc}") from None
     steps, offsets, episodes = _read_trajectories(directory / "trajectories.npz")
@@ -260,6 +267,7 @@ def read_result(directory: str | Path) -> EvaluationResult:
         episodes=episodes,
         steps=steps,
         offsets=offsets,
+        backend=backend,
     )
 
 

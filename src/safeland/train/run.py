@@ -25,13 +25,13 @@ from pathlib import Path
 from typing import Any
 
 from safeland.config import (
-    EVALUATION_SEED_OFFSET,
     ConfigError,
     EnvConfig,
     from_mapping,
     require,
     reward_preset,
 )
+from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET
 from safeland.train.presets import ENCODERS, TrainPreset
 
 __all__ = [
