@@ -1,6 +1,7 @@
 """Property-based tests (hypothesis): any config value is accepted into a valid config or
 refused with a ConfigError, never another error; any action sequence in a valid config
-steps without NaN in observations or rewards and inside the spaces."""
+steps without NaN in observations or rewards and inside the spaces. (No subnormal floats are
+drawn: training switches torch's flush-to-zero on for the whole process.)"""
 
 from __future__ import annotations
 
@@ -24,15 +25,14 @@ FIELDS = [
     for section in dataclasses.fields(EnvConfig)
     for f in dataclasses.fields(field_types(EnvConfig)[section.name])
 ]
+FLOAT = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=False)
 ANY_VALUE = st.one_of(
     st.none(),
     st.booleans(),
     st.integers(-(10**12), 10**12),
-    st.floats(allow_nan=True, allow_infinity=True),
+    FLOAT,
     st.text(max_size=6),
-    st.lists(
-        st.one_of(st.floats(allow_nan=True), st.integers(-5, 5), st.text(max_size=2)), max_size=3
-    ),  # fmt: skip
+    st.lists(st.one_of(FLOAT, st.integers(-5, 5), st.text(max_size=2)), max_size=3),  # fmt: skip
     st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
 )
 
@@ -66,17 +66,17 @@ VALID_CONFIG = st.fixed_dictionaries(
     {
         "camera__width": st.integers(8, 40),
         "camera__height": st.integers(8, 40),
-        "camera__fov_deg": st.floats(20.0, 160.0),
-        "motion__step": st.floats(0.05, 3.0),
+        "camera__fov_deg": st.floats(20.0, 160.0, allow_subnormal=False),
+        "motion__step": st.floats(0.05, 3.0, allow_subnormal=False),
         "motion__action_frame": st.sampled_from(["body", "world"]),
         "task__early_termination": st.booleans(),
         "task__max_steps": st.integers(1, 60),
-        "reward__c_fov": st.floats(-1e3, 1e3),
-        "reward__c_height": st.floats(-1e3, 1e3),
-        "reward__c_step": st.floats(-1e3, 1e3),
-        "randomize__noise": st.floats(0.0, 128.0),
-        "randomize__exposure": st.floats(0.0, 4.0),
-        "randomize__blur": st.floats(0.0, 3.0),
+        "reward__c_fov": st.floats(-1e3, 1e3, allow_subnormal=False),
+        "reward__c_height": st.floats(-1e3, 1e3, allow_subnormal=False),
+        "reward__c_step": st.floats(-1e3, 1e3, allow_subnormal=False),
+        "randomize__noise": st.floats(0.0, 128.0, allow_subnormal=False),
+        "randomize__exposure": st.floats(0.0, 4.0, allow_subnormal=False),
+        "randomize__blur": st.floats(0.0, 3.0, allow_subnormal=False),
     }
 )
 
@@ -103,10 +103,12 @@ def test_any_action_sequence_stays_finite_and_inside_the_spaces(changes, n, acti
         env.close()
 
 
+def _outside(a: float) -> bool:
+    return not (0 <= a < NUM_ACTIONS and a == int(a))
+
+
 @settings(max_examples=25, deadline=None)
-@given(st.one_of(st.integers().filter(lambda a: not 0 <= a < NUM_ACTIONS),
-                 st.floats(allow_nan=True).filter(lambda a: not (0 <= a < NUM_ACTIONS
-                                                                  and a == int(a)))))  # fmt: skip
+@given(st.one_of(st.integers().filter(_outside), FLOAT.filter(_outside)))
 def test_an_action_outside_the_space_is_refused(action):
     from safeland.envs.landing import LandingEnv
 
