@@ -6,6 +6,7 @@ drawn: training switches torch's flush-to-zero on for the whole process.)"""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 
@@ -110,9 +111,15 @@ def _outside(a: float) -> bool:
 @settings(max_examples=25, deadline=None)
 @given(st.one_of(st.integers().filter(_outside), FLOAT.filter(_outside)))
 def test_an_action_outside_the_space_is_refused(action):
+    env = _one_env()
+    with pytest.raises(ValueError, match="action must"):
+        env.step(action)
+
+
+@functools.cache
+def _one_env():
     from safeland.envs.landing import LandingEnv
 
     env = LandingEnv()
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="action must"):
-        env.step(action)
+    return env
