@@ -238,6 +238,9 @@ CASES = {
     "agent-bad-class": (agent(lambda i: str(rezip(SHIPPED, i / "m.zip", {"policy_kwargs": {
         ":type:": "<class 'dict'>", ":serialized:": "x", "activation_fn": "<class 'os.system'>"
     }}))), ["m.zip", "policy_kwargs.activation_fn"]),
+    "agent-huge-network": (agent(lambda i: str(rezip(SHIPPED, i / "m.zip", {"policy_kwargs": {
+        ":type:": "<class 'dict'>", ":serialized:": "x", "net_arch": {"pi": [10**9]}}}))),
+        ["m.zip", "policy_kwargs.net_arch.pi.0"]),
     "agent-camera-mismatch": (lambda i, o: ["evaluate", "--agent", str(SHIPPED), *QUICK,
                                             "--out", o, "--env", "camera__width=32"],
                               ["observation 'image'"]),

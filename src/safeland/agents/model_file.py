@@ -184,8 +184,29 @@ def _policy_kwargs(model: ModelFile, entry: dict) -> dict[str, Any]:
         elif isinstance(value, str) and value.startswith("<"):
             raise model.fail(f"policy_kwargs.{key}", f"holds an object ({value!r})")
         else:
+            _check_sizes(model, f"policy_kwargs.{key}", value)
             out[key] = value
     return out
+
+
+_MAX_WIDTH = 4096
+"""Largest integer (layer width, channel count) and longest list a policy's keyword
+arguments may hold: the network is built before its weights are compared with the file's,
+so a file must not be able to ask for one of unbounded size."""
+
+
+def _check_sizes(model: ModelFile, label: str, value: Any) -> None:
+    if isinstance(value, bool) or value is None or isinstance(value, (str, float)):
+        return
+    if isinstance(value, int):
+        if not 0 <= value <= _MAX_WIDTH:
+            raise model.fail(label, f"is {value}, outside [0, {_MAX_WIDTH}]")
+        return
+    items = value.items() if isinstance(value, dict) else enumerate(value)
+    if len(value) > 16:
+        raise model.fail(label, f"holds {len(value)} items, more than 16")
+    for k, v in items:
+        _check_sizes(model, f"{label}.{k}", v)
 
 
 def _schedule(model: ModelFile, key: str, entry: dict, for_training: bool) -> Any:
