@@ -34,6 +34,8 @@ __all__ = [
     "reward_preset",
     "ACTION_FRAMES",
     "MAX_MODEL_BYTES",
+    "MAX_RECORDED_STEPS",
+    "MAX_ROLLOUT_BYTES",
     "EvaluationConfig",
     "RandomizationConfig",
     "check_fields",
@@ -177,6 +179,16 @@ def from_mapping(cls: type, data: Any, label: str | None = None) -> Any:
 
 
 ACTION_FRAMES = ("body", "world")
+
+MAX_RECORDED_STEPS = 20_000_000
+"""Most steps one evaluation records (episodes x ``TaskConfig.max_steps``, at 88 bytes a
+step: under 2 GB), checked before any episode runs; the 50 thesis episodes of 300 steps
+record at most 15,000."""
+
+MAX_ROLLOUT_BYTES = 1 << 31
+"""Most bytes of the observations one PPO rollout buffer holds (``n_steps`` x ``num_envs``
+samples, stored as float32 by Stable-Baselines3), checked before training starts: 2 GiB,
+the ``fast`` preset's 2,048 samples of a 64 x 64 camera take 100 MB."""
 
 MAX_MODEL_BYTES = 1 << 30
 """Largest model ``.zip`` loaded (and the most its members may unpack to), bytes: 1 GiB, well
@@ -439,7 +451,12 @@ class TaskConfig:
             "in [0, 1)",
             self.success_threshold,
         )
-        require(self.max_steps >= 1, "TaskConfig.max_steps", "an integer >= 1", self.max_steps)
+        require(
+            1 <= self.max_steps <= 10_000,
+            "TaskConfig.max_steps",
+            "an integer in [1, 10000]",
+            self.max_steps,
+        )
         require(
             self.trigger_limit >= 1,
             "TaskConfig.trigger_limit",
@@ -665,4 +682,14 @@ class EvaluationConfig:
             "EvaluationConfig.num_envs",
             "an integer >= 1",
             self.num_envs,
+        )
+
+    def check_steps(self, max_steps: int) -> None:
+        """Refuse an evaluation that could record more than :data:`MAX_RECORDED_STEPS` steps
+        (``episodes`` x ``max_steps``) before any episode runs."""
+        require(
+            self.episodes * max_steps <= MAX_RECORDED_STEPS,
+            "EvaluationConfig.episodes x TaskConfig.max_steps",
+            f"at most MAX_RECORDED_STEPS = {MAX_RECORDED_STEPS} recorded steps",
+            f"{self.episodes} x {max_steps}",
         )

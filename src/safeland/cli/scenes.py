@@ -55,8 +55,10 @@ def _write_images(args: argparse.Namespace) -> None:
         seeds = [int(s) for s in args.seeds.split(",")]
     except ValueError:
         raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
-    if args.size < 16:
-        raise ValueError(f"--size must be >= 16 pixels, got {args.size}")
+    if not 16 <= args.size <= 2048:
+        raise ValueError(f"--size must be in [16, 2048] pixels, got {args.size}")
+    if not 1 <= len(seeds) <= 16:
+        raise ValueError(f"--seeds must name 1 to 16 seeds, got {len(seeds)}")
     os.makedirs(args.images, exist_ok=True)
 
     def panel(rgb: np.ndarray) -> np.ndarray:

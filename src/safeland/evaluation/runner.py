@@ -294,6 +294,7 @@ def evaluate(
     cfg = evaluation_env_config(config)
     ev = evaluation if evaluation is not None else EvaluationConfig()
     name = name or agent.name
+    ev.check_steps(cfg.task.max_steps)
     seeds = evaluation_seeds(ev.seed, ev.episodes)
     batch = min(ev.num_envs, ev.episodes)
     env = LandingVectorEnv(batch, cfg, observe_safe_mask=agent.needs_safe_mask,

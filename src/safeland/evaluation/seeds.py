@@ -21,6 +21,10 @@ EVALUATION_SEED_STRIDE = 1_000_000
 """Seeds reserved per evaluation seed: at most this many episodes per evaluation."""
 
 
+MAX_EVALUATION_SEED = (2**63 - 1 - EVALUATION_SEED_OFFSET) // EVALUATION_SEED_STRIDE - 1
+"""Largest evaluation seed: all its episodes' seeds stay below 2**63."""
+
+
 def evaluation_seeds(seed: int, episodes: int) -> np.ndarray:
     """Seeds of the episodes of evaluation ``seed``:
     ``EVALUATION_SEED_OFFSET + seed * EVALUATION_SEED_STRIDE + k`` for k < episodes."""
@@ -30,6 +34,12 @@ def evaluation_seeds(seed: int, episodes: int) -> np.ndarray:
         "EvaluationConfig.episodes",
         f"an integer in [1, {EVALUATION_SEED_STRIDE}]",
         episodes,
+    )
+    require(
+        seed <= MAX_EVALUATION_SEED,
+        "EvaluationConfig.seed",
+        f"an integer in [0, {MAX_EVALUATION_SEED}] (its episodes' seeds fit in 64 bits)",
+        seed,
     )
     first = EVALUATION_SEED_OFFSET + seed * EVALUATION_SEED_STRIDE
     return first + np.arange(episodes, dtype=np.int64)

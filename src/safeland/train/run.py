@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from safeland.config import (
+    MAX_ROLLOUT_BYTES,
     ConfigError,
     EnvConfig,
     from_mapping,
@@ -298,6 +299,21 @@ def check_seed(seed: Any) -> None:
     )  # fmt: skip
 
 
+def check_rollout_size(preset: TrainPreset, config: EnvConfig) -> None:
+    """Refuse a preset whose rollout buffer would hold more than :data:`MAX_ROLLOUT_BYTES`
+    of observations (float32 images and altitudes), before anything is allocated."""
+    cam = config.camera
+    samples = preset.n_steps * preset.num_envs
+    size = samples * 4 * (3 * cam.width * cam.height + 1)
+    require(
+        size <= MAX_ROLLOUT_BYTES,
+        "TrainPreset.n_steps x num_envs",
+        f"at most {MAX_ROLLOUT_BYTES} bytes of rollout observations (MAX_ROLLOUT_BYTES) with "
+        f"a {cam.width} x {cam.height} camera",
+        f"{preset.n_steps} x {preset.num_envs} = {size} bytes",
+    )
+
+
 def _read_run(out: Path) -> dict:
     path = out / RUN_FILE
     if not path.is_file():
@@ -407,6 +423,7 @@ def train(
             "finished": None,
         }
 
+    check_rollout_size(preset, env_config)
     if preset.torch_threads:
         torch.set_num_threads(preset.torch_threads)
     if preset.numba_threads:
