@@ -36,6 +36,8 @@ cases = {{
     "batch": ["--env", "camera__width=1000", "--env", "camera__height=1000",
               "--num-envs", "50", "--episodes", "50"],
     "texels": ["--env", "scene__size=100000"],
+    "max-steps": ["--env", "task__max_steps=1000000000"],
+    "recorded-steps": ["--episodes", "1000000", "--env", "task__max_steps=10000"],
 }}
 results = {{}}
 for name, extra in cases.items():
@@ -43,6 +45,11 @@ for name, extra in cases.items():
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         code = main(["evaluate", "--agent", "just-land", *quick, *extra])
     results[name] = [code, err.getvalue()]
+
+err = io.StringIO()
+with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+    code = main(["train", "--out", str(tmp / "run"), "--hp", "n_steps=1000000", "--no-progress"])
+results["rollout"] = [code, err.getvalue()]
 
 from safeland.backends.unrealcv import _FrameTooLarge, read_frame
 a, b = socket.socketpair()
@@ -72,6 +79,9 @@ NEEDLES = {
     "batch": "max_batch_pixels",
     "texels": "max_image_pixels",
     "frame": "4000000000 bytes",
+    "max-steps": "TaskConfig.max_steps",
+    "recorded-steps": "MAX_RECORDED_STEPS",
+    "rollout": "MAX_ROLLOUT_BYTES",
 }
 
 
