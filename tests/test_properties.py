@@ -38,7 +38,7 @@ ANY_VALUE = st.one_of(
 )
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=50, deadline=None, database=None)
 @given(st.lists(st.tuples(st.sampled_from(FIELDS), ANY_VALUE), min_size=1, max_size=3))
 def test_any_config_value_is_accepted_valid_or_refused_with_a_config_error(changes):
     data: dict = {}
@@ -82,7 +82,9 @@ VALID_CONFIG = st.fixed_dictionaries(
 )
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=25, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(
     VALID_CONFIG,
     st.integers(1, 3),
@@ -108,7 +110,7 @@ def _outside(a: float) -> bool:
     return not (0 <= a < NUM_ACTIONS and a == int(a))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, database=None)
 @given(st.one_of(st.integers().filter(_outside), FLOAT.filter(_outside)))
 def test_an_action_outside_the_space_is_refused(action):
     env = _one_env()
