@@ -55,7 +55,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from safeland.config import ConfigError, EnvConfig, EvaluationConfig, parse_env_overrides
+from safeland.cli._assignments import parse_env_overrides
+from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.stats import wilson_interval
 from safeland.sim.scenes import family_names
 from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
