@@ -241,6 +241,12 @@ CASES = {
     "agent-huge-network": (agent(lambda i: str(rezip(SHIPPED, i / "m.zip", {"policy_kwargs": {
         ":type:": "<class 'dict'>", ":serialized:": "x", "net_arch": {"pi": [10**9]}}}))),
         ["m.zip", "policy_kwargs.net_arch.pi.0"]),
+    "agent-plain-huge-network": (agent(lambda i: str(rezip(SHIPPED, i / "m.zip", {
+        "policy_kwargs": {"net_arch": [10**9]}}))), ["m.zip", "policy_kwargs.net_arch"]),
+    "agent-huge-box": (agent(lambda i: str(rezip(SHIPPED, i / "m.zip", {"observation_space": {
+        ":type:": "<class 'gymnasium.spaces.dict.Dict'>", ":serialized:": "x",
+        "spaces": "{'image': Box(0, 255, (3, 100000, 100000), uint8)}"}}))),
+        ["m.zip", "observation_space", "(3, 100000, 100000)"]),
     "agent-camera-mismatch": (lambda i, o: ["evaluate", "--agent", str(SHIPPED), *QUICK,
                                             "--out", o, "--env", "camera__width=32"],
                               ["observation 'image'"]),

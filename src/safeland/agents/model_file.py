@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import math
 import re
 import zipfile
 from collections.abc import Callable
@@ -28,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import MAX_MODEL_BYTES
+from safeland.config import MAX_MODEL_BYTES, CameraConfig
 
 __all__ = ["ModelFile", "ModelFileError", "read_model_file", "load_model", "algorithm_of"]
 
@@ -108,6 +109,8 @@ def algorithm_of(model: ModelFile) -> str:
 
 # --- rebuilding the :serialized: entries -------------------------------------------------
 
+_MAX_ELEMENTS = 3 * CameraConfig().max_pixels
+"""Most elements of one observation Box a model may declare (an image at the camera limit)."""
 _BOX = re.compile(r"'(\w+)': Box\(([^,()\[\]]+), ([^,()\[\]]+), \(([\d, ]*)\), (\w+)\)")
 _DTYPES = ("uint8", "float32", "float64", "int64")
 _SCHEDULE_TEXT = {
@@ -133,6 +136,9 @@ def _observation_space(model: ModelFile, entry: dict) -> Any:
         if dtype not in _DTYPES:
             raise model.fail("observation_space", f"has a Box of dtype {dtype!r}")
         dims = tuple(int(d) for d in shape.replace(" ", "").split(",") if d)
+        if math.prod(dims) > _MAX_ELEMENTS:
+            why = f"has a Box {key!r} of shape {dims}, more than {_MAX_ELEMENTS} elements"
+            raise model.fail("observation_space", why + " (3 x CameraConfig.max_pixels)")
         boxes[key] = spaces.Box(float(low), float(high), dims, dtype=np.dtype(dtype))
     rebuilt = "{" + ", ".join(f"'{k}': {b}" for k, b in boxes.items()) + "}"
     if not boxes or rebuilt != text:
@@ -240,6 +246,10 @@ _NOT_FOR_PREDICTION = (
     "ep_success_buffer", "rollout_buffer_class", "replay_buffer_class", "action_noise",
 )  # fmt: skip
 """Entries SB3 rebuilds itself when they are None (buffers, the last observation)."""
+_PREDICTION_SIZES = {"n_envs": 1, "n_steps": 2, "batch_size": 2, "buffer_size": 1}
+"""Sizes of the training buffers SB3 allocates when it builds a model, replaced when the
+model is only to predict (a file cannot make it allocate a buffer of its choosing; a
+training load takes them from the run's preset instead)."""
 _SCHEDULES = ("learning_rate", "lr_schedule", "clip_range", "clip_range_vf",
               "exploration_schedule")  # fmt: skip
 
@@ -254,8 +264,11 @@ def custom_objects(model: ModelFile, algo_cls: type, for_training: bool) -> dict
         "policy_kwargs": lambda e: _policy_kwargs(model, e),
         "policy_class": lambda e: _policy_class(model, algo_cls, e),
     }
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {} if for_training else dict(_PREDICTION_SIZES)
     for key, entry in model.data.items():
+        if key == "policy_kwargs" and isinstance(entry, dict):
+            out[key] = _policy_kwargs(model, entry)  # pickled or plain: sizes checked
+            continue
         if not (isinstance(entry, dict) and ":serialized:" in entry):
             continue
         if key in builders:

@@ -220,7 +220,7 @@ def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
 
 
 def _load_zip(
-    path: str | Path, env: Any = None, what: str = "checkpoint", **kwargs: Any
+    path: str | Path, env: Any = None, what: str = "checkpoint", training: bool = True, **kwargs
 ) -> tuple[Any, str]:
     """``(PPO model, SHA-256 of the bytes it was loaded from)`` of the zip at ``path``."""
     from safeland.agents.model_file import ModelFileError, load_model, read_model_file
@@ -230,7 +230,8 @@ def _load_zip(
         raise CheckpointError(f"{what} {str(path)!r} does not exist")
     try:
         model_file = read_model_file(path)
-        return load_model(model_file, "PPO", env, for_training=True, **kwargs), model_file.sha256
+        model = load_model(model_file, "PPO", env, for_training=training, **kwargs)
+        return model, model_file.sha256
     except ModelFileError as exc:
         raise CheckpointError(str(exc)) from None
 
@@ -437,7 +438,8 @@ def train(
     env = make_training_env(env_config, preset.num_envs, seed)
     tb = str(out / "tb")
     if resume:
-        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
+        sizes = {"n_steps": preset.n_steps, "batch_size": preset.batch_size}  # not the file's
+        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb, **sizes)
     else:
         model = build_model(preset, env, seed, tb, encoder, mobilenet_weights)
         if init_from is not None:
