@@ -1,7 +1,11 @@
 """Every default of safeland, in one place.
 
 Configs are frozen dataclasses with a docstring comment per field. Each validates itself in
-``__post_init__`` and raises :class:`ConfigError`, naming the field and what is allowed.
+``__post_init__`` and raises :class:`ConfigError`, naming the field and what is allowed:
+first :func:`check_fields` checks every field's type against its annotation (finite floats,
+booleans only ``True``/``False``), then the field's range. :func:`replace_fields` and
+:func:`from_mapping` build them from changes and from files, refusing unknown fields. Fields
+named ``max_*`` bound the memory an input may ask for, checked before anything is allocated.
 The ``checkerboard`` defaults are the values fixed by the thesis's public code
 (``nanaimi/LSD_RL``, package ``real_lsd``; Unreal centimetres converted to metres), see
 ``SPEC.md`` "What the thesis's own code fixes".
