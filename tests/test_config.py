@@ -108,3 +108,36 @@ def test_require_names_the_field_what_is_allowed_and_the_value():
         require(False, "X.y", "> 0 metres", -1.5)
     with pytest.raises(ConfigError, match=r"^X\.name must be one of \['a'\], got 'b'$"):
         require(False, "X.name", "one of ['a']", "b")
+
+
+def test_fields_are_checked_and_normalised_from_their_annotations():
+    from safeland.backends.settings import UnrealCVOptions
+    from safeland.config import CameraConfig, MotionConfig, RewardConfig, TaskConfig
+
+    assert RewardConfig(c_fov=3).c_fov == 3.0 and isinstance(RewardConfig(c_fov=3).c_fov, float)
+    assert MotionConfig(x_range=[-1, 1]).x_range == (-1.0, 1.0)
+    assert UnrealCVOptions(port=[9000, 9001]).port == (9000, 9001)
+    for bad, match in [
+        (lambda: RewardConfig(c_fov=float("nan")), r"RewardConfig\.c_fov must be a finite"),
+        (lambda: RewardConfig(c_fov=float("-inf")), r"RewardConfig\.c_fov"),
+        (lambda: CameraConfig(width=True), r"CameraConfig\.width must be an integer, got True"),
+        (lambda: TaskConfig(early_termination=1), r"early_termination must be true or false"),
+        (lambda: UnrealCVOptions(port=[9000, "x"]), r"UnrealCVOptions\.port must be an integer"),
+        (lambda: MotionConfig(x_range=(0, 1, 2)), r"MotionConfig\.x_range must be a list of 2"),
+    ]:
+        with pytest.raises(ConfigError, match=match):
+            bad()
+
+
+def test_replace_and_from_mapping_name_unknown_and_missing_fields():
+    from safeland.config import TaskConfig, from_mapping, replace_fields
+    from safeland.train.presets import TrainPreset
+
+    assert replace_fields(TaskConfig(), {"max_steps": 5}).max_steps == 5
+    with pytest.raises(ConfigError, match="TaskConfig has no field 'steps'; fields are"):
+        replace_fields(TaskConfig(), {"steps": 5})
+    with pytest.raises(ConfigError, match="EnvConfig.task must be a mapping of TaskConfig"):
+        from_mapping(EnvConfig, {"task": [1]})
+    with pytest.raises(ConfigError, match="TrainPreset lacks field"):
+        from_mapping(TrainPreset, {"name": "x"})
+    assert from_mapping(EnvConfig, {"task": {"max_steps": 7}}).task.max_steps == 7
