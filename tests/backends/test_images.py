@@ -71,3 +71,17 @@ def test_dithered_mask_block_means_track_the_safe_fraction():
     assert np.abs(means - safe).max() <= 1 / 16 + 1e-6  # one pixel of a 4 x 4 block
     assert abs(means.mean() - safe.mean()) <= 0.5 / (16 * 64) + 1e-7  # residual carried on
     assert means[0, 0] == 0.0 and means[0, 1] == 1.0 and means[0, 2] == 0.5
+
+
+def test_a_png_announcing_more_pixels_than_expected_is_refused_before_decoding():
+    import io
+
+    from PIL import Image
+
+    from safeland.backends.images import ImageDecodeError, decode_png
+
+    buf = io.BytesIO()
+    Image.new("RGB", (300, 200), (1, 2, 3)).save(buf, format="PNG")
+    assert decode_png(buf.getvalue(), max_pixels=60_000).shape == (200, 300, 3)
+    with pytest.raises(ImageDecodeError, match="300 x 200 pixels, more than the 59999"):
+        decode_png(buf.getvalue(), max_pixels=59_999)

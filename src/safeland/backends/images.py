@@ -32,10 +32,12 @@ class ImageDecodeError(ValueError):
     """An engine sent bytes that are not a complete image of the expected kind."""
 
 
-def decode_png(data: bytes) -> np.ndarray:
+def decode_png(data: bytes, max_pixels: int | None = None) -> np.ndarray:
     """``(H, W, 3)`` uint8 RGB of PNG bytes (an alpha channel is dropped).
 
-    Raises :class:`ImageDecodeError` for anything that is not a complete PNG.
+    Raises :class:`ImageDecodeError` for anything that is not a complete PNG, or whose
+    header announces more than ``max_pixels`` pixels (checked before decoding: a small PNG
+    can inflate to gigabytes).
     """
     if not isinstance(data, (bytes, bytearray)) or not data.startswith(b"\x89PNG\r\n\x1a\n"):
         head = data[:40] if isinstance(data, (bytes, bytearray, str)) else type(data).__name__
@@ -46,8 +48,15 @@ def decode_png(data: bytes) -> np.ndarray:
 
     try:
         with Image.open(io.BytesIO(data)) as img:
+            width, height = img.size
+            if max_pixels is not None and width * height > max_pixels:
+                raise ImageDecodeError(
+                    f"PNG of {width} x {height} pixels, more than the {max_pixels} expected"
+                )
             img.load()
             return np.asarray(img.convert("RGB"), dtype=np.uint8)
+    except ImageDecodeError:
+        raise
     except Exception as exc:  # PIL raises OSError, SyntaxError, ValueError, ...
         raise ImageDecodeError(f"truncated or corrupt PNG ({len(data)} bytes): {exc}") from None
 

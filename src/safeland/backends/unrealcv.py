@@ -421,10 +421,15 @@ class UnrealCVBackend(Backend):
         envs = range(self.num_envs) if index is None else np.asarray(index).reshape(-1)
         images = np.empty((len(envs), 3, h, w), dtype=np.uint8)
         safe = np.empty((len(envs), h, w), dtype=np.float32)
+        pixels = self.connections[0].max_frame // 4 if self.connections else None
+
+        def decode(data: bytes) -> np.ndarray:
+            return decode_png(data, pixels)  # a frame's worth of RGBA pixels at most
+
         for j, i in enumerate(envs):
             conn = self.connections[i]
-            lit = conn.request(f"vget /camera/{cam}/lit png", decode_png)
-            mask = conn.request(f"vget /camera/{cam}/object_mask png", decode_png)
+            lit = conn.request(f"vget /camera/{cam}/lit png", decode)
+            mask = conn.request(f"vget /camera/{cam}/object_mask png", decode)
             rgb = fit_to_camera(lit, w, h)
             images[j] = np.clip(np.rint(rgb), 0, 255).astype(np.uint8).transpose(2, 0, 1)
             is_safe = color_mask(mask, self.safe_colors[i], opts.color_tolerance)
