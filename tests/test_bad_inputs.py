@@ -247,6 +247,9 @@ CASES = {
         ":type:": "<class 'gymnasium.spaces.dict.Dict'>", ":serialized:": "x",
         "spaces": "{'image': Box(0, 255, (3, 100000, 100000), uint8)}"}}))),
         ["m.zip", "observation_space", "(3, 100000, 100000)"]),
+    "agent-nan-box": (agent(lambda i: str(rezip(SHIPPED, i / "m.zip", {"observation_space": {
+        ":type:": "<class 'gymnasium.spaces.dict.Dict'>", ":serialized:": "x",
+        "spaces": "{'image': Box(nan, 255, (3, 64, 64), uint8)}"}}))), ["m.zip"]),
     "agent-camera-mismatch": (lambda i, o: ["evaluate", "--agent", str(SHIPPED), *QUICK,
                                             "--out", o, "--env", "camera__width=32"],
                               ["observation 'image'"]),

@@ -315,7 +315,13 @@ def load_model(
     if not isinstance(algo_cls, type):
         raise ValueError(f"--algo must be a Stable-Baselines3 class such as PPO, A2C or DQN, "
                          f"got {name!r}")  # fmt: skip
-    custom = custom_objects(model, algo_cls, for_training)
+    try:
+        custom = custom_objects(model, algo_cls, for_training)
+    except ModelFileError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - e.g. a Box with NaN bounds: one line naming it
+        raise ModelFileError(f"model file {str(model.path)!r}: {type(exc).__name__}: "
+                             f"{' '.join(str(exc).split())[:300]}") from None  # fmt: skip
     try:
         return algo_cls.load(
             io.BytesIO(model.raw), env=env, device="cpu", custom_objects=custom, **kwargs
