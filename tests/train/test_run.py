@@ -180,3 +180,20 @@ def test_new_run_refuses_a_folder_that_is_not_a_run(tmp_path, capsys):
     assert "holds no safeland run" in err and len(err.strip().splitlines()) == 1
     assert (out / "model.zip").read_bytes() == b"someone's model"
     assert sorted(p.name for p in out.iterdir()) == ["model.zip"]
+
+
+def test_a_run_with_the_geofence_observation_trains_and_evaluates(tmp_path):
+    from safeland.agents.sb3 import load_sb3_agent
+    from safeland.config import EnvConfig, EvaluationConfig
+    from safeland.evaluation import evaluate
+
+    cfg = EnvConfig().replace(task__observe_geofence=True, task__max_steps=20)
+    train(TINY, tmp_path / "run", seed=1, total_steps=64, config=cfg, progress=False)
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert record["env_config"]["task"]["observe_geofence"] is True
+    agent = load_sb3_agent(str(tmp_path / "run" / "model.zip"))
+    assert agent.observation_space["geofence"].shape == (4,) and agent.needs_geofence
+    # Evaluated in a config without it, the policy still gets the observation it knows.
+    plain = EnvConfig().replace(task__max_steps=20)
+    result = evaluate(agent, plain, EvaluationConfig(episodes=2, num_envs=2), progress=False)
+    assert result.num_episodes == 2 and result.config.task.observe_geofence

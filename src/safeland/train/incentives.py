@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from safeland.agents.base import Agent
+from safeland.agents.base import Agent, config_for
 from safeland.agents.baselines import JustLandAgent
 from safeland.agents.explicit_lsd import ExplicitLSDAgent
 from safeland.agents.rollout import fly_batch
@@ -85,6 +85,7 @@ class HoverAgent(Agent):
     def __init__(self, lander: Agent):
         super().__init__()
         self.lander = lander
+        self.needs_geofence = lander.needs_geofence
 
     def act(self, observation, n):
         altitude = observation["altitude"][:, 0]
@@ -132,6 +133,7 @@ def run_policy(
     outcome)."""
     cfg = training_env_config(config, reward)
     agent = SCRIPTED_POLICIES[policy](cfg)
+    cfg = config_for(agent, cfg)
     n = len(starts)
     env = LandingVectorEnv(n, config=cfg, observe_safe_mask=True)
     try:
