@@ -110,45 +110,34 @@ def test_require_names_the_field_what_is_allowed_and_the_value():
         require(False, "X.name", "one of ['a']", "b")
 
 
-def test_parse_env_overrides_converts_to_the_field_types():
-    from safeland.config import parse_env_overrides
+def test_fields_are_checked_and_normalised_from_their_annotations():
+    from safeland.backends.settings import UnrealCVOptions
+    from safeland.config import CameraConfig, MotionConfig, RewardConfig, TaskConfig
 
-    got = parse_env_overrides(
-        ["scene__cache_size=512", "randomize__noise=4", "motion__x_range=-10,10",
-         "scene__safe_first=false", "scene__image=ortho.png", "camera__fov_deg=60"]
-    )  # fmt: skip
-    assert got == {
-        "scene__cache_size": 512,
-        "randomize__noise": 4.0,
-        "motion__x_range": (-10.0, 10.0),
-        "scene__safe_first": False,
-        "scene__image": "ortho.png",
-        "camera__fov_deg": 60.0,
-    }
-    cfg = EnvConfig().replace(**{k: v for k, v in got.items() if k != "scene__image"})
-    assert cfg.scene.cache_size == 512 and cfg.motion.x_range == (-10.0, 10.0)
-    # A field that may be None takes none; one that may not refuses it.
-    assert parse_env_overrides(["scene__fence=none", "scene__metres=None"]) == {
-        "scene__fence": None, "scene__metres": None,
-    }  # fmt: skip
-    with pytest.raises(ConfigError, match="camera__fov_deg must be float"):
-        parse_env_overrides(["camera__fov_deg=none"])
+    assert RewardConfig(c_fov=3).c_fov == 3.0 and isinstance(RewardConfig(c_fov=3).c_fov, float)
+    assert MotionConfig(x_range=[-1, 1]).x_range == (-1.0, 1.0)
+    assert UnrealCVOptions(port=[9000, 9001]).port == (9000, 9001)
+    for bad, match in [
+        (lambda: RewardConfig(c_fov=float("nan")), r"RewardConfig\.c_fov must be a finite"),
+        (lambda: RewardConfig(c_fov=float("-inf")), r"RewardConfig\.c_fov"),
+        (lambda: CameraConfig(width=True), r"CameraConfig\.width must be an integer, got True"),
+        (lambda: TaskConfig(early_termination=1), r"early_termination must be true or false"),
+        (lambda: UnrealCVOptions(port=[9000, "x"]), r"UnrealCVOptions\.port must be an integer"),
+        (lambda: MotionConfig(x_range=(0, 1, 2)), r"MotionConfig\.x_range must be a list of 2"),
+    ]:
+        with pytest.raises(ConfigError, match=match):
+            bad()
 
 
-@pytest.mark.parametrize(
-    "item,match",
-    [
-        ("scene__cache_size", "SECTION__FIELD=VALUE"),
-        ("cache_size=3", "SECTION__FIELD=VALUE"),
-        ("world__size=3", "section must be one of .*scene"),
-        ("scene__cach=3", "SceneConfig has no field 'cach'.*cache_size"),
-        ("randomize__noise=loud", "randomize__noise must be float"),
-        ("motion__x_range=a,b", "x_range must be a comma-separated list of numbers"),
-        ("scene__safe_first=yes", "safe_first must be bool"),
-    ],
-)
-def test_parse_env_overrides_rejects_bad_items(item, match):
-    from safeland.config import parse_env_overrides
+def test_replace_and_from_mapping_name_unknown_and_missing_fields():
+    from safeland.config import TaskConfig, from_mapping, replace_fields
+    from safeland.train.presets import TrainPreset
 
-    with pytest.raises(ConfigError, match=match):
-        parse_env_overrides([item])
+    assert replace_fields(TaskConfig(), {"max_steps": 5}).max_steps == 5
+    with pytest.raises(ConfigError, match="TaskConfig has no field 'steps'; fields are"):
+        replace_fields(TaskConfig(), {"steps": 5})
+    with pytest.raises(ConfigError, match="EnvConfig.task must be a mapping of TaskConfig"):
+        from_mapping(EnvConfig, {"task": [1]})
+    with pytest.raises(ConfigError, match="TrainPreset lacks field"):
+        from_mapping(TrainPreset, {"name": "x"})
+    assert from_mapping(EnvConfig, {"task": {"max_steps": 7}}).task.max_steps == 7

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from safeland.train.presets import TRAIN_PRESETS, parse_overrides, train_preset
+from safeland.cli._assignments import parse_hp_overrides
+from safeland.train.presets import TRAIN_PRESETS, train_preset
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -44,12 +45,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from safeland.config import EnvConfig, parse_env_overrides
+    from safeland.cli._assignments import parse_env_overrides
+    from safeland.config import EnvConfig
     from safeland.sim.scenes.spec import parse_scene_set
     from safeland.train.distill import DistillConfig, distill
 
     preset = train_preset(args.preset)
-    overrides = parse_overrides(args.hp)
+    overrides = parse_hp_overrides(args.hp)
     if args.segmenter is not None:
         overrides.setdefault("encoder", "segmenter")
     if overrides:

@@ -36,7 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from safeland.config import EnvConfig, parse_env_overrides
+    from safeland.cli._assignments import parse_env_overrides
+    from safeland.config import EnvConfig
     from safeland.sim.scenes.make import SceneCollection
     from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
     from safeland.train.segmenter import (

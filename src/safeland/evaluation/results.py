@@ -16,19 +16,26 @@ import csv
 import json
 import math
 import os
-from collections.abc import Sequence
+import shutil
+import tempfile
+import zipfile
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from safeland.config import EnvConfig, EvaluationConfig
+from safeland.config import ConfigError, EnvConfig, EvaluationConfig, from_mapping
 from safeland.evaluation.runner import EPISODE_FIELDS, OUTCOMES, STEP_FIELDS, EvaluationResult
 
 __all__ = [
     "RESULT_FILES",
+    "COMPARISON_STEM",
     "prepare_output_dir",
+    "staged_dir",
     "write_result",
+    "write_result_files",
     "read_result",
     "read_summary",
     "markdown_table",
@@ -39,21 +46,89 @@ RESULT_FILES = ("summary.json", "summary.md", "episodes.csv", "trajectories.npz"
 """Files :func:`write_result` writes into an evaluation directory."""
 
 
-def prepare_output_dir(out: str | Path, overwrite: bool = False) -> Path:
-    """Check that ``out`` may be written: it must not exist or be empty, unless ``overwrite``.
+COMPARISON_STEM = "comparison"
+"""File stem of the comparison table in a compare directory (``.md``, ``.csv``, ``.json``)."""
 
-    Raises FileExistsError naming the directory (nothing is touched). Call it before running
-    episodes so that a long evaluation does not end in a refusal.
+_OWN_FILES = frozenset(RESULT_FILES) | {f"{COMPARISON_STEM}{s}" for s in (".md", ".csv", ".json")}
+_FIGURES = "figures"
+
+
+def foreign_entry(directory: Path) -> Path | None:
+    """The first entry of ``directory`` that no evaluation or comparison writes (None if all
+    are its own): result and table files, ``figures/`` of images, agents' result folders.
+    Symbolic links are never its own."""
+    for entry in sorted(directory.iterdir()):
+        if entry.is_symlink():
+            return entry
+        if entry.is_file() and (entry.name in _OWN_FILES or entry.name.endswith(".tmp")):
+            continue
+        if entry.is_dir() and entry.name == _FIGURES:
+            odd = [p for p in entry.iterdir() if p.is_symlink() or not p.is_file()
+                   or p.suffix not in (".png", ".gif")]  # fmt: skip
+            if odd:
+                return odd[0]
+            continue
+        if entry.is_dir() and (entry / "summary.json").is_file():
+            inner = foreign_entry(entry)
+            if inner is None:
+                continue
+            return inner
+        return entry
+    return None
+
+
+def prepare_output_dir(out: str | Path, overwrite: bool = False) -> Path:
+    """Check that ``out`` may be written: it must not exist or be empty, or with ``overwrite``
+    hold only what an evaluation or comparison writes (:func:`foreign_entry`), all of which
+    the new results replace.
+
+    Raises FileExistsError naming the directory or the foreign file (nothing is touched).
+    Call it before running episodes so that a long evaluation does not end in a refusal.
     """
     out = Path(out)
+    if out.is_symlink():
+        raise FileExistsError(f"output path {str(out)!r} is a symbolic link; name a folder")
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"output path {str(out)!r} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not overwrite:
-        raise FileExistsError(
-            f"output directory {str(out)!r} already exists and is not empty; choose another "
-            "--out or pass --overwrite to replace its results"
-        )
+    if out.is_dir() and any(out.iterdir()):
+        if not overwrite:
+            raise FileExistsError(
+                f"output directory {str(out)!r} already exists and is not empty; choose another "
+                "--out or pass --overwrite to replace its results"
+            )
+        foreign = foreign_entry(out)
+        if foreign is not None:
+            raise FileExistsError(
+                f"--overwrite replaces only results safeland wrote, and {str(out)!r} holds "
+                f"{str(foreign)!r}: choose another --out"
+            )
     return out
+
+
+@contextmanager
+def staged_dir(out: str | Path) -> Iterator[Path]:
+    """A new hidden sibling folder of ``out`` to write into; when the block ends without an
+    error it takes ``out``'s place by a rename (the old ``out`` is renamed away first and
+    removed after), so a kill never leaves ``out`` looking complete with missing files. On
+    an error the sibling is removed and ``out`` is left as it was."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
+    try:
+        yield tmp
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o777 & ~mask)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = None
+    if out.is_dir() and any(out.iterdir()):
+        old = tmp.with_suffix(".old")
+        os.rename(out, old)
+    os.rename(tmp, out)  # onto a missing or empty folder: one step
+    if old is not None:
+        shutil.rmtree(old)
 
 
 def _json_ready(value: Any) -> Any:
@@ -73,9 +148,17 @@ def _write_text(path: Path, text: str) -> None:
 
 
 def write_result(result: EvaluationResult, out: str | Path, overwrite: bool = False) -> Path:
-    """Write ``result``'s files into ``out`` (created); see the module docstring."""
+    """Write ``result``'s files into ``out`` (see the module docstring), staged in a sibling
+    folder and renamed into place (:func:`staged_dir`); ``overwrite`` as
+    :func:`prepare_output_dir` allows."""
     out = prepare_output_dir(out, overwrite)
-    out.mkdir(parents=True, exist_ok=True)
+    with staged_dir(out) as tmp:
+        write_result_files(result, tmp)
+    return out
+
+
+def write_result_files(result: EvaluationResult, out: Path) -> None:
+    """``result``'s files into the existing folder ``out``."""
     summary = result.summary()
     _write_text(out / "summary.json", json.dumps(_json_ready(summary), indent=2) + "\n")
     table = markdown_table([summary])
@@ -88,20 +171,17 @@ def write_result(result: EvaluationResult, out: str | Path, overwrite: bool = Fa
         "backend": result.backend,
     }
     _write_text(out / "config.json", json.dumps(config, indent=2) + "\n")
-    with open(out / "episodes.csv.tmp", "w", newline="") as fh:
+    with open(out / "episodes.csv", "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(EPISODE_FIELDS)
         columns = [result.episodes[f] for f in EPISODE_FIELDS]
         for row in zip(*columns, strict=True):
             writer.writerow([_csv_cell(v) for v in row])
-    os.replace(out / "episodes.csv.tmp", out / "episodes.csv")
     arrays = {f: result.steps[f] for f in STEP_FIELDS}
     arrays["offsets"] = result.offsets
     arrays.update({f"episode/{f}": result.episodes[f] for f in EPISODE_FIELDS})
-    with open(out / "trajectories.npz.tmp", "wb") as fh:
+    with open(out / "trajectories.npz", "wb") as fh:
         np.savez_compressed(fh, **arrays)
-    os.replace(out / "trajectories.npz.tmp", out / "trajectories.npz")
-    return out
 
 
 def _csv_cell(value: Any) -> Any:
@@ -112,37 +192,82 @@ def _csv_cell(value: Any) -> Any:
     return value
 
 
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_bytes().decode("utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"result file {str(path)!r} is not JSON: {exc}") from None
+
+
 def read_summary(directory: str | Path) -> dict[str, Any]:
-    """``DIR/summary.json``; FileNotFoundError names the file when it is missing."""
+    """``DIR/summary.json``; FileNotFoundError names the file when it is missing, ValueError
+    when it is not a JSON object."""
     path = Path(directory) / "summary.json"
     if not path.is_file():
         raise FileNotFoundError(
             f"{str(path)!r} not found: {str(directory)!r} is not an evaluation directory "
             "(run safeland evaluate first)"
         )
-    return json.loads(path.read_text())
+    summary = _read_json(path)
+    if not isinstance(summary, dict) or not isinstance(summary.get("agent"), str):
+        raise ValueError(f"result file {str(path)!r} is not a summary (no agent name)")
+    return summary
+
+
+def _read_trajectories(path: Path) -> tuple[dict, np.ndarray, dict]:
+    """``(steps, offsets, episodes)`` of a ``trajectories.npz`` (never unpickled), checked
+    to be consistent; ValueError names the file."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            steps = {f: np.asarray(data[f]) for f in STEP_FIELDS}
+            offsets = np.asarray(data["offsets"])
+            episodes = {f: np.asarray(data[f"episode/{f}"]) for f in EPISODE_FIELDS}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(
+            f"result file {str(path)!r} is truncated or not safeland trajectories: "
+            f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+        ) from None
+    rows = {len(v) for v in steps.values()}
+    ok = (
+        offsets.ndim == 1 and offsets.dtype.kind in "iu" and len(offsets) >= 1
+        and offsets[0] == 0 and bool(np.all(np.diff(offsets) >= 0))
+        and len(rows) == 1 and offsets[-1] == rows.pop()
+        and all(len(v) == len(offsets) - 1 for v in episodes.values())
+    )  # fmt: skip
+    if not ok:
+        raise ValueError(f"result file {str(path)!r}: offsets, steps and episodes disagree")
+    return steps, offsets, episodes
 
 
 def read_result(directory: str | Path) -> EvaluationResult:
-    """The :class:`EvaluationResult` an evaluation directory holds."""
+    """The :class:`EvaluationResult` an evaluation directory holds; a missing, truncated or
+    inconsistent file raises an error naming it."""
     directory = Path(directory)
     summary = read_summary(directory)
     for name in ("config.json", "trajectories.npz"):
         if not (directory / name).is_file():
             raise FileNotFoundError(f"{str(directory / name)!r} not found (incomplete results)")
-    config = json.loads((directory / "config.json").read_text())
-    with np.load(directory / "trajectories.npz") as data:
-        steps = {f: data[f] for f in STEP_FIELDS}
-        offsets = data["offsets"]
-        episodes = {f: data[f"episode/{f}"] for f in EPISODE_FIELDS}
+    path = directory / "config.json"
+    config = _read_json(path)
+    try:
+        if not isinstance(config, dict):
+            raise ConfigError("must map env and evaluation to their configs")
+        env = EnvConfig.from_dict(config.get("env"))
+        evaluation = from_mapping(EvaluationConfig, config.get("evaluation"))
+        backend = config.get("backend", "builtin")
+        if not isinstance(backend, str):
+            raise ConfigError(f"backend must be a backend's name, got {backend!r}")
+    except ConfigError as exc:
+        raise ConfigError(f"result file {str(path)!r}: {exc}") from None
+    steps, offsets, episodes = _read_trajectories(directory / "trajectories.npz")
     return EvaluationResult(
         agent=summary["agent"],
-        config=EnvConfig.from_dict(config["env"]),
-        evaluation=EvaluationConfig(**config["evaluation"]),
+        config=env,
+        evaluation=evaluation,
         episodes=episodes,
         steps=steps,
         offsets=offsets,
-        backend=config.get("backend", "builtin"),
+        backend=backend,
     )
 
 

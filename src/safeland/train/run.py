@@ -21,13 +21,20 @@ import platform
 import subprocess
 import sys
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from safeland.config import EnvConfig, reward_preset
-from safeland.train.presets import TrainPreset
+from safeland.config import (
+    MAX_ROLLOUT_BYTES,
+    ConfigError,
+    EnvConfig,
+    from_mapping,
+    require,
+    reward_preset,
+)
+from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET
+from safeland.train.presets import ENCODERS, TrainPreset
 
 __all__ = [
     "CheckpointError",
@@ -249,32 +256,29 @@ def build_model(
 
 
 def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
-    """``PPO.load(path)``, raising :class:`CheckpointError` naming ``path`` if it is missing,
-    truncated or not an SB3 PPO zip."""
-    from stable_baselines3 import PPO
+    """The PPO model of the SB3 zip at ``path``, loaded without unpickling anything
+    (:mod:`safeland.agents.model_file`); raises :class:`CheckpointError` naming ``path`` and
+    the entry if it is missing, truncated, not an SB3 PPO zip or holds an object safeland
+    does not rebuild."""
+    model, _ = _load_zip(path, env, **kwargs)
+    return model
+
+
+def _load_zip(
+    path: str | Path, env: Any = None, what: str = "checkpoint", training: bool = True, **kwargs
+) -> tuple[Any, str]:
+    """``(PPO model, SHA-256 of the bytes it was loaded from)`` of the zip at ``path``."""
+    from safeland.agents.model_file import ModelFileError, load_model, read_model_file
 
     path = Path(path)
     if not path.is_file():
-        raise CheckpointError(f"checkpoint {str(path)!r} does not exist")
+        raise CheckpointError(f"{what} {str(path)!r} does not exist")
     try:
-        with zipfile.ZipFile(path) as zf:
-            bad = zf.testzip()
-            names = set(zf.namelist())
-        if bad is not None:
-            raise CheckpointError(f"checkpoint {str(path)!r} is corrupted (bad member {bad!r})")
-        missing = {"data", "policy.pth"} - names
-        if missing:
-            raise CheckpointError(
-                f"checkpoint {str(path)!r} is not an SB3 model zip (missing {sorted(missing)})"
-            )
-        return PPO.load(path, env=env, device="cpu", **kwargs)
-    except CheckpointError:
-        raise
-    except Exception as exc:  # zipfile.BadZipFile, EOFError, pickle/torch errors
-        raise CheckpointError(
-            f"checkpoint {str(path)!r} is truncated or corrupted and cannot be loaded: "
-            f"{type(exc).__name__}: {exc}"
-        ) from exc
+        model_file = read_model_file(path)
+        model = load_model(model_file, "PPO", env, for_training=training, **kwargs)
+        return model, model_file.sha256
+    except ModelFileError as exc:
+        raise CheckpointError(str(exc)) from None
 
 
 def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
@@ -284,10 +288,10 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
     Raises :class:`CheckpointError` naming ``path`` if it is missing, not an SB3 zip, or holds
     a network of another shape (naming the first parameters that differ).
     """
-    import hashlib
-
     path = Path(path)
-    source = load_checkpoint(path)  # validates the file, naming it
+    source, sha256 = _load_zip(
+        path, what="--init-from model file"
+    )  # validates the file, naming it; hashed before loading
     theirs = source.policy.state_dict()
     ours = model.policy.state_dict()
     differ = sorted(
@@ -302,11 +306,24 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
         )
     model.policy.load_state_dict(theirs)
     model.policy.optimizer.load_state_dict(source.policy.optimizer.state_dict())
-    return {
-        "path": str(path),
-        "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
-        "num_timesteps": int(source.num_timesteps),
-    }
+    return {"path": str(path), "sha256": sha256, "num_timesteps": int(source.num_timesteps)}
+
+
+def check_new_run_dir(out: Path) -> None:
+    """Refuse (FileExistsError naming it) an ``out`` that is a file, a link, already holds a
+    run, or holds anything else: a new run starts in a missing or empty folder only."""
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise FileExistsError(f"--out {str(out)!r} exists and is not a folder")
+    if (out / RUN_FILE).exists():
+        raise FileExistsError(
+            f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
+            f"or choose another --out"
+        )
+    if out.is_dir() and any(out.iterdir()):
+        raise FileExistsError(
+            f"--out {str(out)!r} is not empty and holds no safeland run ({RUN_FILE}); a new "
+            "run starts in a missing or empty folder: choose another --out"
+        )
 
 
 def _segmenter_record(segmenter: str | None) -> dict[str, Any]:
@@ -330,14 +347,74 @@ def _write_json(path: Path, doc: dict) -> None:
     atomic_save(lambda f: f.write(data), path)
 
 
+def check_seed(seed: Any) -> None:
+    """A training seed is an integer in [0, EVALUATION_SEED_OFFSET): evaluation episodes are
+    seeded from there on, so no training env ever starts as an evaluation episode does."""
+    require(
+        isinstance(seed, int) and not isinstance(seed, bool)
+        and 0 <= seed < EVALUATION_SEED_OFFSET,
+        "the training seed (--seed)",
+        f"an integer in [0, {EVALUATION_SEED_OFFSET:_}) (evaluation seeds start there)",
+        seed,
+    )  # fmt: skip
+
+
+def check_rollout_size(preset: TrainPreset, config: EnvConfig) -> None:
+    """Refuse a preset whose rollout buffer would hold more than :data:`MAX_ROLLOUT_BYTES`
+    of observations (float32 images and altitudes), before anything is allocated."""
+    cam = config.camera
+    samples = preset.n_steps * preset.num_envs
+    size = samples * 4 * (3 * cam.width * cam.height + 1)
+    require(
+        size <= MAX_ROLLOUT_BYTES,
+        "TrainPreset.n_steps x num_envs",
+        f"at most {MAX_ROLLOUT_BYTES} bytes of rollout observations (MAX_ROLLOUT_BYTES) with "
+        f"a {cam.width} x {cam.height} camera",
+        f"{preset.n_steps} x {preset.num_envs} = {size} bytes",
+    )
+
+
 def _read_run(out: Path) -> dict:
     path = out / RUN_FILE
     if not path.is_file():
         raise CheckpointError(f"{str(path)!r} does not exist: {str(out)!r} holds no run to resume")
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from exc
+        record = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from None
+    if not isinstance(record, dict):
+        raise CheckpointError(f"run record {str(path)!r} is not a JSON object")
+    return record
+
+
+_RUN_FIELDS = {"preset": dict, "reward": str, "seed": int, "total_steps": int,
+               "env_config": dict, "encoder": str, "segments": list}  # fmt: skip
+
+
+def _resumed(out: Path, record: dict) -> tuple:
+    """``(preset, reward, seed, env config, encoder, MobileNet weights)`` of a run record,
+    every field checked: a missing or wrong one raises :class:`CheckpointError` naming
+    ``run.json`` and the field."""
+    path = str(out / RUN_FILE)
+    for name, kind in _RUN_FIELDS.items():
+        value = record.get(name)
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise CheckpointError(
+                f"run record {path!r}: {name} must be a JSON {kind.__name__}, got {value!r}"
+            )
+    weights = record.get("mobilenet_weights")
+    try:
+        require(record["total_steps"] >= 1, "total_steps", "an integer >= 1", record["total_steps"])
+        require(weights is None or isinstance(weights, str), "mobilenet_weights", "a path or null",
+                weights)  # fmt: skip
+        require(record["encoder"] in ENCODERS, "encoder", f"one of {ENCODERS}", record["encoder"])
+        reward_preset(record["reward"])
+        check_seed(record["seed"])
+        preset = from_mapping(TrainPreset, record["preset"], "preset")
+        env_config = EnvConfig.from_dict(record["env_config"])
+    except ConfigError as exc:
+        raise CheckpointError(f"run record {path!r}: {exc}") from None
+    return preset, record["reward"], record["seed"], env_config, record["encoder"], weights
 
 
 def train(
@@ -373,24 +450,14 @@ def train(
     out = Path(out)
     if resume and init_from is not None:
         raise ValueError("--init-from starts a new run; it cannot be combined with --resume")
+    check_seed(seed)
     if resume:
         record = _read_run(out)
-        preset = TrainPreset(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in record["preset"].items()}
-        )
-        reward = record["reward"]
-        seed = int(record["seed"])
-        env_config = EnvConfig.from_dict(record["env_config"])
+        preset, reward, seed, env_config, encoder, mobilenet_weights = _resumed(out, record)
         budget = int(total_steps if total_steps is not None else record["total_steps"])
-        encoder = record["encoder"]
-        mobilenet_weights = record.get("mobilenet_weights")
         segmenter = None  # the detector's weights are in the checkpoint
     else:
-        if (out / RUN_FILE).exists():
-            raise FileExistsError(
-                f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
-                f"or choose another --out"
-            )
+        check_new_run_dir(out)
         reward = reward if reward is not None else preset.reward
         env_config = training_env_config(config, reward)
         budget = int(total_steps if total_steps is not None else preset.total_steps)
@@ -420,6 +487,7 @@ def train(
             "finished": None,
         }
 
+    check_rollout_size(preset, env_config)
     if preset.torch_threads:
         torch.set_num_threads(preset.torch_threads)
     if preset.numba_threads:
@@ -433,7 +501,8 @@ def train(
     env = make_training_env(env_config, preset.num_envs, seed)
     tb = str(out / "tb")
     if resume:
-        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
+        sizes = {"n_steps": preset.n_steps, "batch_size": preset.batch_size}  # not the file's
+        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb, **sizes)
     else:
         model = build_model(preset, env, seed, tb, encoder, mobilenet_weights, segmenter)
         if init_from is not None:
