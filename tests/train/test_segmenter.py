@@ -230,3 +230,18 @@ def test_ppo_with_the_segmenter_encoder_trains_and_records_it(tmp_path):
     torch.testing.assert_close(
         det["head.weight"], load_segmenter(seg)[0].state_dict()["head.weight"]
     )
+
+
+def test_explicit_learned_plans_in_the_world_frame_too(tmp_path):
+    from safeland.agents.explicit_learned import ExplicitLearnedAgent
+    from safeland.config import EnvConfig
+    from safeland.envs import LandingEnv
+
+    seg = save_segmenter(SafeGroundNet(SMALL), tmp_path / "seg.pt", {})
+    cfg = EnvConfig().replace(motion__action_frame="world", task__observe_geofence=True)
+    agent = ExplicitLearnedAgent.from_file(seg, cfg)
+    assert agent.needs_geofence and not agent.needs_safe_mask
+    env = LandingEnv(cfg)
+    obs, _ = env.reset(seed=0)
+    action, _ = agent.predict(obs)
+    assert env.action_space.contains(int(action))

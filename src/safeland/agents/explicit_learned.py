@@ -57,4 +57,4 @@ class ExplicitLearnedAgent(ExplicitLSDAgent):
         image = np.asarray(observation["image"])
         altitude = np.asarray(observation["altitude"], dtype=np.float32).reshape(n)
         predicted = self.net.predict_safe(image, altitude)
-        return super().act({"safe_mask": predicted, "altitude": altitude.reshape(n, 1)}, n)
+        return super().act({**observation, "safe_mask": predicted}, n)
