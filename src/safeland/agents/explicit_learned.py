@@ -36,7 +36,7 @@ class ExplicitLearnedAgent(ExplicitLSDAgent):
         seed: int | None = None,
     ):
         super().__init__(camera=camera, motion=motion, safe_level=safe_level, seed=seed)
-        from safeland.train.segmenter import load_segmenter
+        from safeland.agents.detector import load_segmenter
 
         self.segmenter_path = str(segmenter)
         self.net, self.meta = load_segmenter(segmenter)

@@ -182,7 +182,7 @@ class SegmenterFeatures(BaseFeaturesExtractor):
         image_features: int = 128,
         memo_size: int = 16384,
     ):
-        from safeland.train.segmenter import SafeGroundNet, SegmenterArch
+        from safeland.agents.detector import SafeGroundNet, SegmenterArch
 
         fields = dict(arch or {})
         if "dilations" in fields:
@@ -212,7 +212,7 @@ class SegmenterFeatures(BaseFeaturesExtractor):
     def load_detector(self, path: str | Path) -> dict:
         """Copy the weights of the segmenter file ``path`` into the frozen detector; returns
         the file's meta. Its architecture must be this extractor's."""
-        from safeland.train.segmenter import SegmenterFileError, load_segmenter
+        from safeland.agents.detector import SegmenterFileError, load_segmenter
 
         net, meta = load_segmenter(path)
         if net.arch != self.detector.arch:
