@@ -220,7 +220,8 @@ def segmenter_dagger(
             )  # fmt: skip
             save_segmenter(net, seg, {**record, "train_scenes": job.scenes})
         (run,) = run_dirs(job)
-        if (run / "model.zip").is_file():
+        record = run / "run.json"
+        if record.is_file() and json.loads(record.read_text()).get("finished"):
             _log(f"reusing {run / 'model.zip'}")
             return
         if run.exists():

@@ -245,3 +245,16 @@ def test_explicit_learned_plans_in_the_world_frame_too(tmp_path):
     obs, _ = env.reset(seed=0)
     action, _ = agent.predict(obs)
     assert env.action_space.contains(int(action))
+
+
+def test_segmenter_features_memo_overflow_mid_batch():
+    from safeland.train.extractors import SegmenterFeatures
+
+    ext = SegmenterFeatures(_obs_space(), arch={"stem": 4, "width": 8, "dilations": [1]},
+                            image_features=8, memo_size=3)  # fmt: skip
+    image, altitude = torch.rand(5, 3, 64, 64), torch.rand(5, 1) * 20
+    first = ext.safe_probability(image[:2], altitude[:2])  # two cached
+    both = ext.safe_probability(image, altitude)  # overflows the memo while answering
+    direct = torch.sigmoid(ext.detector(image, altitude))[:, None]
+    torch.testing.assert_close(both, direct)
+    torch.testing.assert_close(first, direct[:2])

@@ -7,8 +7,8 @@ thesis 1.2 on the ground-truth mask. The student is an ordinary Stable-Baselines
 recipe behind "learning by cheating" (Chen et al., 2019) and legged-robot terrain policies:
 
 1. fly the batched env, each step executing the teacher's action with probability beta_i and
-   the student's sampled action otherwise (beta_0 = 1, beta_i = ``beta_decay`` ** i), and
-   label every visited state with the teacher's action;
+   the student's greedy action (what evaluation runs) otherwise (beta_0 = 1, beta_i =
+   ``beta_decay`` ** i), and label every visited state with the teacher's action;
 2. add the labelled states to an aggregated data set (a reservoir of ``capacity`` states);
 3. fit the student's action distribution to the labels by cross-entropy.
 
@@ -169,12 +169,11 @@ def _collect(venv, obs, teacher, student, data, steps, beta, rng) -> tuple[Any, 
         inputs = student.inputs(obs)
         with torch.no_grad():
             dist = student.distribution(inputs)
-            sampled = dist.get_actions(deterministic=False).numpy().astype(np.int64)
             greedy = dist.get_actions(deterministic=True).numpy().astype(np.int64)
         data.add({**inputs, "action": label})
         agree += int((greedy == label).sum())
         total += len(label)
-        act = np.where(rng.random(len(label)) < beta, label, sampled)
+        act = np.where(rng.random(len(label)) < beta, label, greedy)
         obs, _, term, trunc, info = venv.step(act)
         done = np.asarray(term) | np.asarray(trunc)
         if done.any():
@@ -295,6 +294,7 @@ def distill(
                    **{k: round(v, 4) for k, v in stats.items()},
                    "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
             record["rounds"].append(row)
+            atomic_save(model.save, out / MODEL)  # the latest student survives a crash
             _write_json(out / RUN_FILE, record)
             if progress:
                 print(
@@ -309,6 +309,7 @@ def distill(
         venv.close()
     wall = time.perf_counter() - t0
     atomic_save(model.save, out / MODEL)
-    record["finished"] = {"states": data.seen, "wall_s": round(wall, 1), "model": MODEL}
+    record["finished"] = {"states": data.seen, "wall_s": round(wall, 1), "model": MODEL,
+                          "rounds": schedule.iterations}  # fmt: skip
     _write_json(out / RUN_FILE, record)
     return DistillResult(out, out / MODEL, data.seen, wall, stats["agreement"])

@@ -164,7 +164,8 @@ class SegmenterFeatures(BaseFeaturesExtractor):
     (trained beforehand by ``safeland train-segmenter`` on rendered views and their safe
     masks; frozen here), whose predicted safe probability per 4 x 4-pixel cell feeds two
     trainable convolutions and a linear layer; the scaled altitude is appended. So PPO learns
-    where to fly on a detector learned from dense supervision, and the policy still sees
+    where to fly on a detector learned from dense supervision (three convolutions over the
+    16 x 16 cells, the second dilated), and the policy still sees
     images and altitude only. The detector's weights are part of the policy's parameters
     (saved in the model file); :meth:`load_detector` fills them from a segmenter file before
     training.
@@ -178,7 +179,7 @@ class SegmenterFeatures(BaseFeaturesExtractor):
         self,
         observation_space: spaces.Dict,
         arch: dict | None = None,
-        head_channels: tuple[int, int] = (16, 32),
+        head_channels: tuple[int, int] = (32, 64),
         image_features: int = 128,
         memo_size: int = 16384,
     ):
@@ -197,6 +198,8 @@ class SegmenterFeatures(BaseFeaturesExtractor):
         c1, c2 = head_channels
         self.head = nn.Sequential(
             nn.Conv2d(1, c1, 3, padding=1),
+            nn.ReLU(),
+            nn.Conv2d(c1, c1, 3, padding=2, dilation=2),
             nn.ReLU(),
             nn.Conv2d(c1, c2, 3, stride=2, padding=1),
             nn.ReLU(),
@@ -234,7 +237,8 @@ class SegmenterFeatures(BaseFeaturesExtractor):
             hashlib.blake2b(img[i].tobytes() + alt[i].tobytes(), digest_size=16).digest()
             for i in range(img.shape[0])
         ]
-        missing = [i for i, k in enumerate(keys) if k not in self._memo]
+        out: list[torch.Tensor | None] = [self._memo.get(k) for k in keys]
+        missing = [i for i, v in enumerate(out) if v is None]
         if missing:
             idx = torch.as_tensor(missing)
             with torch.no_grad():
@@ -242,8 +246,8 @@ class SegmenterFeatures(BaseFeaturesExtractor):
             if len(self._memo) + len(missing) > self._memo_size:
                 self._memo.clear()
             for j, i in enumerate(missing):
-                self._memo[keys[i]] = p[j]
-        return torch.stack([self._memo[k] for k in keys])[:, None]
+                out[i] = self._memo[keys[i]] = p[j]
+        return torch.stack(out)[:, None]
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         image, altitude = observations["image"], observations["altitude"]
