@@ -49,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
         train_segmenter,
     )
 
+    from safeland.train.run import git_commit
+
     out = Path(args.out)
     if out.exists() and not args.overwrite:
         raise FileExistsError(f"--out {str(out)!r} exists; pass --overwrite to replace it")
@@ -83,8 +85,6 @@ def run(args: argparse.Namespace) -> int:
         "height": config.camera.height,
         "fov_deg": config.camera.fov_deg,
     }
-    from safeland.train.run import git_commit
-
     record["git"] = git_commit()
     record["command"] = ["safeland", "train-segmenter", *sys.argv[2:]]
     if args.eval_scene is not None:
