@@ -281,6 +281,158 @@ def _read_run(out: Path) -> dict:
         raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from exc
 
 
+@dataclass
+class _Plan:
+    """What a :func:`train` call trains: a new run's choices or a resumed run's record."""
+
+    preset: TrainPreset
+    reward: str
+    seed: int
+    env_config: EnvConfig
+    budget: int
+    encoder: str
+    mobilenet_weights: str | None
+    record: dict
+    """The ``run.json`` document, updated as training goes."""
+
+
+def _resumed_plan(out: Path, total_steps: int | None) -> _Plan:
+    """The plan of the run recorded in ``out``, up to ``total_steps`` (default its budget)."""
+    record = _read_run(out)
+    preset = TrainPreset(
+        **{k: tuple(v) if isinstance(v, list) else v for k, v in record["preset"].items()}
+    )
+    return _Plan(
+        preset=preset,
+        reward=record["reward"],
+        seed=int(record["seed"]),
+        env_config=EnvConfig.from_dict(record["env_config"]),
+        budget=int(total_steps if total_steps is not None else record["total_steps"]),
+        encoder=record["encoder"],
+        mobilenet_weights=record.get("mobilenet_weights"),
+        record=record,
+    )
+
+
+def _new_plan(
+    preset: TrainPreset,
+    out: Path,
+    reward: str | None,
+    seed: int,
+    total_steps: int | None,
+    config: EnvConfig | None,
+    mobilenet_weights: str | None,
+    command: list[str] | None,
+) -> _Plan:
+    """The plan and ``run.json`` record of a new run into ``out`` (which must hold none)."""
+    if (out / RUN_FILE).exists():
+        raise FileExistsError(
+            f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
+            f"or choose another --out"
+        )
+    reward = reward if reward is not None else preset.reward
+    env_config = training_env_config(config, reward)
+    budget = int(total_steps if total_steps is not None else preset.total_steps)
+    if budget < 1:
+        raise ValueError(f"--total-steps must be >= 1, got {budget}")
+    encoder, encoder_note = resolve_encoder(preset, mobilenet_weights)
+    if preset.encoder != encoder:
+        print(f"safeland train: {encoder_note}", file=sys.stderr)
+    record = {
+        "preset": preset.to_dict(),
+        "reward": reward,
+        "seed": seed,
+        "total_steps": budget,
+        "env_config": env_config.to_dict(),
+        "encoder": encoder,
+        "encoder_note": encoder_note,
+        "mobilenet_weights": mobilenet_weights,
+        "versions": package_versions(),
+        "git": git_commit(),
+        "command": command if command is not None else sys.argv,
+        "platform": platform.platform(),
+        "started_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "segments": [],
+        "checkpoint_steps": None,
+        "finished": None,
+    }
+    return _Plan(preset, reward, seed, env_config, budget, encoder, mobilenet_weights, record)
+
+
+def _set_threads(preset: TrainPreset) -> None:
+    """The preset's torch and numba thread counts; denormals flushed."""
+    import torch
+
+    if preset.torch_threads:
+        torch.set_num_threads(preset.torch_threads)
+    if preset.numba_threads:
+        import numba
+
+        numba.set_num_threads(min(preset.numba_threads, numba.config.NUMBA_NUM_THREADS))
+    torch.set_flush_denormal(True)  # denormal weights slow CPU convolutions many times over
+
+
+def _open_model(plan: _Plan, env: Any, out: Path, resume: bool, init_from: str | Path | None):
+    """The resumed checkpoint, or a new model (warm-started from ``init_from``) whose run
+    record is written only now, so that a failed start writes nothing."""
+    tb = str(out / "tb")
+    if resume:
+        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
+    else:
+        model = build_model(plan.preset, env, plan.seed, tb, plan.encoder, plan.mobilenet_weights)
+        if init_from is not None:
+            plan.record["init_from"] = initialise_from(model, init_from)
+        out.mkdir(parents=True, exist_ok=True)
+        _write_json(out / RUN_FILE, plan.record)
+    if int(model.num_timesteps) >= plan.budget and resume and (out / MODEL).exists():
+        raise ValueError(
+            f"run in {str(out)!r} is already complete ({int(model.num_timesteps)} >= "
+            f"{plan.budget} steps)"
+        )
+    return model
+
+
+def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool):
+    """Learn up to the budget with the logging, checkpoint and progress callbacks; returns
+    the checkpoint callback and the segment this call adds to the record."""
+    from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
+
+    record = plan.record
+
+    def on_save(steps: int) -> None:
+        record["checkpoint_steps"] = steps
+        _write_json(out / RUN_FILE, record)
+
+    checkpoint = AtomicCheckpoint(out, plan.preset.checkpoint_every, on_save)
+    callbacks = [RewardTermsLogger(), checkpoint, ProgressBar(plan.budget, disable=not progress)]
+    segment = {"start_steps": int(model.num_timesteps), "resumed": resume}
+    record["segments"].append(segment)
+    _write_json(out / RUN_FILE, record)
+    model.learn(
+        total_timesteps=max(plan.budget - segment["start_steps"], 0),
+        callback=callbacks,
+        reset_num_timesteps=not resume,
+        tb_log_name="PPO",
+        progress_bar=False,
+    )
+    return checkpoint, segment
+
+
+def _finish(record: dict, segment: dict, steps: int, wall: float, cpu_s: float) -> float:
+    """Close this call's segment and mark the run finished; returns its env steps per s."""
+    sps = (steps - segment["start_steps"]) / wall if wall > 0 else 0.0
+    segment.update(
+        end_steps=steps, wall_s=round(wall, 2), cpu_s=round(cpu_s, 2), steps_per_s=round(sps, 1)
+    )
+    record["finished"] = {
+        "num_timesteps": steps,
+        "wall_s": round(sum(s.get("wall_s", 0.0) for s in record["segments"]), 2),
+        "model": MODEL,
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    return sps
+
+
 def train(
     preset: TrainPreset,
     out: str | Path,
@@ -306,122 +458,26 @@ def train(
     and any schedule start at 0.
     """
     _require_sb3()
-    import torch
-
-    from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
+    from safeland.train.callbacks import atomic_save
 
     out = Path(out)
     if resume and init_from is not None:
         raise ValueError("--init-from starts a new run; it cannot be combined with --resume")
     if resume:
-        record = _read_run(out)
-        preset = TrainPreset(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in record["preset"].items()}
-        )
-        reward = record["reward"]
-        seed = int(record["seed"])
-        env_config = EnvConfig.from_dict(record["env_config"])
-        budget = int(total_steps if total_steps is not None else record["total_steps"])
-        encoder = record["encoder"]
-        mobilenet_weights = record.get("mobilenet_weights")
+        plan = _resumed_plan(out, total_steps)
     else:
-        if (out / RUN_FILE).exists():
-            raise FileExistsError(
-                f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
-                f"or choose another --out"
-            )
-        reward = reward if reward is not None else preset.reward
-        env_config = training_env_config(config, reward)
-        budget = int(total_steps if total_steps is not None else preset.total_steps)
-        if budget < 1:
-            raise ValueError(f"--total-steps must be >= 1, got {budget}")
-        encoder, encoder_note = resolve_encoder(preset, mobilenet_weights)
-        if preset.encoder != encoder:
-            print(f"safeland train: {encoder_note}", file=sys.stderr)
-        record = {
-            "preset": preset.to_dict(),
-            "reward": reward,
-            "seed": seed,
-            "total_steps": budget,
-            "env_config": env_config.to_dict(),
-            "encoder": encoder,
-            "encoder_note": encoder_note,
-            "mobilenet_weights": mobilenet_weights,
-            "versions": package_versions(),
-            "git": git_commit(),
-            "command": command if command is not None else sys.argv,
-            "platform": platform.platform(),
-            "started_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-            "segments": [],
-            "checkpoint_steps": None,
-            "finished": None,
-        }
-
-    if preset.torch_threads:
-        torch.set_num_threads(preset.torch_threads)
-    if preset.numba_threads:
-        import numba
-
-        numba.set_num_threads(min(preset.numba_threads, numba.config.NUMBA_NUM_THREADS))
-    torch.set_flush_denormal(True)  # denormal weights slow CPU convolutions many times over
-
-    t0 = time.perf_counter()
-    cpu0 = time.process_time()
-    env = make_training_env(env_config, preset.num_envs, seed)
-    tb = str(out / "tb")
-    if resume:
-        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
-    else:
-        model = build_model(preset, env, seed, tb, encoder, mobilenet_weights)
-        if init_from is not None:
-            try:
-                record["init_from"] = initialise_from(model, init_from)
-            except BaseException:
-                env.close()
-                raise
-        out.mkdir(parents=True, exist_ok=True)  # only now: a failed start writes nothing
-        _write_json(out / RUN_FILE, record)
-    start_steps = int(model.num_timesteps)
-    if start_steps >= budget and resume and (out / MODEL).exists():
-        raise ValueError(
-            f"run in {str(out)!r} is already complete ({start_steps} >= {budget} steps)"
-        )
-
-    def on_save(steps: int) -> None:
-        record["checkpoint_steps"] = steps
-        _write_json(out / RUN_FILE, record)
-
-    checkpoint = AtomicCheckpoint(out, preset.checkpoint_every, on_save)
-    callbacks = [RewardTermsLogger(), checkpoint, ProgressBar(budget, disable=not progress)]
-    segment = {"start_steps": start_steps, "resumed": resume}
-    record["segments"].append(segment)
-    _write_json(out / RUN_FILE, record)
-    model.learn(
-        total_timesteps=max(budget - start_steps, 0),
-        callback=callbacks,
-        reset_num_timesteps=not resume,
-        tb_log_name="PPO",
-        progress_bar=False,
-    )
-    wall = time.perf_counter() - t0
-    steps = int(model.num_timesteps)
-    checkpoint.save()
-    from safeland.train.callbacks import atomic_save
-
-    atomic_save(model.save, out / MODEL)
-    sps = (steps - start_steps) / wall if wall > 0 else 0.0
-    segment.update(
-        end_steps=steps,
-        wall_s=round(wall, 2),
-        cpu_s=round(time.process_time() - cpu0, 2),
-        steps_per_s=round(sps, 1),
-    )
-    record["finished"] = {
-        "num_timesteps": steps,
-        "wall_s": round(sum(s.get("wall_s", 0.0) for s in record["segments"]), 2),
-        "model": MODEL,
-        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    }
-    _write_json(out / RUN_FILE, record)
-    env.close()
-    return TrainResult(out, out / MODEL, steps, wall, sps, encoder)
+        plan = _new_plan(preset, out, reward, seed, total_steps, config, mobilenet_weights, command)
+    _set_threads(plan.preset)
+    t0, cpu0 = time.perf_counter(), time.process_time()
+    env = make_training_env(plan.env_config, plan.preset.num_envs, plan.seed)
+    try:
+        model = _open_model(plan, env, out, resume, init_from)
+        checkpoint, segment = _learn(model, plan, out, resume, progress)
+        wall, steps = time.perf_counter() - t0, int(model.num_timesteps)
+        checkpoint.save()
+        atomic_save(model.save, out / MODEL)
+        sps = _finish(plan.record, segment, steps, wall, time.process_time() - cpu0)
+        _write_json(out / RUN_FILE, plan.record)
+    finally:
+        env.close()
+    return TrainResult(out, out / MODEL, steps, wall, sps, plan.encoder)
