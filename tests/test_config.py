@@ -47,13 +47,11 @@ def test_reward_presets_match_spec_table(name, c_fov, c_height, c_step, early):
     assert r.landed_reward == 500 and r.collision_penalty == 500
 
 
-def test_thesis_presets_present():
-    assert {
-        "fov-height-100-100",
-        "fov-height-100-300",
-        "fov-height-step",
-        "early-termination",
-    } <= set(REWARD_PRESETS)
+@pytest.mark.parametrize("name", sorted(REWARD_PRESETS))
+def test_every_reward_preset_is_chosen_by_name_and_survives_the_result_files(name):
+    cfg = EnvConfig().replace(reward=name)
+    assert cfg.reward == REWARD_PRESETS[name] and cfg.reward.name == name
+    assert EnvConfig.from_dict(cfg.to_dict()).reward == cfg.reward
 
 
 def test_negative_step_names_field():

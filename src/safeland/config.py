@@ -3,8 +3,9 @@
 Configs are frozen dataclasses with a docstring comment per field. Each validates itself in
 ``__post_init__`` and raises :class:`ConfigError`, naming the field and what is allowed.
 The ``checkerboard`` defaults are the values fixed by the thesis's public code
-(``nanaimi/LSD_RL``, package ``real_lsd``; Unreal centimetres converted to metres), see
-``SPEC.md`` "What the thesis's own code fixes".
+(``nanaimi/LSD_RL``: ``real_lsd/envs/settings/landing/cpptest.json``,
+``real_lsd/envs/unrealcv_landing_base.py``, ``real_lsd/envs/landing/reward.py``; Unreal
+centimetres converted to metres), listed in ``docs/thesis-code.md``.
 
 This module imports nothing else of safeland.
 """
@@ -420,8 +421,8 @@ REWARD_PRESETS: dict[str, RewardConfig] = {
         early_stop_penalty=10.0,
     ),
 }
-"""The four reward configurations of thesis ch. 5 (SPEC table) and the project's ``fast``
-reward, by name."""
+"""The four reward configurations of thesis ch. 5 (5.2.1, 5.2.2, 5.3) and the project's
+``fast`` reward, by name."""
 
 
 def reward_preset(name: str) -> RewardConfig:

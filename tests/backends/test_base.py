@@ -18,13 +18,17 @@ def test_engine_defaults_one_unnamed_scene_and_no_scene_object(engine_double):
         be.set_scenes(np.array([0]), np.array([1]))
 
 
-def test_builtin_answers_for_a_scene_set_without_generating_it():
+def test_builtin_answers_for_a_scene_set_without_generating_it(monkeypatch):
+    from safeland.sim.scenes import make
+
+    made = []
+    generate = make.family_scene
+    monkeypatch.setattr(make, "family_scene", lambda *a: made.append(a[:2]) or generate(*a))
     cfg = EnvConfig().replace(scene__name="urban:0-2,meadow:4", scene__texels_per_metre=4.0)
-    scenes = make_scenes(cfg.scene)
-    be = BuiltinBackend(scenes, cfg.camera, cfg.motion, 3)
+    be = BuiltinBackend(make_scenes(cfg.scene), cfg.camera, cfg.motion, 3)
     assert be.name == "builtin" and be.num_scenes == 4
     assert tuple(be.scene_names()) == ("urban:0", "urban:1", "urban:2", "meadow:4")
-    assert len(scenes._cache) <= 1  # only the first scene, which every MAV starts over
+    assert made == [("urban", 0)]  # only the first scene, which every MAV starts over
     be.set_scenes(np.array([0, 2]), np.array([3, 1]))
     assert [be.scene_of(i).name for i in range(3)] == ["meadow:4", "urban:0", "urban:1"]
 

@@ -55,10 +55,12 @@ def test_reward_surface_points_and_trajectory_are_the_episode(result, tmp_path):
     k = 2
     fig = figures.draw_reward_surface(result, k)
     t = result.trajectory(k)
-    xs, ys, zs = fig.axes[0].collections[1]._offsets3d  # the red points
-    np.testing.assert_allclose(xs, t["landable_fraction"])
-    np.testing.assert_allclose(ys, t["z"] / result.config.reward.height_scale)
-    np.testing.assert_allclose(zs, t["reward_fov"] + t["reward_height"])
+    l, h, r = figures.reward_points(result, k)  # the red points
+    np.testing.assert_allclose(l, t["landable_fraction"])
+    np.testing.assert_allclose(h, t["z"] / result.config.reward.height_scale)
+    np.testing.assert_allclose(r, t["reward_fov"] + t["reward_height"])
+    (points,) = [c for c in fig.axes[0].collections if c.get_label() == "episode rewards"]
+    np.testing.assert_allclose(points.get_offsets(), np.stack([l, h], 1))  # before drawing
     x, y, z = fig.axes[1].get_lines()[0].get_data_3d()
     np.testing.assert_allclose(np.stack([x, y, z], 1), result.path(k))
     rw = result.config.reward

@@ -1,5 +1,6 @@
 """Scene sets: parsing, the held-out check, the lazy collection."""
 
+import numpy as np
 import pytest
 
 from safeland.config import ConfigError, SceneConfig
@@ -43,14 +44,21 @@ def test_scene_files_compare_by_path(tmp_path):
         check_disjoint(f"{tmp_path}/a.yaml", f"{tmp_path}/../{tmp_path.name}/a.yaml")
 
 
-def test_collection_is_lazy_and_caches():
+def test_collection_is_lazy_and_caches(monkeypatch):
+    from safeland.sim.scenes import make
+
+    made = []
+    generate = make.family_scene
+    monkeypatch.setattr(make, "family_scene", lambda *a: made.append(a[:2]) or generate(*a))
     col = make_scenes(SceneConfig(name="urban:0-3", texels_per_metre=4.0, cache_size=2))
-    assert isinstance(col, SceneCollection) and len(col) == 4
-    assert len(col._cache) == 0
+    assert isinstance(col, SceneCollection) and len(col) == 4 and made == []
     a = col[1]
-    assert col[1] is a and a.name == "urban:1"
-    col[2], col[3]
-    assert list(col._cache) == [2, 3]  # least recently used dropped
+    assert col[1] is a and a.name == "urban:1" and made == [("urban", 1)]
+    three = (col[2], col[3])[1]
+    assert col[3] is three and len(made) == 3  # 2 and 3 cached, 1 dropped (least recent)
+    again = col[1]
+    assert again is not a and made[-1] == ("urban", 1)
+    np.testing.assert_array_equal(again.texture, a.texture)
     assert col.index("urban:3") == 3
     with pytest.raises(ConfigError, match="not in this env's scene set"):
         col.index("urban:9")

@@ -1,4 +1,8 @@
-"""The thesis's baselines (thesis 5.4, SPEC "Baselines"): Random, RandomDown, JustLand."""
+"""The thesis's baselines (thesis 5.4): Random, RandomDown, JustLand.
+
+RandomDown's 18 non-climbing actions, each with probability 1/18, are those of the thesis's
+code (``nanaimi/LSD_RL``, ``agents/random_semi_naive/semi_naive_agent.py``).
+"""
 
 from __future__ import annotations
 

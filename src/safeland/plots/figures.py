@@ -21,6 +21,7 @@ __all__ = [
     "draw_reward_per_step",
     "draw_reward_surface",
     "draw_success_bars",
+    "reward_points",
     "reward_surface",
     "reward_surface_figure",
     "reward_per_step_figure",
@@ -70,6 +71,15 @@ def floor_colours(scene: Scene, motion: MotionConfig, cells: int = 60):
     return gx, gy, colours
 
 
+def reward_points(result: EvaluationResult, episode: int) -> tuple[np.ndarray, ...]:
+    """The episode's rewards on the reward surface: ``(l, h, reward_fov + reward_height)``
+    after each step, h = z / height_scale (the part of the reward that is a function of
+    (l, h), eqs. 4.1, 4.2)."""
+    traj = result.trajectory(episode)
+    h = traj["z"] / result.config.reward.height_scale
+    return traj["landable_fraction"], h, traj["reward_fov"] + traj["reward_height"]
+
+
 def reward_surface_figure(result: EvaluationResult, episode: int, path: str | Path) -> Path:
     """:func:`draw_reward_surface` saved to ``path``."""
     return _save(draw_reward_surface(result, episode), path)
@@ -91,9 +101,7 @@ def draw_reward_surface(result: EvaluationResult, episode: int):
     lg, hg = np.meshgrid(np.linspace(0, 1, 41), np.linspace(0, h_max, 41))
     ax.plot_surface(lg, hg, reward_surface(rw, lg, hg), cmap="viridis", alpha=0.6, linewidth=0)
     ax.scatter(
-        traj["landable_fraction"],
-        traj["z"] / rw.height_scale,
-        traj["reward_fov"] + traj["reward_height"],
+        *reward_points(result, episode),
         color="red",
         s=8,
         depthshade=False,

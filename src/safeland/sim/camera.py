@@ -207,6 +207,6 @@ def render(
 
 
 def landable_fraction(safe: np.ndarray) -> np.ndarray:
-    """l of SPEC: the fraction of the image that shows safe ground, per frame ``(N,)``."""
+    """l (thesis 4.2.1): the fraction of the image that shows safe ground, per frame ``(N,)``."""
     l = safe.reshape(safe.shape[0], -1).mean(axis=1, dtype=np.float64)
     return np.clip(l, 0.0, 1.0)

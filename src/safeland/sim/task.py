@@ -1,4 +1,9 @@
-"""Episode outcomes: touchdown, success, collision, time limit and early stop (SPEC)."""
+"""Episode outcomes: touchdown, success, collision, time limit and early stop.
+
+Touchdown below 0.6 m with success at l > 0.8, a collision, and the 300-step limit are the
+thesis's code's (``nanaimi/LSD_RL``, ``real_lsd/envs/unrealcv_landing_base.py`` and its
+``cpptest.json`` settings); the early stop at the third trigger is thesis 5.3's, as coded there.
+"""
 
 from __future__ import annotations
 

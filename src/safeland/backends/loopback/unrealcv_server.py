@@ -28,7 +28,7 @@ import numpy as np
 
 from safeland.backends.loopback._server import LoopbackServer
 from safeland.backends.loopback.faults import Fault
-from safeland.config import CameraConfig, EnvConfig
+from safeland.config import EnvConfig
 from safeland.sim.camera import render
 from safeland.sim.scene import Scene
 
@@ -103,11 +103,6 @@ class LoopbackUnrealCV(LoopbackServer):
         self.requests: list[str] = []
         """Every command received, in order."""
         self._listen(host, port, lifetime)
-
-    @property
-    def lit_camera(self) -> CameraConfig:
-        """The camera of the lit image (the mask is ``mask_scale`` times its resolution)."""
-        return self.camera
 
     # -- state as the built-in simulator sees it -------------------------------------------
     def world_pose(self) -> tuple[np.ndarray, float]:
