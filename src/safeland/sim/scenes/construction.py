@@ -9,6 +9,7 @@ machinery, containers and stacks of material.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -43,14 +44,33 @@ def _shadow(canvas, rgb, unsafe, cx, cy, w, h, angle, tall):
         rgb[rs, cs][inside & ~unsafe[rs, cs]] *= np.float32(0.6)
 
 
-def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:
+@dataclass
+class _Site:
+    """The scene as the steps of :func:`generate` draw it, in place."""
+
+    canvas: Canvas
+    xs: np.ndarray
+    ys: np.ndarray
+    fine: np.ndarray
+    """Fine fractal noise shared by every surface's texture."""
+    speckle: np.ndarray
+    """Uniform per-texel noise of gravel and rubble."""
+    earth: np.ndarray
+    """The earth colour, RGB."""
+    rgb: np.ndarray
+    height: np.ndarray
+    unsafe: np.ndarray
+    angle: float = 0.0
+    """The site's grid orientation (slabs, pits, containers, stacks), radians."""
+
+
+def _ground(rng: np.random.Generator, canvas: Canvas) -> _Site:
+    """Compacted earth with gravel pads, tyre tracks along a few curves."""
     n = canvas.n
     xs, ys = canvas.coords()
     fine = fractal_noise(rng, canvas, 0.3, 1)
     height = rng.uniform(0.1, 0.4) * fractal_noise(rng, canvas, feature=15.0, octaves=2)
     height += 0.003 * fine
-
-    # Ground: compacted earth with gravel pads, tyre tracks along a few curves.
     earth = np.array(rng.uniform([135, 110, 80], [165, 135, 100]), np.float32)
     rgb = earth + (10 * fractal_noise(rng, canvas, 4.0, 2) + 8 * fine)[..., None]
     pads = fractal_noise(rng, canvas, 10.0, 2) > rng.uniform(0.2, 0.8)
@@ -68,9 +88,12 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             track = (np.abs(d - 0.9) < 0.2) & tread
             rgb[rs, cs][track] *= np.float32(0.8)
     unsafe = np.zeros((n, n), dtype=bool)
-    angle = rng.uniform(0, np.pi / 2)
+    return _Site(canvas, xs, ys, fine, speckle, earth, rgb, height, unsafe)
 
-    # Concrete slabs, some with rebar mats laid out on them.
+
+def _slabs(rng: np.random.Generator, site: _Site) -> None:
+    """Concrete slabs, some with rebar mats laid out on them."""
+    canvas, rgb, unsafe, angle = site.canvas, site.rgb, site.unsafe, site.angle
     for _ in range(rng.integers(1, 4)):
         cx, cy = rng.uniform(-12, 12, 2)
         w, h = rng.uniform(6.0, 14.0, 2)
@@ -80,9 +103,9 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
         rs, cs, inside, u, v = slab
         tone = np.float32(rng.uniform(160, 190))
         joint = (np.mod(u, 4.0) < 0.05) | (np.mod(v, 4.0) < 0.05)
-        conc = tone * np.where(joint, 0.8, 1.0) + 6 * fine[rs, cs]
+        conc = tone * np.where(joint, 0.8, 1.0) + 6 * site.fine[rs, cs]
         rgb[rs, cs][inside] = np.stack([conc, conc, conc * 0.97], -1)[inside]
-        height[rs, cs] = np.where(inside, height[rs, cs].mean(), height[rs, cs])
+        site.height[rs, cs] = np.where(inside, site.height[rs, cs].mean(), site.height[rs, cs])
         if rng.random() < 0.6:
             mw, mh = rng.uniform(2.0, w * 0.6), rng.uniform(2.0, h * 0.6)
             mu, mv = rng.uniform(-1, 1, 2) * (np.array([w - mw, h - mh]) / 2)
@@ -96,45 +119,57 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
                 rgb[mrs, mcs][min_ & bars] = (95, 60, 40)
                 unsafe[mrs, mcs] |= min_
 
-    # An excavation pit with steep walls.
-    if rng.random() < 0.6:
-        cx, cy = rng.uniform(-12, 12, 2)
-        w, h = rng.uniform(6.0, 12.0, 2)
-        depth = rng.uniform(1.5, 3.0)
-        pit = canvas.rect(cx, cy, w, h, angle)
-        if pit is not None:
-            rs, cs, inside, u, v = pit
-            edge = np.minimum(w / 2 - np.abs(u), h / 2 - np.abs(v))
-            drop = depth * np.clip(edge / 1.2, 0, 1)
-            height[rs, cs] -= np.where(inside, drop, 0.0).astype(np.float32)
-            mud = np.array([95, 80, 60], np.float32) + 10 * fine[rs, cs][..., None]
-            rgb[rs, cs][inside] = mud[inside]
-            unsafe[rs, cs] |= inside
 
-    # Rubble piles: same colours as the ground, but heaped and rough.
+def _pit(rng: np.random.Generator, site: _Site) -> None:
+    """An excavation pit with steep walls, on some sites."""
+    if rng.random() >= 0.6:
+        return
+    cx, cy = rng.uniform(-12, 12, 2)
+    w, h = rng.uniform(6.0, 12.0, 2)
+    depth = rng.uniform(1.5, 3.0)
+    pit = site.canvas.rect(cx, cy, w, h, site.angle)
+    if pit is not None:
+        rs, cs, inside, u, v = pit
+        edge = np.minimum(w / 2 - np.abs(u), h / 2 - np.abs(v))
+        drop = depth * np.clip(edge / 1.2, 0, 1)
+        site.height[rs, cs] -= np.where(inside, drop, 0.0).astype(np.float32)
+        mud = np.array([95, 80, 60], np.float32) + 10 * site.fine[rs, cs][..., None]
+        site.rgb[rs, cs][inside] = mud[inside]
+        site.unsafe[rs, cs] |= inside
+
+
+def _rubble(rng: np.random.Generator, site: _Site) -> None:
+    """Rubble piles: same colours as the ground, but heaped and rough."""
+    fine = site.fine
     for _ in range(rng.integers(3, 9)):
         cx, cy = rng.uniform(-18, 18, 2)
         r = rng.uniform(1.2, 4.0)
-        pile = canvas.blob(rng, cx, cy, r, 0.5)
+        pile = site.canvas.blob(rng, cx, cy, r, 0.5)
         if pile is None:
             continue
         rs, cs, inside = pile
-        dist = np.hypot(xs[:, cs] - cx, ys[rs, :] - cy) / r
+        dist = np.hypot(site.xs[:, cs] - cx, site.ys[rs, :] - cy) / r
         heap = np.clip(1 - dist, 0, 1) * rng.uniform(0.5, 1.5) + 0.12 * fine[rs, cs]
-        height[rs, cs] += np.where(inside, heap, 0.0).astype(np.float32)
-        palette = np.array([earth, [150, 150, 145], [150, 75, 55], [110, 100, 90]], np.float32)
+        site.height[rs, cs] += np.where(inside, heap, 0.0).astype(np.float32)
+        palette = np.array([site.earth, [150, 150, 145], [150, 75, 55], [110, 100, 90]],
+                           np.float32)  # fmt: skip
         lumps = np.floor(np.mod((fine[rs, cs] + 3) * 7.3, 4)).astype(np.int64)
-        rgb[rs, cs][inside] = (palette[lumps] * (0.8 + 0.4 * speckle[rs, cs])[..., None])[inside]
-        unsafe[rs, cs] |= inside
+        lumpy = palette[lumps] * (0.8 + 0.4 * site.speckle[rs, cs])[..., None]
+        site.rgb[rs, cs][inside] = lumpy[inside]
+        site.unsafe[rs, cs] |= inside
 
-    # Puddles.
+
+def _puddles(rng: np.random.Generator, site: _Site) -> None:
     for _ in range(rng.integers(0, 4)):
         cx, cy = rng.uniform(-18, 18, 2)
-        puddle = canvas.blob(rng, cx, cy, rng.uniform(0.5, 2.0), 0.5)
-        fill(rgb, puddle, np.array([85, 95, 100], np.float32))
-        fill(unsafe, puddle, True)
+        puddle = site.canvas.blob(rng, cx, cy, rng.uniform(0.5, 2.0), 0.5)
+        fill(site.rgb, puddle, np.array([85, 95, 100], np.float32))
+        fill(site.unsafe, puddle, True)
 
-    # Machinery: excavators and trucks (yellow bodies, dark cabs), with shadows.
+
+def _machinery(rng: np.random.Generator, site: _Site) -> None:
+    """Excavators and trucks (yellow bodies, dark cabs), with shadows."""
+    canvas, rgb, unsafe = site.canvas, site.rgb, site.unsafe
     for _ in range(rng.integers(1, 4)):
         cx, cy = rng.uniform(-16, 16, 2)
         a = rng.uniform(0, 2 * np.pi)
@@ -158,12 +193,15 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             fill(rgb, arm, yellow * 0.9)
             fill(unsafe, arm, True)
 
-    # Containers and stacks of material along the site's edges.
+
+def _containers(rng: np.random.Generator, site: _Site) -> None:
+    """Shipping containers with ribbed walls, with shadows."""
+    canvas, rgb, unsafe = site.canvas, site.rgb, site.unsafe
     for _ in range(rng.integers(1, 5)):
         cx, cy = rng.uniform(-17, 17, 2)
         w = rng.choice([6.1, 12.2])
-        _shadow(canvas, rgb, unsafe, cx, cy, w, 2.44, angle, 1.5)
-        box = canvas.rect(cx, cy, w, 2.44, angle)
+        _shadow(canvas, rgb, unsafe, cx, cy, w, 2.44, site.angle, 1.5)
+        box = canvas.rect(cx, cy, w, 2.44, site.angle)
         if box is None:
             continue
         rs, cs, inside, u, _ = box
@@ -171,10 +209,14 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
         colour = _CONTAINERS[rng.integers(len(_CONTAINERS))]
         rgb[rs, cs][inside] = (colour * ribs[..., None])[inside]
         unsafe[rs, cs] |= inside
+
+
+def _stacks(rng: np.random.Generator, site: _Site) -> None:
+    """Stacks of material: pallets of wood and pipes."""
     for _ in range(rng.integers(2, 7)):
         cx, cy = rng.uniform(-18, 18, 2)
         w, h = rng.uniform(1.0, 3.0, 2)
-        stack = canvas.rect(cx, cy, w, h, angle + rng.uniform(-0.3, 0.3))
+        stack = site.canvas.rect(cx, cy, w, h, site.angle + rng.uniform(-0.3, 0.3))
         if stack is None:
             continue
         rs, cs, inside, u, v = stack
@@ -183,11 +225,17 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             colour = np.where(plank, 170.0, 100.0)[..., None] * np.array([1.0, 0.8, 0.55])
         else:  # pipes
             colour = (120 + 60 * np.abs(np.sin(v * np.pi / 0.3)))[..., None] * np.ones(3)
-        rgb[rs, cs][inside] = colour.astype(np.float32)[inside]
-        unsafe[rs, cs] |= inside
+        site.rgb[rs, cs][inside] = colour.astype(np.float32)[inside]
+        site.unsafe[rs, cs] |= inside
 
-    rgb = shade(rgb, hillshade(height, canvas, 315.0, 40.0), ambient=0.45)
-    unsafe |= footprint_unsafe(
-        height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
+
+def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:
+    site = _ground(rng, canvas)
+    site.angle = rng.uniform(0, np.pi / 2)
+    for step in (_slabs, _pit, _rubble, _puddles, _machinery, _containers, _stacks):
+        step(rng, site)
+    rgb = shade(site.rgb, hillshade(site.height, canvas, 315.0, 40.0), ambient=0.45)
+    unsafe = site.unsafe | footprint_unsafe(
+        site.height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
     )
-    return FamilyScene(rgb, ~unsafe, height)
+    return FamilyScene(rgb, ~unsafe, site.height)

@@ -9,6 +9,7 @@ allows (white, like the flat snow, told apart by its shading).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,26 +28,47 @@ SAFE_BAND = (0.1, 0.97)
 over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 
-def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:
+@dataclass
+class _Glacier:
+    """The scene as the steps of :func:`generate` draw it, in place."""
+
+    canvas: Canvas
+    xs: np.ndarray
+    ys: np.ndarray
+    fine: np.ndarray
+    """Fine fractal noise shared by every surface's texture."""
+    warp: np.ndarray
+    """The noise that bends the wind ripples, and the serac blocks' rows."""
+    base: np.ndarray
+    """The snow colour, RGB."""
+    rgb: np.ndarray
+    height: np.ndarray
+    unsafe: np.ndarray
+
+
+def _snow(rng: np.random.Generator, canvas: Canvas) -> _Glacier:
+    """Bluish white snow: large soft variations, sastrugi (wind ripples) along the wind, and
+    dust or soot, darker but flat, so safe."""
     n = canvas.n
     xs, ys = canvas.coords()
     height = rng.uniform(0.4, 0.9) * fractal_noise(rng, canvas, feature=18.0, octaves=2)
     fine = fractal_noise(rng, canvas, 0.3, 1)
     height += 0.003 * fine
-
-    # Snow: bluish white, large soft variations, sastrugi (wind ripples) along the wind.
     wind = rng.uniform(0, np.pi)
     along = xs * math.cos(wind) + ys * math.sin(wind)
     warp = fractal_noise(rng, canvas, 3.0, 2)
     ripple = np.sin((along + 0.8 * warp) * 2 * np.pi / rng.uniform(0.4, 0.9))
     base = np.array(rng.uniform([225, 232, 240], [240, 244, 252]), np.float32)
     rgb = base + (6 * fractal_noise(rng, canvas, 6.0, 2) + 4 * ripple + 3 * fine)[..., None]
-    # Dust or soot on the snow: darker but flat, so safe.
     dust = np.clip(fractal_noise(rng, canvas, 8.0, 2) - 0.6, 0, 1) * rng.uniform(0, 60)
     rgb -= dust[..., None] * np.array([0.8, 0.9, 1.0], np.float32)
     unsafe = np.zeros((n, n), dtype=bool)
+    return _Glacier(canvas, xs, ys, fine, warp, base, rgb, height, unsafe)
 
-    # Crevasse fields: sets of parallel, gently bent cracks; unsafe with a lip on each side.
+
+def _crevasses(rng: np.random.Generator, g: _Glacier) -> None:
+    """Crevasse fields: sets of parallel, gently bent cracks; unsafe with a lip on each side."""
+    xs, ys, rgb, unsafe = g.xs, g.ys, g.rgb, g.unsafe
     for _ in range(rng.integers(1, 4)):
         fx, fy = rng.uniform(-15, 15, 2)
         ang = rng.uniform(0, np.pi)
@@ -61,7 +83,7 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             pts = centre + t[:, None] * d + bend[:, None] * nrm
             width = rng.uniform(0.3, 1.6)
             lip = width / 2 + 0.6
-            got = canvas.polyline_distance(pts, lip)
+            got = g.canvas.polyline_distance(pts, lip)
             if got is None:
                 continue
             rs, cs, dist = got
@@ -75,69 +97,83 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             )
             bridged = rng.random() < 0.3
             if bridged:  # a snow bridge: almost snow-white, still unsafe
-                blue = 0.3 * blue + 0.7 * base
+                blue = 0.3 * blue + 0.7 * g.base
             rgb[rs, cs][crack] = blue[crack]
             unsafe[rs, cs] |= (dist < half + 0.6) & (half > 0.02)
 
-    # A serac field: blocks of ice at different heights, shaded by the relief below.
-    if rng.random() < 0.6:
-        cx, cy = rng.uniform(-14, 14, 2)
-        r = rng.uniform(4.0, 9.0)
-        field = canvas.blob(rng, cx, cy, r, 0.4)
-        if field is not None:
-            rs, cs, inside = field
-            cell = rng.uniform(1.5, 3.0)
-            a = rng.uniform(0, np.pi)
-            # Warped block coordinates: irregular, not a tiled grid.
-            warp2 = fractal_noise(rng, canvas, 4.0, 1)[rs, cs]
-            qu = (xs[:, cs] * math.cos(a) + ys[rs, :] * math.sin(a)) / cell + 0.6 * warp[rs, cs]
-            qv = (-xs[:, cs] * math.sin(a) + ys[rs, :] * math.cos(a)) / cell + 0.6 * warp2
-            bu, bv = np.floor(qu), np.floor(qv)
-            fu, fv = qu - bu, qv - bv
 
-            def cell_hash(k: float) -> np.ndarray:
-                h = np.sin(bu * 12.9898 + bv * 78.233 + k) * 43758.5453
-                return h - np.floor(h)
+def _seracs(rng: np.random.Generator, g: _Glacier) -> None:
+    """On some glaciers a serac field: blocks of ice at different heights, shaded by the
+    relief below."""
+    if rng.random() >= 0.6:
+        return
+    cx, cy = rng.uniform(-14, 14, 2)
+    r = rng.uniform(4.0, 9.0)
+    field = g.canvas.blob(rng, cx, cy, r, 0.4)
+    if field is None:
+        return
+    rs, cs, inside = field
+    cell = rng.uniform(1.5, 3.0)
+    a = rng.uniform(0, np.pi)
+    # Warped block coordinates: irregular, not a tiled grid.
+    warp2 = fractal_noise(rng, g.canvas, 4.0, 1)[rs, cs]
+    qu = (g.xs[:, cs] * math.cos(a) + g.ys[rs, :] * math.sin(a)) / cell + 0.6 * g.warp[rs, cs]
+    qv = (-g.xs[:, cs] * math.sin(a) + g.ys[rs, :] * math.cos(a)) / cell + 0.6 * warp2
+    bu, bv = np.floor(qu), np.floor(qv)
+    fu, fv = qu - bu, qv - bv
 
-            # Each block a tilted slab of ice between dark blue gaps.
-            top = rng.uniform(1.0, 3.0) * cell_hash(0.0)
-            tilt = (cell_hash(1.0) - 0.5) * fu + (cell_hash(2.0) - 0.5) * fv
-            gap = (fu < 0.12) | (fv < 0.12)
-            lift = np.where(gap, 0.0, top + 1.5 * cell * tilt)
-            height[rs, cs] += np.where(inside, lift, 0.0).astype(np.float32)
-            ice = np.array([180, 212, 236], np.float32) + (25 * cell_hash(3.0) - 10)[..., None]
-            ice = np.where(gap[..., None], np.array([40, 80, 130], np.float32), ice)
-            rgb[rs, cs][inside] = ice[inside]
-            unsafe[rs, cs] |= inside
+    def cell_hash(k: float) -> np.ndarray:
+        h = np.sin(bu * 12.9898 + bv * 78.233 + k) * 43758.5453
+        return h - np.floor(h)
 
-    # Rock outcrops and a moraine band.
+    # Each block a tilted slab of ice between dark blue gaps.
+    top = rng.uniform(1.0, 3.0) * cell_hash(0.0)
+    tilt = (cell_hash(1.0) - 0.5) * fu + (cell_hash(2.0) - 0.5) * fv
+    gap = (fu < 0.12) | (fv < 0.12)
+    lift = np.where(gap, 0.0, top + 1.5 * cell * tilt)
+    g.height[rs, cs] += np.where(inside, lift, 0.0).astype(np.float32)
+    ice = np.array([180, 212, 236], np.float32) + (25 * cell_hash(3.0) - 10)[..., None]
+    ice = np.where(gap[..., None], np.array([40, 80, 130], np.float32), ice)
+    g.rgb[rs, cs][inside] = ice[inside]
+    g.unsafe[rs, cs] |= inside
+
+
+def _rocks(rng: np.random.Generator, g: _Glacier) -> None:
+    """Rock outcrops, and on some glaciers a moraine band of gravel and ice."""
+    fine = g.fine
     for _ in range(rng.integers(0, 4)):
         cx, cy = rng.uniform(-18, 18, 2)
-        rock = canvas.blob(rng, cx, cy, rng.uniform(1.5, 5.0), 0.5)
+        rock = g.canvas.blob(rng, cx, cy, rng.uniform(1.5, 5.0), 0.5)
         if rock is None:
             continue
         rs, cs, inside = rock
         tone = np.array(rng.uniform([70, 65, 60], [110, 100, 95]), np.float32)
         tex = tone + 25 * fine[rs, cs][..., None]
-        rgb[rs, cs][inside] = tex[inside]
-        height[rs, cs] += np.where(inside, 0.15 * fine[rs, cs] + 0.4, 0.0).astype(np.float32)
-        unsafe[rs, cs] |= inside
+        g.rgb[rs, cs][inside] = tex[inside]
+        g.height[rs, cs] += np.where(inside, 0.15 * fine[rs, cs] + 0.4, 0.0).astype(np.float32)
+        g.unsafe[rs, cs] |= inside
     if rng.random() < 0.5:
         t = np.linspace(-25, 25, 6)
         off = rng.uniform(-10, 10) + np.cumsum(rng.normal(0, 1.5, 6))
         pts = np.stack([t, off], 1) if rng.random() < 0.5 else np.stack([off, t], 1)
         w = rng.uniform(1.5, 4.0)
-        got = canvas.polyline_distance(pts, w)
+        got = g.canvas.polyline_distance(pts, w)
         if got is not None:
             rs, cs, dist = got
             band = dist < w / 2
             gravel = rng.random(band.sum()) < 0.6
             stones = np.where(gravel[:, None], [[105, 100, 95]], [[200, 205, 212]])
-            rgb[rs, cs][band] = stones + 20 * fine[rs, cs][band][:, None]
-            unsafe[rs, cs] |= band
+            g.rgb[rs, cs][band] = stones + 20 * fine[rs, cs][band][:, None]
+            g.unsafe[rs, cs] |= band
 
-    rgb = shade(rgb, hillshade(height, canvas, rng.uniform(200, 340), 25.0), ambient=0.55)
-    unsafe |= footprint_unsafe(
-        height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
+
+def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:
+    g = _snow(rng, canvas)
+    for step in (_crevasses, _seracs, _rocks):
+        step(rng, g)
+    relief = hillshade(g.height, canvas, rng.uniform(200, 340), 25.0)
+    rgb = shade(g.rgb, relief, ambient=0.55)
+    unsafe = g.unsafe | footprint_unsafe(
+        g.height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
     )
-    return FamilyScene(rgb, ~unsafe, height)
+    return FamilyScene(rgb, ~unsafe, g.height)

@@ -10,6 +10,7 @@ plant (vents, air-conditioning units) and fountains.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -63,88 +64,125 @@ def _car(rng, canvas, rgb, unsafe, cx, cy, angle):
     unsafe[rs, cs] |= inside
 
 
-def _lot(rng, canvas, rgb, unsafe, fine, xs, ys, u, v, theta, uc, vc, hu, hv):
+@dataclass
+class _Town:
+    """The scene as the steps of :func:`generate` draw it, in place, with the street frame
+    (u along the grid turned by ``theta``, v across it)."""
+
+    canvas: Canvas
+    rgb: np.ndarray
+    unsafe: np.ndarray
+    fine: np.ndarray
+    """Fine fractal noise shared by every surface's texture."""
+    xs: np.ndarray
+    ys: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    theta: float
+
+    def world(self, pu: float, pv: float) -> tuple[float, float]:
+        """World (x, y) of street-frame point (pu, pv)."""
+        ct, st = math.cos(self.theta), math.sin(self.theta)
+        return pu * ct - pv * st, pu * st + pv * ct
+
+
+def _parking(rng, town: _Town, block, uc, vc, hu, hv) -> None:
+    """A parking lot: bays painted on asphalt, cars in most of them."""
+    rs, cs, inside = block[:3]
+    lot = rng.uniform(75, 100) + 6 * town.fine[rs, cs]
+    bay = np.mod(town.u[rs, cs], 2.6) < 0.1
+    town.rgb[rs, cs][inside] = np.where(bay[inside], 220.0, lot[inside])[:, None]
+    town.unsafe[rs, cs] |= inside
+    rows = np.arange(-hv + 2.5, hv - 2.0, 5.5)
+    for row in rows:
+        for k in np.arange(-hu + 1.3, hu - 1.3, 2.6):
+            if rng.random() < 0.65:
+                pu = (math.floor((uc + k) / 2.6) + 0.5) * 2.6
+                pv = vc + row
+                _car(rng, town.canvas, town.rgb, town.unsafe, *town.world(pu, pv),
+                     town.theta + math.pi / 2)  # fmt: skip
+
+
+def _roof_plant(rng, town: _Town, pu, pv, bw, bh) -> None:
+    """Vents and air-conditioning units on a flat roof."""
+    for _ in range(rng.integers(0, 5)):
+        qu = pu + rng.uniform(-1.0, 1.0) * (bw / 2 - 1.5)
+        qv = pv + rng.uniform(-1.0, 1.0) * (bh / 2 - 1.5)
+        unit = town.canvas.rect(*town.world(qu, qv), rng.uniform(0.8, 2.5),
+                                rng.uniform(0.8, 2.5), town.theta)  # fmt: skip
+        if unit is not None:
+            urs, ucs, uin, uu, uv = unit
+            fins = 1.0 + 0.15 * np.sign(np.sin(uu * 2 * np.pi / 0.25))
+            metal = np.float32(rng.uniform(150, 200))
+            town.rgb[urs, ucs][uin] = (metal * fins)[uin][:, None]
+            town.unsafe[urs, ucs] |= uin
+
+
+def _building(rng, town: _Town, pu0, vc, w_u, hv) -> None:
+    """One building of a lot (in a slot ``w_u`` m wide around ``pu0``), with its shadow: a
+    pitched roof (unsafe), or a flat roof with a parapet band and rooftop plant."""
+    canvas, rgb, unsafe, theta = town.canvas, town.rgb, town.unsafe, town.theta
+    bw = w_u - rng.uniform(1.5, 4.0)
+    bh = 2 * hv - rng.uniform(1.5, 5.0)
+    if min(bw, bh) < 4.0:
+        return
+    pu, pv = pu0 + rng.uniform(-0.5, 0.5), vc + rng.uniform(-1.0, 1.0)
+    bx, by = town.world(pu, pv)
+    tall = rng.uniform(1.0, 4.0)
+    shadow = canvas.rect(bx - _SUN[0] * tall, by - _SUN[1] * tall, bw, bh, theta)
+    if shadow is not None:
+        srs, scs, sin_ = shadow[:3]
+        rgb[srs, scs][sin_ & ~unsafe[srs, scs]] *= np.float32(0.6)
+    roof = canvas.rect(bx, by, bw, bh, theta)
+    if roof is None:
+        return
+    rrs, rcs, rin, ru, rv = roof
+    if rng.random() < 0.15:  # pitched: two shaded halves and tile courses
+        along_u = bw > bh
+        across = rv if along_u else ru
+        tone = _PITCHED_ROOFS[rng.integers(len(_PITCHED_ROOFS))]
+        lit = np.where(across > 0, 1.1, 0.7) * (1.0 + 0.08 * np.sin(across * 2 * np.pi / 0.35))
+        rgb[rrs, rcs][rin] = (tone * lit[..., None])[rin]
+        unsafe[rrs, rcs] |= rin
+        return
+    tone = _FLAT_ROOFS[rng.integers(len(_FLAT_ROOFS))]
+    tex = tone + 7 * town.fine[rrs, rcs][..., None]
+    edge_w = rng.uniform(0.5, 0.9)
+    edge = rin & ((np.abs(ru) > bw / 2 - edge_w) | (np.abs(rv) > bh / 2 - edge_w))
+    tex[edge] = tone * 1.25 + 10
+    rgb[rrs, rcs][rin] = tex[rin]
+    unsafe[rrs, rcs] |= edge
+    _roof_plant(rng, town, pu, pv, bw, bh)
+
+
+def _lot(rng, town: _Town, uc, vc, hu, hv) -> None:
     """One lot of a block, ``2 hu`` x ``2 hv`` m around (uc, vc) in the street frame:
     buildings, a plaza, a park or a parking lot."""
-    ct, st = math.cos(theta), math.sin(theta)
-    cx, cy = uc * ct - vc * st, uc * st + vc * ct
-    block = canvas.rect(cx, cy, 2 * hu, 2 * hv, theta)
+    canvas, rgb, unsafe = town.canvas, town.rgb, town.unsafe
+    cx, cy = town.world(uc, vc)
+    block = canvas.rect(cx, cy, 2 * hu, 2 * hv, town.theta)
     if block is None:
         return
     rs, cs, inside = block[:3]
     kind = rng.choice(["buildings", "plaza", "park", "parking"], p=[0.5, 0.15, 0.2, 0.15])
     if kind == "parking":
-        lot = rng.uniform(75, 100) + 6 * fine[rs, cs]
-        bay = np.mod(u[rs, cs], 2.6) < 0.1
-        rgb[rs, cs][inside] = np.where(bay[inside], 220.0, lot[inside])[:, None]
-        unsafe[rs, cs] |= inside
-        rows = np.arange(-hv + 2.5, hv - 2.0, 5.5)
-        for row in rows:
-            for k in np.arange(-hu + 1.3, hu - 1.3, 2.6):
-                if rng.random() < 0.65:
-                    pu = (math.floor((uc + k) / 2.6) + 0.5) * 2.6
-                    pv = vc + row
-                    _car(rng, canvas, rgb, unsafe, pu * ct - pv * st, pu * st + pv * ct,
-                         theta + math.pi / 2)  # fmt: skip
+        _parking(rng, town, block, uc, vc, hu, hv)
         return
     paved = kind == "plaza" or (kind == "buildings" and rng.random() < 0.5)
     if paved:
         tone = np.array(rng.uniform([160, 150, 130], [200, 190, 170]), np.float32)
         size = rng.uniform(0.4, 1.0)
-        joint = (np.mod(u[rs, cs], size) < 0.04) | (np.mod(v[rs, cs], size) < 0.04)
+        joint = (np.mod(town.u[rs, cs], size) < 0.04) | (np.mod(town.v[rs, cs], size) < 0.04)
         ground = tone * np.where(joint, 0.8, 1.0)[..., None]
     else:
-        ground = _grass(rng, fine[rs, cs])
+        ground = _grass(rng, town.fine[rs, cs])
     rgb[rs, cs][inside] = ground[inside]
     if kind == "buildings":
         parts = 1 if rng.random() < 0.5 else 2
         for p in range(parts):
             w_u = 2 * hu / parts
-            pu0 = uc - hu + (p + 0.5) * w_u
-            bw = w_u - rng.uniform(1.5, 4.0)
-            bh = 2 * hv - rng.uniform(1.5, 5.0)
-            if min(bw, bh) < 4.0:
-                continue
-            pu, pv = pu0 + rng.uniform(-0.5, 0.5), vc + rng.uniform(-1.0, 1.0)
-            bx, by = pu * ct - pv * st, pu * st + pv * ct
-            tall = rng.uniform(1.0, 4.0)
-            shadow = canvas.rect(bx - _SUN[0] * tall, by - _SUN[1] * tall, bw, bh, theta)
-            if shadow is not None:
-                srs, scs, sin_ = shadow[:3]
-                rgb[srs, scs][sin_ & ~unsafe[srs, scs]] *= np.float32(0.6)
-            roof = canvas.rect(bx, by, bw, bh, theta)
-            if roof is None:
-                continue
-            rrs, rcs, rin, ru, rv = roof
-            if rng.random() < 0.15:  # pitched: two shaded halves and tile courses
-                along_u = bw > bh
-                across = rv if along_u else ru
-                tone = _PITCHED_ROOFS[rng.integers(len(_PITCHED_ROOFS))]
-                lit = np.where(across > 0, 1.1, 0.7) * (
-                    1.0 + 0.08 * np.sin(across * 2 * np.pi / 0.35)
-                )
-                rgb[rrs, rcs][rin] = (tone * lit[..., None])[rin]
-                unsafe[rrs, rcs] |= rin
-                continue
-            tone = _FLAT_ROOFS[rng.integers(len(_FLAT_ROOFS))]
-            tex = tone + 7 * fine[rrs, rcs][..., None]
-            edge_w = rng.uniform(0.5, 0.9)
-            edge = rin & ((np.abs(ru) > bw / 2 - edge_w) | (np.abs(rv) > bh / 2 - edge_w))
-            tex[edge] = tone * 1.25 + 10
-            rgb[rrs, rcs][rin] = tex[rin]
-            unsafe[rrs, rcs] |= edge
-            for _ in range(rng.integers(0, 5)):  # rooftop plant
-                qu = pu + rng.uniform(-1.0, 1.0) * (bw / 2 - 1.5)
-                qv = pv + rng.uniform(-1.0, 1.0) * (bh / 2 - 1.5)
-                unit = canvas.rect(qu * ct - qv * st, qu * st + qv * ct,
-                                   rng.uniform(0.8, 2.5), rng.uniform(0.8, 2.5), theta)  # fmt: skip
-                if unit is not None:
-                    urs, ucs, uin, uu, uv = unit
-                    fins = 1.0 + 0.15 * np.sign(np.sin(uu * 2 * np.pi / 0.25))
-                    metal = np.float32(rng.uniform(150, 200))
-                    rgb[urs, ucs][uin] = (metal * fins)[uin][:, None]
-                    unsafe[urs, ucs] |= uin
-    elif kind == "plaza" and rng.random() < 0.6:
+            _building(rng, town, uc - hu + (p + 0.5) * w_u, vc, w_u, hv)
+    elif kind == "plaza" and rng.random() < 0.6:  # a fountain
         r = rng.uniform(1.5, 3.0)
         rim = canvas.disc(cx, cy, r + 0.4)
         fill(rgb, rim, np.array([200, 200, 195], np.float32))
@@ -153,7 +191,7 @@ def _lot(rng, canvas, rgb, unsafe, fine, xs, ys, u, v, theta, uc, vc, hu, hv):
     trees = rng.integers(0, 4) if kind == "plaza" else rng.integers(2, 8) * (kind == "park")
     for _ in range(int(trees)):
         tu, tv = uc + rng.uniform(-hu, hu), vc + rng.uniform(-hv, hv)
-        _tree(rng, canvas, rgb, unsafe, xs, ys, tu * ct - tv * st, tu * st + tv * ct,
+        _tree(rng, canvas, rgb, unsafe, town.xs, town.ys, *town.world(tu, tv),
               rng.uniform(1.5, 3.5))  # fmt: skip
 
 
@@ -196,6 +234,7 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             for a, b in zip(ku[::20, ::20].ravel(), kv[::20, ::20].ravel(), strict=True)
         }
     )
+    town = _Town(canvas, rgb, unsafe, fine, xs, ys, u, v, theta)
     for bu, bv in blocks:
         buc, bvc = ou + (bu + 0.5) * su, ov + (bv + 0.5) * sv
         nu, nv = int(rng.integers(1, 4)), int(rng.integers(1, 4))
@@ -203,7 +242,7 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             for iv in range(nv):
                 uc = buc - hu + (2 * iu + 1) * hu / nu
                 vc = bvc - hv + (2 * iv + 1) * hv / nv
-                _lot(rng, canvas, rgb, unsafe, fine, xs, ys, u, v, theta, uc, vc, hu / nu, hv / nv)
+                _lot(rng, town, uc, vc, hu / nu, hv / nv)
     # Traffic and street trees.
     for _ in range(rng.integers(4, 14)):
         if rng.random() < 0.5:  # a car on a u-road (running along v)
