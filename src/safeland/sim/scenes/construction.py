@@ -16,20 +16,16 @@ import numpy as np
 from safeland.sim.scenes.canvas import (
     Canvas,
     fill,
-    footprint_unsafe,
     fractal_noise,
     hillshade,
-    shade,
 )
-from safeland.sim.scenes.family import FamilyParams, FamilyScene
+from safeland.sim.scenes.family import Drawing, FamilyParams, FamilyScene
 
 DESCRIPTION = (
     "compacted earth, gravel and concrete slabs safe; rubble, rebar, pits, puddles, "
     "machinery, containers and stacks unsafe"
 )
 SAFE_BAND = (0.4, 0.9)
-"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
-over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 _CONTAINERS = np.array(
     [[40, 80, 150], [160, 45, 35], [40, 110, 60], [150, 90, 40], [200, 200, 195]], np.float32
@@ -44,22 +40,16 @@ def _shadow(canvas, rgb, unsafe, cx, cy, w, h, angle, tall):
         rgb[rs, cs][inside & ~unsafe[rs, cs]] *= np.float32(0.6)
 
 
-@dataclass
-class _Site:
-    """The scene as the steps of :func:`generate` draw it, in place."""
+@dataclass(kw_only=True)
+class _Site(Drawing):
+    """The building site as the steps of :func:`generate` draw it."""
 
-    canvas: Canvas
-    xs: np.ndarray
-    ys: np.ndarray
     fine: np.ndarray
     """Fine fractal noise shared by every surface's texture."""
     speckle: np.ndarray
     """Uniform per-texel noise of gravel and rubble."""
     earth: np.ndarray
     """The earth colour, RGB."""
-    rgb: np.ndarray
-    height: np.ndarray
-    unsafe: np.ndarray
     angle: float = 0.0
     """The site's grid orientation (slabs, pits, containers, stacks), radians."""
 
@@ -88,7 +78,7 @@ def _ground(rng: np.random.Generator, canvas: Canvas) -> _Site:
             track = (np.abs(d - 0.9) < 0.2) & tread
             rgb[rs, cs][track] *= np.float32(0.8)
     unsafe = np.zeros((n, n), dtype=bool)
-    return _Site(canvas, xs, ys, fine, speckle, earth, rgb, height, unsafe)
+    return _Site(canvas, xs, ys, rgb, unsafe, height, fine=fine, speckle=speckle, earth=earth)
 
 
 def _slabs(rng: np.random.Generator, site: _Site) -> None:
@@ -234,8 +224,4 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
     site.angle = rng.uniform(0, np.pi / 2)
     for step in (_slabs, _pit, _rubble, _puddles, _machinery, _containers, _stacks):
         step(rng, site)
-    rgb = shade(site.rgb, hillshade(site.height, canvas, 315.0, 40.0), ambient=0.45)
-    unsafe = site.unsafe | footprint_unsafe(
-        site.height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
-    )
-    return FamilyScene(rgb, ~unsafe, site.height)
+    return site.finish(params, hillshade(site.height, canvas, 315.0, 40.0), ambient=0.45)

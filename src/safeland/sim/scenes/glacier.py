@@ -15,35 +15,25 @@ import numpy as np
 
 from safeland.sim.scenes.canvas import (
     Canvas,
-    footprint_unsafe,
     fractal_noise,
     hillshade,
-    shade,
 )
-from safeland.sim.scenes.family import FamilyParams, FamilyScene
+from safeland.sim.scenes.family import Drawing, FamilyParams, FamilyScene
 
 DESCRIPTION = "flat snow safe; crevasses, seracs, rock, moraine and steep snow unsafe"
 SAFE_BAND = (0.1, 0.97)
-"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
-over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 
-@dataclass
-class _Glacier:
-    """The scene as the steps of :func:`generate` draw it, in place."""
+@dataclass(kw_only=True)
+class _Glacier(Drawing):
+    """The glacier as the steps of :func:`generate` draw it."""
 
-    canvas: Canvas
-    xs: np.ndarray
-    ys: np.ndarray
     fine: np.ndarray
     """Fine fractal noise shared by every surface's texture."""
     warp: np.ndarray
     """The noise that bends the wind ripples, and the serac blocks' rows."""
     base: np.ndarray
     """The snow colour, RGB."""
-    rgb: np.ndarray
-    height: np.ndarray
-    unsafe: np.ndarray
 
 
 def _snow(rng: np.random.Generator, canvas: Canvas) -> _Glacier:
@@ -63,7 +53,7 @@ def _snow(rng: np.random.Generator, canvas: Canvas) -> _Glacier:
     dust = np.clip(fractal_noise(rng, canvas, 8.0, 2) - 0.6, 0, 1) * rng.uniform(0, 60)
     rgb -= dust[..., None] * np.array([0.8, 0.9, 1.0], np.float32)
     unsafe = np.zeros((n, n), dtype=bool)
-    return _Glacier(canvas, xs, ys, fine, warp, base, rgb, height, unsafe)
+    return _Glacier(canvas, xs, ys, rgb, unsafe, height, fine=fine, warp=warp, base=base)
 
 
 def _crevasses(rng: np.random.Generator, g: _Glacier) -> None:
@@ -172,8 +162,4 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
     for step in (_crevasses, _seracs, _rocks):
         step(rng, g)
     relief = hillshade(g.height, canvas, rng.uniform(200, 340), 25.0)
-    rgb = shade(g.rgb, relief, ambient=0.55)
-    unsafe = g.unsafe | footprint_unsafe(
-        g.height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
-    )
-    return FamilyScene(rgb, ~unsafe, g.height)
+    return g.finish(params, relief, ambient=0.55)

@@ -7,40 +7,22 @@ and their muddy shores, rocks, and grass on slopes steeper than the footprint cr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from safeland.sim.scenes.canvas import (
     Canvas,
     fill,
-    footprint_unsafe,
     fractal_noise,
     hillshade,
-    shade,
     tree,
 )
-from safeland.sim.scenes.family import FamilyParams, FamilyScene
+from safeland.sim.scenes.family import Drawing, FamilyParams, FamilyScene
 
 DESCRIPTION = "grass safe; tall grass, trees, ponds, rocks and steep slopes unsafe"
 SAFE_BAND = (0.3, 0.9)
-"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
-over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 
-@dataclass
-class _Meadow:
-    """The scene as the steps of :func:`generate` draw it, in place."""
-
-    canvas: Canvas
-    xs: np.ndarray
-    ys: np.ndarray
-    rgb: np.ndarray
-    height: np.ndarray
-    unsafe: np.ndarray
-
-
-def _lawn(rng: np.random.Generator, canvas: Canvas) -> _Meadow:
+def _lawn(rng: np.random.Generator, canvas: Canvas) -> Drawing:
     """Rolling ground under grass: two greens mixed at large scale, fine blade noise, mown
     stripes in some scenes."""
     n = canvas.n
@@ -56,10 +38,10 @@ def _lawn(rng: np.random.Generator, canvas: Canvas) -> _Meadow:
         ang = rng.uniform(0, np.pi)
         stripe = np.sign(np.sin((xs * np.cos(ang) + ys * np.sin(ang)) * np.pi / rng.uniform(1, 2)))
         rgb *= (1.0 + 0.05 * stripe)[..., None]
-    return _Meadow(canvas, xs, ys, rgb, height, np.zeros((n, n), dtype=bool))
+    return Drawing(canvas, xs, ys, rgb, np.zeros((n, n), dtype=bool), height)
 
 
-def _path(rng: np.random.Generator, m: _Meadow) -> None:
+def _path(rng: np.random.Generator, m: Drawing) -> None:
     """On most meadows a dirt path crossing it (safe, flat-ish)."""
     if rng.random() >= 0.7:
         return
@@ -74,7 +56,7 @@ def _path(rng: np.random.Generator, m: _Meadow) -> None:
     m.rgb[rs, cs][path] = np.array([140, 115, 82], np.float32) + grain
 
 
-def _tall_grass(rng: np.random.Generator, m: _Meadow) -> None:
+def _tall_grass(rng: np.random.Generator, m: Drawing) -> None:
     """Tall grass and shrub patches: green like the lawn but streaked and darker."""
     streak_ang = rng.uniform(0, np.pi)
     for _ in range(rng.integers(2, 7)):
@@ -91,7 +73,7 @@ def _tall_grass(rng: np.random.Generator, m: _Meadow) -> None:
         m.unsafe[rs, cs] |= inside
 
 
-def _ponds(rng: np.random.Generator, m: _Meadow) -> None:
+def _ponds(rng: np.random.Generator, m: Drawing) -> None:
     """Ponds with a muddy shore."""
     for _ in range(rng.integers(0, 3)):
         cx, cy = rng.uniform(-16, 16, 2)
@@ -108,7 +90,7 @@ def _ponds(rng: np.random.Generator, m: _Meadow) -> None:
             m.rgb[rs, cs][inside] = np.broadcast_to(blue, inside.shape + (3,))[inside]
 
 
-def _rocks(rng: np.random.Generator, m: _Meadow) -> None:
+def _rocks(rng: np.random.Generator, m: Drawing) -> None:
     """Rocks: grey domes that also roughen the heightmap."""
     xs, ys = m.xs, m.ys
     for _ in range(rng.integers(15, 50)):
@@ -125,7 +107,7 @@ def _rocks(rng: np.random.Generator, m: _Meadow) -> None:
         fill(m.unsafe, shp, True)
 
 
-def _trees(rng: np.random.Generator, m: _Meadow) -> None:
+def _trees(rng: np.random.Generator, m: Drawing) -> None:
     """Trees: a shadow on the ground (still safe ground), then the crown (unsafe)."""
     sun = np.array([-0.55, 0.55])  # shadows fall to the south-east of a north-west sun
     for _ in range(rng.integers(4, 14)):
@@ -137,7 +119,7 @@ def _trees(rng: np.random.Generator, m: _Meadow) -> None:
         )  # fmt: skip
 
 
-def _flowers(rng: np.random.Generator, m: _Meadow) -> None:
+def _flowers(rng: np.random.Generator, m: Drawing) -> None:
     """Flowers: sparse bright dots on the grass (safe clutter)."""
     n = m.canvas.n
     dots = rng.random((n, n)) < 0.004 * np.clip(fractal_noise(rng, m.canvas, 5.0, 2), 0, 2)
@@ -150,8 +132,4 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
     m = _lawn(rng, canvas)
     for step in (_path, _tall_grass, _ponds, _rocks, _trees, _flowers):
         step(rng, m)
-    rgb = shade(m.rgb, hillshade(m.height, canvas, elevation_deg=40.0), ambient=0.45)
-    unsafe = m.unsafe | footprint_unsafe(
-        m.height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
-    )
-    return FamilyScene(rgb, ~unsafe, m.height)
+    return m.finish(params, hillshade(m.height, canvas, elevation_deg=40.0), ambient=0.45)

@@ -15,15 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from safeland.sim.scenes.canvas import Canvas, fill, fractal_noise, tree
-from safeland.sim.scenes.family import FamilyParams, FamilyScene
+from safeland.sim.scenes.family import Drawing, FamilyParams, FamilyScene
 
 DESCRIPTION = (
     "flat roofs, lawns and plazas safe; roads, sidewalks, parking, cars, trees, "
     "pitched roofs and roof edges unsafe"
 )
 SAFE_BAND = (0.05, 0.75)
-"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
-over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 _FLAT_ROOFS = np.array(
     [[150, 150, 148], [122, 118, 110], [72, 74, 78], [205, 205, 198], [95, 125, 65]],
@@ -64,18 +62,13 @@ def _car(rng, canvas, rgb, unsafe, cx, cy, angle):
     unsafe[rs, cs] |= inside
 
 
-@dataclass
-class _Town:
-    """The scene as the steps of :func:`generate` draw it, in place, with the street frame
-    (u along the grid turned by ``theta``, v across it)."""
+@dataclass(kw_only=True)
+class _Town(Drawing):
+    """The town as the steps of :func:`generate` draw it (flat: no height), with the street
+    frame (u along the grid turned by ``theta``, v across it)."""
 
-    canvas: Canvas
-    rgb: np.ndarray
-    unsafe: np.ndarray
     fine: np.ndarray
     """Fine fractal noise shared by every surface's texture."""
-    xs: np.ndarray
-    ys: np.ndarray
     u: np.ndarray
     v: np.ndarray
     theta: float
@@ -234,7 +227,7 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             for a, b in zip(ku[::20, ::20].ravel(), kv[::20, ::20].ravel(), strict=True)
         }
     )
-    town = _Town(canvas, rgb, unsafe, fine, xs, ys, u, v, theta)
+    town = _Town(canvas, xs, ys, rgb, unsafe, None, fine=fine, u=u, v=v, theta=theta)
     for bu, bv in blocks:
         buc, bvc = ou + (bu + 0.5) * su, ov + (bv + 0.5) * sv
         nu, nv = int(rng.integers(1, 4)), int(rng.integers(1, 4))
