@@ -397,18 +397,8 @@ REWARD_PRESETS: dict[str, RewardConfig] = {
     "early-termination": RewardConfig(
         name="early-termination", c_fov=100.0, c_height=300.0, train_with_early_termination=True
     ),
-    # The project's reward for the ``fast`` training preset (not in the thesis). Same terms,
-    # eq. 4.4, with the per-step shaping scaled down against the terminal reward so that a safe
-    # landing is worth more than any way of ending early or hovering. Under the thesis's
-    # coefficients a step of hovering low over safe ground pays up to about +119 while the
-    # time-limit penalty is 500, so 300 steps of hovering (about +35,000) beat landing, and with
-    # early termination ending at once (-500) beats a landing after a long descent, whose
-    # height penalties sum to thousands. Here the terminal reward is +-10 and one step of
-    # shaping at most 0.024 (FOV) and -0.041 (height at the ceiling): 300 steps of the best
-    # hovering sum to about +7, less than the -10 of the time limit it ends in, and any
-    # descent's height penalties (> -4) cost less than the gap between landing (+10) and
-    # failing (-10). No early termination: the trigger would only be a cheap exit.
-    # See safeland.train.incentives for the returns of scripted policies under each preset.
+    # The project's reward for the ``fast`` training preset (not in the thesis): eq. 4.4's
+    # terms, the shaping scaled down against the terminal reward (why: docs/rewards.md).
     "fast": RewardConfig(
         name="fast",
         c_fov=0.02,
