@@ -46,8 +46,7 @@ def make_agent(
     config = config or EnvConfig()
     text = str(spec)
     if text in AGENTS:
-        cls = AGENTS[text]
-        return cls.from_config(config) if hasattr(cls, "from_config") else cls()
+        return AGENTS[text].from_config(config)
     if text.endswith(".zip") or Path(text).is_file():
         from safeland.agents.sb3 import load_sb3_agent
 

@@ -20,6 +20,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from safeland.config import EnvConfig
+
 __all__ = ["Agent", "AgentProtocol", "Predictor", "PredictorAgent", "as_agent", "batch_size"]
 
 
@@ -87,6 +89,11 @@ class Agent:
     def __init__(self, seed: int | None = None):
         self._default_rng = np.random.default_rng(seed)
         self._rngs: list[np.random.Generator] | None = None
+
+    @classmethod
+    def from_config(cls, config: EnvConfig, seed: int | None = None) -> Agent:
+        """The agent for env config ``config`` (the baselines need nothing of it)."""
+        return cls(seed=seed)
 
     def seed(self, seeds: Sequence[int]) -> None:
         """One generator per batch slot: slot ``i`` draws from ``default_rng((seeds[i], 1))``
