@@ -22,11 +22,7 @@ import numpy as np
 from safeland.agents.base import AgentProtocol, Predictor, as_agent
 from safeland.agents.rollout import STEP_FIELDS, FlownBatch, fly_batch, observation_keys
 from safeland.backends.base import Backend
-from safeland.config import (
-    ConfigError,
-    EnvConfig,
-    EvaluationConfig,
-)
+from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.envs import LandingVectorEnv
 from safeland.evaluation.geometry import ClearanceMap
 from safeland.evaluation.seeds import evaluation_seeds
