@@ -146,7 +146,8 @@ class LandingEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
-        return render_frames(self.core, [np.array(self._track)])[0]
+        frames = render_frames(self.backend, self.config, self.core.image, [np.array(self._track)])
+        return frames[0]
 
     def close(self) -> None:
         self.backend.close()

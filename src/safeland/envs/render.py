@@ -6,8 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from safeland.config import CameraConfig, MotionConfig
-from safeland.envs.core import LandingCore
+from safeland.backends.base import Backend
+from safeland.config import CameraConfig, EnvConfig, MotionConfig
 from safeland.sim.camera import footprint_width
 from safeland.sim.scene import Scene
 
@@ -97,17 +97,19 @@ def top_down_view(
     return img
 
 
-def render_frames(core: LandingCore, tracks: Sequence[np.ndarray]) -> list[np.ndarray]:
-    """One ``rgb_array`` frame per env of ``core``: the top-down view of its scene with
-    ``tracks[i]`` ``(T, 3)`` (its last row the current position), or the camera image
-    ``(H, W, 3)`` when the backend's ground is no scene (an engine)."""
-    _, yaw = core.backend.poses()
+def render_frames(
+    backend: Backend, config: EnvConfig, images: np.ndarray, tracks: Sequence[np.ndarray]
+) -> list[np.ndarray]:
+    """One ``rgb_array`` frame per MAV of ``backend``: the top-down view of its scene with
+    ``tracks[i]`` ``(T, 3)`` (its last row the current position), or its observed camera
+    image ``images[i]`` ``(3, H, W)`` as ``(H, W, 3)`` when its ground is no scene (an
+    engine)."""
+    _, yaw = backend.poses()
     frames = []
     for i, track in enumerate(tracks):
-        scene = core.backend.scene_of(i)
+        scene = backend.scene_of(i)
         if scene is None:
-            frames.append(np.transpose(core.image[i], (1, 2, 0)).copy())
+            frames.append(np.transpose(images[i], (1, 2, 0)).copy())
         else:
-            cfg = core.config
-            frames.append(top_down_view(scene, cfg.motion, cfg.camera, track, float(yaw[i])))
+            frames.append(top_down_view(scene, config.motion, config.camera, track, float(yaw[i])))
     return frames

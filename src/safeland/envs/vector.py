@@ -122,7 +122,8 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         if self.render_mode != "rgb_array":
             return None
         position, _ = self.backend.poses()
-        return tuple(render_frames(self.core, [position[i : i + 1] for i in self._all]))
+        tracks = [position[i : i + 1] for i in self._all]
+        return tuple(render_frames(self.backend, self.config, self.core.image, tracks))
 
     def close_extras(self, **kwargs: Any) -> None:
         self.backend.close()
