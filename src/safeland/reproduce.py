@@ -36,8 +36,7 @@ BASELINES = ("random", "random-down", "just-land", "explicit-lsd")
 
 @dataclass(frozen=True)
 class Finding:
-    """One of the thesis's findings (the result of one reward configuration, thesis 5.2-5.4)
-    against this reproduction."""
+    """One of the thesis's findings (SPEC table, last column) against this reproduction."""
 
     reward: str
     thesis: str
@@ -56,7 +55,7 @@ def _rate(summaries: list[dict], outcome: str) -> float:
 
 
 def findings(trained: dict[str, list[dict]], baselines: dict[str, dict]) -> list[Finding]:
-    """Check the thesis's four findings (5.2.1, 5.2.2, 5.3, 5.4) on evaluation summaries.
+    """Check the four findings of the SPEC table on evaluation summaries.
 
     ``trained[reward]`` holds the summaries of that configuration's seeds, ``baselines[name]``
     each baseline's summary. Each check is a comparison of measured rates, stated in words.
