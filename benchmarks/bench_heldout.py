@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-seed", type=int, default=0)
     parser.add_argument("--no-baselines", action="store_true")
     args = parser.parse_args(argv)
-    trained = set(parse_scene_set(args.train_scenes).families)
+    trained = {name.split(":")[0] for name in parse_scene_set(args.train_scenes)}
     for family in args.families:
         # the held-out protocol (as --train-scenes), checked before any training
         check_disjoint(args.train_scenes, f"{family}:{args.eval_scenes}")

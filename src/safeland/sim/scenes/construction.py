@@ -19,7 +19,7 @@ from safeland.sim.scenes.canvas import (
     fractal_noise,
     hillshade,
 )
-from safeland.sim.scenes.family import Drawing, FamilyParams, FamilyScene
+from safeland.sim.scenes.family import FamilyParams, FamilyScene, Layers
 
 DESCRIPTION = (
     "compacted earth, gravel and concrete slabs safe; rubble, rebar, pits, puddles, "
@@ -40,22 +40,20 @@ def _shadow(canvas, rgb, unsafe, cx, cy, w, h, angle, tall):
         rgb[rs, cs][inside & ~unsafe[rs, cs]] *= np.float32(0.6)
 
 
-@dataclass(kw_only=True)
-class _Site(Drawing):
+@dataclass(frozen=True, kw_only=True)
+class _Site(Layers):
     """The building site as the steps of :func:`generate` draw it."""
 
-    fine: np.ndarray
-    """Fine fractal noise shared by every surface's texture."""
     speckle: np.ndarray
     """Uniform per-texel noise of gravel and rubble."""
     earth: np.ndarray
     """The earth colour, RGB."""
-    angle: float = 0.0
+    angle: float
     """The site's grid orientation (slabs, pits, containers, stacks), radians."""
 
 
 def _ground(rng: np.random.Generator, canvas: Canvas) -> _Site:
-    """Compacted earth with gravel pads, tyre tracks along a few curves."""
+    """Compacted earth with gravel pads, tyre tracks along a few curves; the site's grid."""
     n = canvas.n
     xs, ys = canvas.coords()
     fine = fractal_noise(rng, canvas, 0.3, 1)
@@ -78,7 +76,9 @@ def _ground(rng: np.random.Generator, canvas: Canvas) -> _Site:
             track = (np.abs(d - 0.9) < 0.2) & tread
             rgb[rs, cs][track] *= np.float32(0.8)
     unsafe = np.zeros((n, n), dtype=bool)
-    return _Site(canvas, xs, ys, rgb, unsafe, height, fine=fine, speckle=speckle, earth=earth)
+    angle = rng.uniform(0, np.pi / 2)
+    return _Site(canvas, rgb, unsafe, height, xs, ys, fine, speckle=speckle, earth=earth,
+                 angle=angle)  # fmt: skip
 
 
 def _slabs(rng: np.random.Generator, site: _Site) -> None:
@@ -221,7 +221,6 @@ def _stacks(rng: np.random.Generator, site: _Site) -> None:
 
 def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> FamilyScene:
     site = _ground(rng, canvas)
-    site.angle = rng.uniform(0, np.pi / 2)
     for step in (_slabs, _pit, _rubble, _puddles, _machinery, _containers, _stacks):
         step(rng, site)
     return site.finish(params, hillshade(site.height, canvas, 315.0, 40.0), ambient=0.45)

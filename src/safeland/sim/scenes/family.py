@@ -3,7 +3,7 @@
 A family module defines ``DESCRIPTION`` (what is safe and what is not, in one line),
 ``SAFE_BAND`` (the documented band of the safe share of the flyable area,
 ``flyable_safe_fraction``, which tests check over seeds 0-29 at the default resolution) and
-``generate(rng, canvas, params) -> FamilyScene``.
+``generate(rng, canvas, params) -> FamilyScene``, its steps painting one :class:`Layers`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 
 from safeland.sim.scenes.canvas import Canvas, footprint_unsafe, shade
 
-__all__ = ["FamilyParams", "FamilyScene", "Drawing"]
+__all__ = ["FamilyParams", "FamilyScene", "Layers"]
 
 
 @dataclass(frozen=True)
@@ -41,21 +41,24 @@ class FamilyScene:
     """``(n, n)`` float32 elevation in metres, or None for flat ground."""
 
 
-@dataclass
-class Drawing:
-    """A scene as a generator's steps draw it, in place (families add their own layers)."""
+@dataclass(frozen=True)
+class Layers:
+    """The rasters a generator paints in place, with the texel coordinates and the fine noise
+    its drawing steps share (so each step takes one argument, not seven)."""
 
     canvas: Canvas
+    rgb: np.ndarray
+    """``(n, n, 3)`` float32 RGB being painted."""
+    unsafe: np.ndarray
+    """``(n, n)`` bool, True where the family's semantics make the ground unsafe."""
+    height: np.ndarray
+    """``(n, n)`` float32 elevation in metres."""
     xs: np.ndarray
     """World x ``(1, n)`` of the texel centres."""
     ys: np.ndarray
     """World y ``(n, 1)`` of the texel centres."""
-    rgb: np.ndarray
-    """``(n, n, 3)`` float32 RGB so far."""
-    unsafe: np.ndarray
-    """``(n, n)`` bool, unsafe so far by the family's semantics."""
-    height: np.ndarray | None
-    """``(n, n)`` float32 elevation in metres, or None for flat ground."""
+    fine: np.ndarray
+    """``(n, n)`` float32 texel-scale noise of unit spread (grain, blades, clods)."""
 
     def finish(self, params: FamilyParams, light: np.ndarray, ambient: float) -> FamilyScene:
         """The scene lit by ``light`` (a hillshade of :attr:`height`), with ground the

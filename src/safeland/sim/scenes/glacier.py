@@ -18,18 +18,16 @@ from safeland.sim.scenes.canvas import (
     fractal_noise,
     hillshade,
 )
-from safeland.sim.scenes.family import Drawing, FamilyParams, FamilyScene
+from safeland.sim.scenes.family import FamilyParams, FamilyScene, Layers
 
 DESCRIPTION = "flat snow safe; crevasses, seracs, rock, moraine and steep snow unsafe"
 SAFE_BAND = (0.1, 0.97)
 
 
-@dataclass(kw_only=True)
-class _Glacier(Drawing):
+@dataclass(frozen=True, kw_only=True)
+class _Glacier(Layers):
     """The glacier as the steps of :func:`generate` draw it."""
 
-    fine: np.ndarray
-    """Fine fractal noise shared by every surface's texture."""
     warp: np.ndarray
     """The noise that bends the wind ripples, and the serac blocks' rows."""
     base: np.ndarray
@@ -53,7 +51,7 @@ def _snow(rng: np.random.Generator, canvas: Canvas) -> _Glacier:
     dust = np.clip(fractal_noise(rng, canvas, 8.0, 2) - 0.6, 0, 1) * rng.uniform(0, 60)
     rgb -= dust[..., None] * np.array([0.8, 0.9, 1.0], np.float32)
     unsafe = np.zeros((n, n), dtype=bool)
-    return _Glacier(canvas, xs, ys, rgb, unsafe, height, fine=fine, warp=warp, base=base)
+    return _Glacier(canvas, rgb, unsafe, height, xs, ys, fine, warp=warp, base=base)
 
 
 def _crevasses(rng: np.random.Generator, g: _Glacier) -> None:

@@ -16,13 +16,13 @@ from safeland.sim.scenes.canvas import (
     hillshade,
     tree,
 )
-from safeland.sim.scenes.family import Drawing, FamilyParams, FamilyScene
+from safeland.sim.scenes.family import FamilyParams, FamilyScene, Layers
 
 DESCRIPTION = "grass safe; tall grass, trees, ponds, rocks and steep slopes unsafe"
 SAFE_BAND = (0.3, 0.9)
 
 
-def _lawn(rng: np.random.Generator, canvas: Canvas) -> Drawing:
+def _lawn(rng: np.random.Generator, canvas: Canvas) -> Layers:
     """Rolling ground under grass: two greens mixed at large scale, fine blade noise, mown
     stripes in some scenes."""
     n = canvas.n
@@ -33,15 +33,16 @@ def _lawn(rng: np.random.Generator, canvas: Canvas) -> Drawing:
     green_a = np.array(rng.uniform([55, 110, 35], [80, 140, 55]), dtype=np.float32)
     green_b = np.array(rng.uniform([100, 140, 50], [135, 165, 75]), dtype=np.float32)
     rgb = green_a * mix[..., None] + green_b * (1 - mix[..., None])
-    rgb += 12.0 * fractal_noise(rng, canvas, feature=0.25, octaves=2)[..., None]
+    blades = fractal_noise(rng, canvas, feature=0.25, octaves=2)
+    rgb += 12.0 * blades[..., None]
     if rng.random() < 0.5:
         ang = rng.uniform(0, np.pi)
         stripe = np.sign(np.sin((xs * np.cos(ang) + ys * np.sin(ang)) * np.pi / rng.uniform(1, 2)))
         rgb *= (1.0 + 0.05 * stripe)[..., None]
-    return Drawing(canvas, xs, ys, rgb, np.zeros((n, n), dtype=bool), height)
+    return Layers(canvas, rgb, np.zeros((n, n), dtype=bool), height, xs, ys, blades)
 
 
-def _path(rng: np.random.Generator, m: Drawing) -> None:
+def _path(rng: np.random.Generator, m: Layers) -> None:
     """On most meadows a dirt path crossing it (safe, flat-ish)."""
     if rng.random() >= 0.7:
         return
@@ -56,7 +57,7 @@ def _path(rng: np.random.Generator, m: Drawing) -> None:
     m.rgb[rs, cs][path] = np.array([140, 115, 82], np.float32) + grain
 
 
-def _tall_grass(rng: np.random.Generator, m: Drawing) -> None:
+def _tall_grass(rng: np.random.Generator, m: Layers) -> None:
     """Tall grass and shrub patches: green like the lawn but streaked and darker."""
     streak_ang = rng.uniform(0, np.pi)
     for _ in range(rng.integers(2, 7)):
@@ -73,7 +74,7 @@ def _tall_grass(rng: np.random.Generator, m: Drawing) -> None:
         m.unsafe[rs, cs] |= inside
 
 
-def _ponds(rng: np.random.Generator, m: Drawing) -> None:
+def _ponds(rng: np.random.Generator, m: Layers) -> None:
     """Ponds with a muddy shore."""
     for _ in range(rng.integers(0, 3)):
         cx, cy = rng.uniform(-16, 16, 2)
@@ -90,7 +91,7 @@ def _ponds(rng: np.random.Generator, m: Drawing) -> None:
             m.rgb[rs, cs][inside] = np.broadcast_to(blue, inside.shape + (3,))[inside]
 
 
-def _rocks(rng: np.random.Generator, m: Drawing) -> None:
+def _rocks(rng: np.random.Generator, m: Layers) -> None:
     """Rocks: grey domes that also roughen the heightmap."""
     xs, ys = m.xs, m.ys
     for _ in range(rng.integers(15, 50)):
@@ -107,7 +108,7 @@ def _rocks(rng: np.random.Generator, m: Drawing) -> None:
         fill(m.unsafe, shp, True)
 
 
-def _trees(rng: np.random.Generator, m: Drawing) -> None:
+def _trees(rng: np.random.Generator, m: Layers) -> None:
     """Trees: a shadow on the ground (still safe ground), then the crown (unsafe)."""
     sun = np.array([-0.55, 0.55])  # shadows fall to the south-east of a north-west sun
     for _ in range(rng.integers(4, 14)):
@@ -119,7 +120,7 @@ def _trees(rng: np.random.Generator, m: Drawing) -> None:
         )  # fmt: skip
 
 
-def _flowers(rng: np.random.Generator, m: Drawing) -> None:
+def _flowers(rng: np.random.Generator, m: Layers) -> None:
     """Flowers: sparse bright dots on the grass (safe clutter)."""
     n = m.canvas.n
     dots = rng.random((n, n)) < 0.004 * np.clip(fractal_noise(rng, m.canvas, 5.0, 2), 0, 2)

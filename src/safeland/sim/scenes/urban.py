@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from safeland.sim.scenes.canvas import Canvas, fill, fractal_noise, tree
-from safeland.sim.scenes.family import Drawing, FamilyParams, FamilyScene
+from safeland.sim.scenes.family import FamilyParams, FamilyScene, Layers
 
 DESCRIPTION = (
     "flat roofs, lawns and plazas safe; roads, sidewalks, parking, cars, trees, "
@@ -62,13 +62,11 @@ def _car(rng, canvas, rgb, unsafe, cx, cy, angle):
     unsafe[rs, cs] |= inside
 
 
-@dataclass(kw_only=True)
-class _Town(Drawing):
-    """The town as the steps of :func:`generate` draw it (flat: no height), with the street
-    frame (u along the grid turned by ``theta``, v across it)."""
+@dataclass(frozen=True, kw_only=True)
+class _Town(Layers):
+    """The town as the steps of :func:`generate` draw it (flat ground: ``height`` is None),
+    with the street frame (u along the grid turned by ``theta``, v across it)."""
 
-    fine: np.ndarray
-    """Fine fractal noise shared by every surface's texture."""
     u: np.ndarray
     v: np.ndarray
     theta: float
@@ -227,7 +225,7 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
             for a, b in zip(ku[::20, ::20].ravel(), kv[::20, ::20].ravel(), strict=True)
         }
     )
-    town = _Town(canvas, xs, ys, rgb, unsafe, None, fine=fine, u=u, v=v, theta=theta)
+    town = _Town(canvas, rgb, unsafe, None, xs, ys, fine, u=u, v=v, theta=theta)
     for bu, bv in blocks:
         buc, bvc = ou + (bu + 0.5) * su, ov + (bv + 0.5) * sv
         nu, nv = int(rng.integers(1, 4)), int(rng.integers(1, 4))
