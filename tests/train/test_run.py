@@ -50,6 +50,30 @@ def test_early_termination_follows_the_reward_preset(tmp_path):
     assert record["env_config"]["task"]["early_termination"] is True
 
 
+def test_the_env_is_closed_when_learning_fails(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+
+    from safeland.train import run
+
+    closed = []
+    make = run.make_training_env
+
+    def tracked(*args):
+        env = make(*args)
+        close = env.close
+        env.close = lambda: (closed.append(True), close())
+        return env
+
+    def broken(self, *args, **kwargs):
+        raise RuntimeError("learning broke")
+
+    monkeypatch.setattr(run, "make_training_env", tracked)
+    monkeypatch.setattr(PPO, "learn", broken)
+    with pytest.raises(RuntimeError, match="learning broke"):
+        train(TINY, tmp_path / "run", total_steps=64, progress=False)
+    assert closed == [True]
+
+
 def test_resume_after_interruption_continues_the_step_count(tmp_path, monkeypatch):
     out = tmp_path / "run"
     original = callbacks.ProgressBar._on_rollout_end
@@ -169,27 +193,3 @@ def test_cli_hp_overrides_are_recorded_and_checked(tmp_path, capsys):
     assert main(["train", "--out", str(out), "--resume", "--hp", "ent_coef=0"]) == 2
     assert "--hp cannot change a run being resumed" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
-
-
-def test_the_env_is_closed_when_learning_fails(tmp_path, monkeypatch):
-    from stable_baselines3 import PPO
-
-    from safeland.train import run
-
-    closed = []
-    make = run.make_training_env
-
-    def tracked(*args):
-        env = make(*args)
-        close = env.close
-        env.close = lambda: (closed.append(True), close())
-        return env
-
-    def broken(self, *args, **kwargs):
-        raise RuntimeError("learning broke")
-
-    monkeypatch.setattr(run, "make_training_env", tracked)
-    monkeypatch.setattr(PPO, "learn", broken)
-    with pytest.raises(RuntimeError, match="learning broke"):
-        train(TINY, tmp_path / "run", total_steps=64, progress=False)
-    assert closed == [True]
