@@ -58,8 +58,8 @@ def test_the_env_is_closed_when_learning_fails(tmp_path, monkeypatch):
     closed = []
     make = run.make_training_env
 
-    def tracked(*args):
-        env = make(*args)
+    def tracked(*args, **kwargs):
+        env = make(*args, **kwargs)
         close = env.close
         env.close = lambda: (closed.append(True), close())
         return env
