@@ -15,6 +15,7 @@ import numpy as np
 
 from safeland.sim.scenes.canvas import (
     Canvas,
+    cast_shadow,
     fill,
     fractal_noise,
     hillshade,
@@ -35,9 +36,7 @@ _SUN = np.array([-0.6, 0.6])
 
 def _shadow(canvas, rgb, unsafe, cx, cy, w, h, angle, tall):
     shadow = canvas.rect(cx - _SUN[0] * tall, cy - _SUN[1] * tall, w, h, angle)
-    if shadow is not None:
-        rs, cs, inside = shadow[:3]
-        rgb[rs, cs][inside & ~unsafe[rs, cs]] *= np.float32(0.6)
+    cast_shadow(rgb, unsafe, shadow)
 
 
 @dataclass(frozen=True, kw_only=True)

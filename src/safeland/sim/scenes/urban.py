@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from safeland.sim.scenes.canvas import Canvas, fill, fractal_noise, tree
+from safeland.sim.scenes.canvas import Canvas, cast_shadow, fill, fractal_noise, tree
 from safeland.sim.scenes.family import FamilyParams, FamilyScene, Layers
 
 DESCRIPTION = (
@@ -120,10 +120,7 @@ def _building(rng, town: _Town, pu0, vc, w_u, hv) -> None:
     pu, pv = pu0 + rng.uniform(-0.5, 0.5), vc + rng.uniform(-1.0, 1.0)
     bx, by = town.world(pu, pv)
     tall = rng.uniform(1.0, 4.0)
-    shadow = canvas.rect(bx - _SUN[0] * tall, by - _SUN[1] * tall, bw, bh, theta)
-    if shadow is not None:
-        srs, scs, sin_ = shadow[:3]
-        rgb[srs, scs][sin_ & ~unsafe[srs, scs]] *= np.float32(0.6)
+    cast_shadow(rgb, unsafe, canvas.rect(bx - _SUN[0] * tall, by - _SUN[1] * tall, bw, bh, theta))
     roof = canvas.rect(bx, by, bw, bh, theta)
     if roof is None:
         return
