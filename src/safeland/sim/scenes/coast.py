@@ -30,8 +30,6 @@ DESCRIPTION = (
     "rocks, tide pools, driftwood, umbrellas and towels unsafe"
 )
 SAFE_BAND = (0.2, 0.75)
-"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
-over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 BEACH_SLOPE = 0.035
 """Rise of the beach in metres per metre landward of the waterline (2 degrees)."""

@@ -32,8 +32,6 @@ DESCRIPTION = (
     "furrows, ditches, hedges, bales and tractors unsafe"
 )
 SAFE_BAND = (0.1, 0.99)
-"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
-over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 FURROW_AMPLITUDE = (0.1, 0.16)
 """Range of the furrows' half height (ridge to mean) in metres: a sine of amplitude ``a``
