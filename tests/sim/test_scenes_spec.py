@@ -64,3 +64,19 @@ def test_collection_is_lazy_and_caches(monkeypatch):
         col.index("urban:9")
     with pytest.raises(IndexError):
         col[4]
+
+
+def test_one_parser_names_every_kind_of_scene():
+    from safeland.sim.scenes.spec import parse_scene_name
+
+    got = {n: parse_scene_name(n) for n in ("urban:17", "checkerboard", "file", "a/./s.yaml")}
+    assert (got["urban:17"].kind, got["urban:17"].family, got["urban:17"].seed) == (
+        "family", "urban", 17)  # fmt: skip
+    assert got["checkerboard"].kind == "checkerboard" and got["file"].kind == "file"
+    assert (got["a/./s.yaml"].kind, got["a/./s.yaml"].name) == ("scene-file", "a/s.yaml")
+    with pytest.raises(ConfigError, match="names a set of 3 scenes; use make_scenes"):
+        parse_scene_name("urban:0-2")
+    with pytest.raises(ConfigError, match="names a set of 2 scenes"):
+        parse_scene_name("urban:1,meadow:2")
+    with pytest.raises(ConfigError, match="FAMILY one of"):
+        parse_scene_name("forest:1")
