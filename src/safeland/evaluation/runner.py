@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.agents.base import AgentProtocol, Predictor, as_agent
+from safeland.agents.base import AgentProtocol, Predictor, as_agent, config_for
 from safeland.agents.rollout import STEP_FIELDS, FlownBatch, fly_batch, observation_keys
 from safeland.backends.base import Backend
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
@@ -287,7 +287,7 @@ def evaluate(
     ``backend`` (a name or a :class:`~safeland.backends.base.Backend` of ``num_envs`` MAVs, as
     :class:`~safeland.envs.LandingEnv` takes it)."""
     agent = as_agent(agent)
-    cfg = evaluation_env_config(config)
+    cfg = config_for(agent, evaluation_env_config(config))
     ev = evaluation if evaluation is not None else EvaluationConfig()
     name = name or agent.name
     seeds = evaluation_seeds(ev.seed, ev.episodes)
