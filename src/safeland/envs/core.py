@@ -130,6 +130,7 @@ def build_core(
     if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
     cfg = resolve_config(config, reward, **overrides)
+    cfg.camera.check_batch(int(num_envs))  # before any buffer is allocated
     engine = make_backend(backend, cfg, int(num_envs), scene=scene, **(backend_kwargs or {}))
     return LandingCore(cfg, engine, observe_safe_mask)
 
@@ -325,7 +326,9 @@ class LandingCore:
                 f"got shape {a.shape}"
             )
         if not np.issubdtype(a.dtype, np.integer):
-            if np.issubdtype(a.dtype, np.floating) and np.all(a == np.round(a)):
+            floating = np.issubdtype(a.dtype, np.floating)
+            whole = floating and np.all((a >= 0) & (a < NUM_ACTIONS) & (a == np.round(a)))
+            if whole:  # NaN and out-of-range floats fail here, before any cast
                 a = a.astype(np.int64)
             else:
                 raise ValueError(

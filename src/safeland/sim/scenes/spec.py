@@ -15,7 +15,7 @@ import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from safeland.config import ConfigError
+from safeland.config import ConfigError, SceneConfig
 from safeland.sim.scenes import family_names
 from safeland.sim.scenes.files import DESCRIPTOR_SUFFIXES
 
@@ -70,8 +70,10 @@ def _parse_seeds(entry: str, text: str) -> range:
     return range(first, last + 1)
 
 
-def _parse_entry(entry: str) -> list[SceneName]:
-    """The scenes one entry of a set names (a seed range names several)."""
+def _parse_entry(entry: str, room: int | None = None, spec: str | None = None) -> list[SceneName]:
+    """The scenes one entry of a set names (a seed range names several), refusing a range of
+    more than ``room`` seeds (default :attr:`SceneConfig.max_scenes`'s default) before any
+    list of names is built."""
     entry = entry.strip()
     if not entry:
         raise ConfigError(f"scene set has an empty entry; a set looks like {_allowed()}")
@@ -82,7 +84,13 @@ def _parse_entry(entry: str) -> list[SceneName]:
         return [SceneName(path, "scene-file", path)]
     family, sep, seeds = entry.partition(":")
     if sep and family in family_names():
-        return [SceneName(f"{family}:{s}", "family", family, s) for s in _parse_seeds(entry, seeds)]
+        seed_range = _parse_seeds(entry, seeds)
+        if len(seed_range) > (SceneConfig().max_scenes if room is None else room):
+            raise ConfigError(
+                f"scene set {spec or entry!r} names more than SceneConfig.max_scenes scenes "
+                f"(entry {entry!r} alone has {len(seed_range)}); name fewer or raise the limit"
+            )
+        return [SceneName(f"{family}:{s}", "family", family, s) for s in seed_range]
     raise ConfigError(f"SceneConfig.name must be one of {_allowed()}, got {entry!r}")
 
 
@@ -132,16 +140,18 @@ class SceneSet:
         return out
 
 
-def parse_scene_set(spec: str | SceneSet) -> SceneSet:
+def parse_scene_set(spec: str | SceneSet, max_scenes: int | None = None) -> SceneSet:
     """The scenes a spec such as ``urban:0-99,meadow:0-49`` names; raises ConfigError naming
-    the bad entry and the allowed forms."""
+    the bad entry and the allowed forms, or when it names more than ``max_scenes`` scenes
+    (default :attr:`SceneConfig.max_scenes`'s default)."""
     if isinstance(spec, SceneSet):
         return spec
     if not isinstance(spec, str) or not spec.strip():
         raise ConfigError(f"scene set must be a non-empty string like {_allowed()}, got {spec!r}")
+    limit = SceneConfig().max_scenes if max_scenes is None else max_scenes
     seen: dict[str, None] = {}
     for entry in spec.split(","):
-        for parsed in _parse_entry(entry):
+        for parsed in _parse_entry(entry, limit - len(seen), spec):
             seen.setdefault(parsed.name, None)
     return SceneSet(tuple(seen), spec)
 
