@@ -40,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from safeland.config import EnvConfig
     from safeland.sim.scenes.make import SceneCollection
     from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
+    from safeland.train.run import git_commit
     from safeland.train.segmenter import (
         SegmenterArch,
         SegmenterTraining,
@@ -48,8 +49,6 @@ def run(args: argparse.Namespace) -> int:
         save_segmenter,
         train_segmenter,
     )
-
-    from safeland.train.run import git_commit
 
     out = Path(args.out)
     if out.exists() and not args.overwrite:
