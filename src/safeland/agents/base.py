@@ -105,6 +105,11 @@ class Agent:
         self._default_rng = np.random.default_rng(seed)
         self._rngs: list[np.random.Generator] | None = None
 
+    @classmethod
+    def from_config(cls, config: EnvConfig, seed: int | None = None) -> Agent:
+        """The agent for env config ``config`` (the baselines need nothing of it)."""
+        return cls(seed=seed)
+
     def seed(self, seeds: Sequence[int]) -> None:
         """One generator per batch slot: slot ``i`` draws from ``default_rng((seeds[i], 1))``
         (stream 1 of the episode's seed; stream 0 is the env's)."""

@@ -20,10 +20,8 @@ from safeland.sim.scenes.canvas import (
     Canvas,
     cast_shadow,
     fill,
-    footprint_unsafe,
     fractal_noise,
     hillshade,
-    shade,
 )
 from safeland.sim.scenes.family import FamilyParams, FamilyScene, Layers
 
@@ -32,8 +30,6 @@ DESCRIPTION = (
     "rocks, tide pools, driftwood, umbrellas and towels unsafe"
 )
 SAFE_BAND = (0.2, 0.75)
-"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
-over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 BEACH_SLOPE = 0.035
 """Rise of the beach in metres per metre landward of the waterline (2 degrees)."""
@@ -207,8 +203,4 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
     for _ in range(int(rng.integers(0, 7))):
         _umbrella(rng, g, *at(rng.uniform(wet + 1.0, shore.toe - 1.0), rng.uniform(-18, 18)))
 
-    rgb = shade(g.rgb, hillshade(height, canvas, rng.uniform(200, 340), 35.0), ambient=0.5)
-    unsafe = g.unsafe | footprint_unsafe(
-        height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
-    )
-    return FamilyScene(rgb, ~unsafe, height)
+    return g.finish(params, hillshade(height, canvas, rng.uniform(200, 340), 35.0), ambient=0.5)
