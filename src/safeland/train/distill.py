@@ -202,63 +202,33 @@ def _fit(student: _Student, optimizer, data: _Reservoir, samples: int, batch: in
     return float(np.mean(losses))
 
 
-def distill(
-    preset: TrainPreset,
-    out: str | Path,
-    *,
-    config: EnvConfig | None = None,
-    seed: int = 0,
-    schedule: DistillConfig | None = None,
-    segmenter: str | None = None,
-    progress: bool = True,
-    command: list[str] | None = None,
-) -> DistillResult:
-    """Distil explicit-lsd into ``preset``'s policy on ``config``'s scenes; write run dir
-    ``out`` (``run.json``, ``model.zip``). ``out`` must not hold a run."""
+def _build_student(preset: TrainPreset, env_config: EnvConfig, seed: int, segmenter: str | None):
+    """``(model, encoder, encoder note)``: the student, an SB3 PPO of ``preset``'s network."""
+    import numba
     import torch
 
-    from safeland.agents.explicit_lsd import ExplicitLSDAgent
-    from safeland.envs.vector import LandingVectorEnv
-    from safeland.train.callbacks import atomic_save
-    from safeland.train.run import (
-        MODEL,
-        RUN_FILE,
-        _segmenter_record,
-        _write_json,
-        build_model,
-        git_commit,
-        make_training_env,
-        package_versions,
-        resolve_encoder,
-        training_env_config,
-    )
+    from safeland.train.run import build_model, make_training_env, resolve_encoder
 
-    schedule = schedule or DistillConfig()
-    out = Path(out)
-    if out.exists() and any(out.iterdir()):
-        raise FileExistsError(f"--out {str(out)!r} is not empty; choose another folder")
-    env_config = training_env_config(config, preset.reward)
     encoder, note = resolve_encoder(preset, None, segmenter)
     if preset.torch_threads:
         torch.set_num_threads(preset.torch_threads)
-    import numba
-
-    numba.set_num_threads(1)
+    numba.set_num_threads(1)  # the renderer's idle workers would starve torch's threads
     torch.set_flush_denormal(True)
     shape_env = make_training_env(env_config, 1, seed)
-    model = build_model(preset, shape_env, seed, None, encoder, None, segmenter)
-    shape_env.close()
-    policy = model.policy
-    teacher = ExplicitLSDAgent.from_config(env_config)
-    venv = LandingVectorEnv(preset.num_envs, config=env_config, observe_safe_mask=True)
-    rng = np.random.default_rng((int(seed), 5))
-    student = _Student(policy, venv.single_observation_space["image"].shape)
-    data = _Reservoir(schedule.capacity, student.fields, rng)
-    params = [p for p in policy.parameters() if p.requires_grad]
-    optimizer = torch.optim.Adam(params, lr=schedule.learning_rate)
-    record: dict[str, Any] = {
+    try:
+        model = build_model(preset, shape_env, seed, None, encoder, None, segmenter)
+    finally:
+        shape_env.close()
+    return model, encoder, note
+
+
+def _run_record(preset, env_config, seed, schedule, encoder, note, segmenter, command) -> dict:
+    """The run directory's ``run.json`` at the start of a distillation."""
+    from safeland.train.run import _segmenter_record, git_commit, package_versions
+
+    return {
         "method": "dagger",
-        "teacher": teacher.name,
+        "teacher": "explicit-lsd",
         "preset": preset.to_dict(),
         "reward": preset.reward,
         "seed": seed,
@@ -273,43 +243,95 @@ def distill(
         "rounds": [],
         "finished": None,
     }
+
+
+def _report(i: int, schedule: DistillConfig, row: dict) -> None:
+    print(
+        f"distill round {i + 1}/{schedule.iterations}: beta {row['beta']:.3f}, "
+        f"{row['states']:,} states, loss {row['loss']:.3f}, student = teacher on "
+        f"{row['agreement']:.1%}, success while flying {row['success']:.1%}, "
+        f"{row['wall_s']:.0f} s",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def _rounds(model, venv, env_config, seed, schedule, save, progress) -> tuple[int, float]:
+    """DAgger's collect-and-fit rounds; ``save(row)`` after each. Returns ``(states seen,
+    last round's agreement)``."""
+    import torch
+
+    from safeland.agents.explicit_lsd import ExplicitLSDAgent
+
+    teacher = ExplicitLSDAgent.from_config(env_config)
+    rng = np.random.default_rng((int(seed), 5))
+    student = _Student(model.policy, venv.single_observation_space["image"].shape)
+    data = _Reservoir(schedule.capacity, student.fields, rng)
+    params = [p for p in model.policy.parameters() if p.requires_grad]
+    optimizer = torch.optim.Adam(params, lr=schedule.learning_rate)
+    t0 = time.perf_counter()
+    obs, _ = venv.reset(seed=seed)
+    stats = {"agreement": 0.0}
+    for i in range(schedule.iterations):
+        beta = schedule.beta_decay**i
+        obs, stats = _collect(
+            venv, obs, teacher, student, data, schedule.steps_per_iteration, beta, rng
+        )
+        for group in optimizer.param_groups:
+            group["lr"] = schedule.learning_rate * (1.0 - 0.9 * i / max(schedule.iterations - 1, 1))
+        samples = min(int(schedule.epochs * data.size), schedule.max_fit_samples)
+        loss = _fit(student, optimizer, data, samples, schedule.batch_size, rng)
+        row = {"round": i, "beta": round(beta, 4), "states": data.seen, "loss": round(loss, 4),
+               **{k: round(v, 4) for k, v in stats.items()},
+               "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
+        save(row)
+        if progress:
+            _report(i, schedule, row)
+    return data.seen, stats["agreement"]
+
+
+def distill(
+    preset: TrainPreset,
+    out: str | Path,
+    *,
+    config: EnvConfig | None = None,
+    seed: int = 0,
+    schedule: DistillConfig | None = None,
+    segmenter: str | None = None,
+    progress: bool = True,
+    command: list[str] | None = None,
+) -> DistillResult:
+    """Distil explicit-lsd into ``preset``'s policy on ``config``'s scenes; write run dir
+    ``out`` (``run.json``, ``model.zip``, the latest student after every round). ``out`` must
+    not exist or be empty; nothing is written when the student cannot be built."""
+    from safeland.envs.vector import LandingVectorEnv
+    from safeland.train.callbacks import atomic_save
+    from safeland.train.run import MODEL, RUN_FILE, _write_json, training_env_config
+
+    schedule = schedule or DistillConfig()
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        raise FileExistsError(f"--out {str(out)!r} is not empty; choose another folder")
+    env_config = training_env_config(config, preset.reward)
+    model, encoder, note = _build_student(preset, env_config, seed, segmenter)
+    record = _run_record(preset, env_config, seed, schedule, encoder, note, segmenter, command)
     out.mkdir(parents=True, exist_ok=True)
     _write_json(out / RUN_FILE, record)
+
+    def save(row: dict) -> None:
+        record["rounds"].append(row)
+        atomic_save(model.save, out / MODEL)  # the latest student survives a crash
+        _write_json(out / RUN_FILE, record)
+
     t0 = time.perf_counter()
+    venv = LandingVectorEnv(preset.num_envs, config=env_config, observe_safe_mask=True)
     try:
-        obs, _ = venv.reset(seed=seed)
-        stats = {"agreement": 0.0}
-        for i in range(schedule.iterations):
-            beta = schedule.beta_decay**i
-            obs, stats = _collect(
-                venv, obs, teacher, student, data, schedule.steps_per_iteration, beta, rng
-            )
-            for group in optimizer.param_groups:
-                group["lr"] = schedule.learning_rate * (
-                    1.0 - 0.9 * i / max(schedule.iterations - 1, 1)
-                )
-            samples = min(int(schedule.epochs * data.size), schedule.max_fit_samples)
-            loss = _fit(student, optimizer, data, samples, schedule.batch_size, rng)
-            row = {"round": i, "beta": round(beta, 4), "states": data.seen, "loss": round(loss, 4),
-                   **{k: round(v, 4) for k, v in stats.items()},
-                   "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
-            record["rounds"].append(row)
-            atomic_save(model.save, out / MODEL)  # the latest student survives a crash
-            _write_json(out / RUN_FILE, record)
-            if progress:
-                print(
-                    f"distill round {i + 1}/{schedule.iterations}: beta {beta:.3f}, "
-                    f"{data.seen:,} states, loss {loss:.3f}, student = teacher on "
-                    f"{stats['agreement']:.1%}, success while flying {stats['success']:.1%}, "
-                    f"{row['wall_s']:.0f} s",
-                    file=sys.stderr,
-                    flush=True,
-                )
+        states, agreement = _rounds(model, venv, env_config, seed, schedule, save, progress)
     finally:
         venv.close()
     wall = time.perf_counter() - t0
     atomic_save(model.save, out / MODEL)
-    record["finished"] = {"states": data.seen, "wall_s": round(wall, 1), "model": MODEL,
+    record["finished"] = {"states": states, "wall_s": round(wall, 1), "model": MODEL,
                           "rounds": schedule.iterations}  # fmt: skip
     _write_json(out / RUN_FILE, record)
-    return DistillResult(out, out / MODEL, data.seen, wall, stats["agreement"])
+    return DistillResult(out, out / MODEL, states, wall, agreement)
