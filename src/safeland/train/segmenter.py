@@ -27,6 +27,8 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+import torch  # noqa: E402 - importing the detector above already named the missing extra
+from torch import nn
 
 from safeland.agents.detector import (
     CELL,
@@ -39,12 +41,6 @@ from safeland.agents.detector import (
     save_segmenter,
 )
 from safeland.config import CameraConfig, ConfigError, MotionConfig, RandomizationConfig
-
-try:
-    import torch
-    from torch import nn
-except ImportError as exc:  # pragma: no cover - exercised only without the extra
-    raise ImportError("safeland.train.segmenter needs torch: pip install 'safeland[sb3]'") from exc
 
 __all__ = [
     "SEGMENTER_FORMAT",
