@@ -28,3 +28,15 @@ def test_shipped_scenes_model_lands_on_held_out_urban_scenes():
     config = EnvConfig().replace(scene__name="urban:1000-1049")  # disjoint from training
     result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
     assert result.summary()["success_rate"] >= 0.7  # 0.9 measured; just-land: 13 of 50
+
+
+def test_shipped_segmenter_drives_explicit_learned_on_held_out_urban_scenes():
+    meta = json.loads((DATA / "segmenter-scenes-64.json").read_text())
+    assert meta["train_scenes"].startswith("meadow:0-79")
+    from safeland.agents.detector import file_sha256
+
+    assert file_sha256(DATA / meta["segmenter"]) == meta["sha256"]
+    config = EnvConfig().replace(scene__name="urban:1000-1049")  # disjoint from training
+    agent = make_agent(f"explicit-learned:{DATA / meta['segmenter']}", config)
+    result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
+    assert result.summary()["success_rate"] >= 0.6  # 8 of 10 measured; just-land: 13 of 50
