@@ -34,6 +34,10 @@ __all__ = [
     "RandomizationConfig",
     "value_like",
     "parse_env_overrides",
+    "TEST_ACTIONS",
+    "Protocol",
+    "PROTOCOLS",
+    "protocol",
 ]
 
 
@@ -283,7 +287,16 @@ class MotionConfig:
     z_range: tuple[float, float] = (5.0, 25.0)
     """Reset altitude range, metres."""
     ceiling: float = 25.0
-    """Altitude of the invisible ceiling, metres; flying above it is a collision."""
+    """Altitude of the invisible ceiling, metres; flying above it is a collision. ``inf``: no
+    ceiling, as in the thesis's scene (``real_lsd`` has only walls)."""
+    collision_tolerance: float = 0.0
+    """A move collides when it ends more than this many metres from its target. 0: any move
+    that a wall or the ceiling stops; the thesis's code: 0.1 (``interaction.py`` ``move_3d``:
+    ``error < 10`` cm is no collision)."""
+    reset_probe: tuple[float, float, float] | None = None
+    """World-frame probe move (dx, dy, dz) in metres tried from each drawn start pose: a start
+    whose probe collides is drawn again. None: no probe; the thesis's code: (0.4, 0.4, -0.2)
+    (``unrealcv_landing_base.py`` ``_reset``: ``move_3d(cam_id, 40, 40, -20)``)."""
     yaw_integer_degrees: bool = True
     """Reset yaw as a uniform integer number of degrees in [0, 360) as the thesis's code does;
     ``False`` draws it uniform in [0, 2 pi)."""
@@ -308,6 +321,17 @@ class MotionConfig:
             f">= the top of z_range ({self.z_range[1]})",
             self.ceiling,
         )
+        _require(
+            self.collision_tolerance >= 0,
+            "MotionConfig.collision_tolerance",
+            ">= 0 metres",
+            self.collision_tolerance,
+        )
+        if self.reset_probe is not None:
+            probe = self.reset_probe
+            ok = isinstance(probe, (tuple, list)) and len(probe) == 3
+            _require(ok, "MotionConfig.reset_probe", "None or (dx, dy, dz) in metres", probe)
+            object.__setattr__(self, "reset_probe", tuple(float(v) for v in probe))
 
 
 @dataclass(frozen=True)
@@ -586,7 +610,12 @@ class EvaluationConfig:
     """Episodes flown side by side in one batched env. Episode k plays the same for any value
     (per-episode seeds for env and heuristic agents), except a stochastic trained policy."""
     deterministic: bool = True
-    """Passed to ``predict``: trained policies act greedily, as SB3's ``evaluate_policy``."""
+    """Passed to ``predict``: trained policies act greedily, as SB3's ``evaluate_policy``;
+    False samples their actions, as the thesis's test did (``lander.py``: ``dist.sample()``)."""
+    early_termination: bool = False
+    """Keep the env config's early termination on at test. False (the project's rule) turns
+    it off, early termination being a training device (thesis 5.3); the thesis's code tested
+    in its training env, so it stayed on there (``lander.py``)."""
 
     def __post_init__(self) -> None:
         _require(
@@ -607,3 +636,109 @@ class EvaluationConfig:
             "an integer >= 1",
             self.num_envs,
         )
+
+
+TEST_ACTIONS = ("sampled", "greedy")
+"""How a trained policy acts at test: ``sampled`` from its distribution, or ``greedy``."""
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """How a study of the thesis's reward configurations is trained and tested
+    (``safeland reproduce --protocol``): the env rules laid over every reward preset, the
+    training preset, and the test rules. :data:`PROTOCOLS` holds ``project`` and ``thesis``.
+    """
+
+    name: str
+    """Protocol name."""
+    train_preset: str
+    """Training preset, a key of ``safeland.train.presets.TRAIN_PRESETS``."""
+    env: tuple[tuple[str, Any], ...] = ()
+    """``(section__field, value)`` overrides of :meth:`EnvConfig.replace` applied on top of
+    each reward preset, in training and at test alike."""
+    test_early_termination: bool = False
+    """:attr:`EvaluationConfig.early_termination` of every test: configurations trained with
+    early termination keep it at test, and the baselines are tested with it on."""
+    test_actions: tuple[str, ...] = ("greedy", "sampled")
+    """Action modes (:data:`TEST_ACTIONS`) every trained agent is tested with, the
+    protocol's own first."""
+    actor_activation: tuple[tuple[str, str], ...] = ()
+    """``(reward preset, activation)`` pairs: the actor activation of that configuration's
+    training, overriding the training preset's."""
+    mobilenet_camera: tuple[int, int] | None = None
+    """Camera ``(width, height)`` when the frozen MobileNetV2 encoder runs; None keeps the
+    env's camera. The trainable CNN always keeps the env's camera."""
+
+    def __post_init__(self) -> None:
+        _require(
+            bool(self.test_actions) and all(a in TEST_ACTIONS for a in self.test_actions),
+            "Protocol.test_actions",
+            f"a non-empty tuple of {TEST_ACTIONS}",
+            self.test_actions,
+        )
+        for reward, _ in self.actor_activation:
+            _require(
+                reward in REWARD_PRESETS,
+                "Protocol.actor_activation",
+                f"pairs whose reward is one of {sorted(REWARD_PRESETS)}",
+                reward,
+            )
+
+    def env_config(self, reward: str, base: EnvConfig | None = None) -> EnvConfig:
+        """``base`` (default ``EnvConfig()``) with reward preset ``reward``, this protocol's
+        overrides, and early termination on exactly when the thesis trained ``reward`` with it
+        (thesis 5.3)."""
+        cfg = (base if base is not None else EnvConfig()).replace(reward=reward_preset(reward))
+        cfg = cfg.replace(**dict(self.env))
+        return cfg.replace(task__early_termination=cfg.reward.train_with_early_termination)
+
+    def activation_for(self, reward: str, default: str) -> str:
+        """The actor activation of configuration ``reward`` (``default``: the preset's)."""
+        return dict(self.actor_activation).get(reward, default)
+
+
+PROTOCOLS: dict[str, Protocol] = {
+    # The project's own rules: body-frame moves, a ceiling, the env's 300-step limit with its
+    # -500, early termination in training only, greedy test actions first.
+    "project": Protocol(name="project", train_preset="thesis"),
+    # The thesis's code as its chapter-5 runs had it (nanaimi/LSD_RL, commits of datasets
+    # 14-18: e6ab91b, c969f3d, 4cebfbd, 07f1429, 1ee8159).
+    "thesis": Protocol(
+        name="thesis",
+        train_preset="thesis-code",
+        env=(
+            # interaction.py move_3d adds the deltas to the world location.
+            ("motion__action_frame", "world"),
+            # The scene has walls only; moveto stops at them, and a move ending more than
+            # 10 cm from its target is a collision (interaction.py move_3d).
+            ("motion__ceiling", math.inf),
+            ("motion__collision_tolerance", 0.1),
+            # unrealcv_landing_base.py _reset redraws a start whose move (40, 40, -20) cm
+            # collides.
+            ("motion__reset_probe", (0.4, 0.4, -0.2)),
+            # gym's TimeLimit (real_lsd/__init__.py max_episode_steps=200) ends the episode
+            # before the env's own 300-step limit and its -500 are reached.
+            ("task__max_steps", 200),
+            ("reward__timeout_penalty", 0.0),
+            # unrealcv_landing_base.py _step: "# info['Reward']+= -500" at the third trigger.
+            ("reward__early_stop_penalty", 0.0),
+        ),
+        # lander.py tests in the training env; the baselines ran in that env too.
+        test_early_termination=True,
+        # lander.py test loop: action = dist.sample().
+        test_actions=("sampled", "greedy"),
+        # model.py at c969f3d / 4cebfbd (datasets 15, 16): ReLU in the actor.
+        actor_activation=(("fov-height-100-100", "relu"),),
+        # unrealcv_landing_base.py: resolution=(320, 240).
+        mobilenet_camera=(320, 240),
+    ),
+}
+"""Study protocols by name."""
+
+
+def protocol(name: str) -> Protocol:
+    """The protocol called ``name``; raises :class:`ConfigError` naming the allowed names."""
+    try:
+        return PROTOCOLS[name]
+    except KeyError:
+        raise ConfigError(f"--protocol must be one of {sorted(PROTOCOLS)}, got {name!r}") from None

@@ -20,11 +20,16 @@ def test_small_cnn_shapes_and_altitude_scaling():
 
 
 def test_mobilenet_reason_names_what_is_missing(tmp_path):
-    reason = mobilenet_unavailable_reason(tmp_path / "w.pth")
-    assert reason is not None
-    try:
-        import torchvision  # noqa: F401
+    assert "--mobilenet-weights" in mobilenet_unavailable_reason(None)
+    assert "does not exist" in mobilenet_unavailable_reason(tmp_path / "w.pth")
+    (tmp_path / "w.pth").write_bytes(b"x")
+    assert mobilenet_unavailable_reason(tmp_path / "w.pth") is None
 
-        assert "does not exist" in reason
-    except ImportError:
-        assert "torchvision" in reason
+
+def test_altitude_in_centimetres_is_unscaled_and_works_without_a_ceiling():
+    space = observation_space(EnvConfig().replace(motion__ceiling=float("inf")))
+    cnn = SmallCNN(space, image_features=8, channels=(4, 8, 8), altitude_input="centimetres")
+    obs = {"image": torch.rand(2, 3, 64, 64), "altitude": torch.tensor([[12.5], [30.0]])}
+    np.testing.assert_allclose(cnn(obs)[:, -1].detach().numpy(), [1250.0, 3000.0])
+    with pytest.raises(ValueError, match="finite ceiling"):
+        SmallCNN(space, image_features=8, channels=(4, 8, 8))

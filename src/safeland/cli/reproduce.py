@@ -1,41 +1,69 @@
-"""``safeland reproduce``: train the thesis's four reward configurations, evaluate them and
-the baselines on the same episodes, and write a Markdown report."""
+"""``safeland reproduce``: train the thesis's four reward configurations under a protocol,
+evaluate them and the baselines on the same episodes, and write a Markdown report."""
 
 from __future__ import annotations
 
 import argparse
 
+from safeland.config import PROTOCOLS
 from safeland.train.presets import TRAIN_PRESETS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="reproduction directory (reruns resume)")
     parser.add_argument(
+        "--protocol",
+        default="project",
+        help=f"one of {', '.join(PROTOCOLS)}: the project's rules, or the thesis's code as its "
+        "chapter-5 runs had it (default: project)",
+    )
+    parser.add_argument(
         "--budget", type=int, default=None, help="env steps per training run (default: preset's)"
     )
     parser.add_argument("--seeds", type=int, default=3, help="training seeds per configuration")
     parser.add_argument(
-        "--preset", default="thesis", help=f"training preset, one of {', '.join(TRAIN_PRESETS)}"
+        "--long-factor",
+        type=int,
+        default=10,
+        help="longer arm: one seed per configuration with this many times the budget (0: none)",
+    )
+    parser.add_argument(
+        "--long-envs", type=int, default=8, help="batched envs of the longer arm (its only change)"
+    )
+    parser.add_argument(
+        "--preset",
+        default=None,
+        help=f"training preset, one of {', '.join(TRAIN_PRESETS)} (default: the protocol's)",
     )
     parser.add_argument("--episodes", type=int, default=50, help="evaluation episodes per agent")
-    parser.add_argument("--mobilenet-weights", default=None, help="MobileNetV2 weights file")
+    parser.add_argument(
+        "--mobilenet-weights",
+        default=None,
+        help="torchvision's ImageNet mobilenet_v2 state dict file (mobilenet_v2-b0353104.pth)",
+    )
+    parser.add_argument(
+        "--thesis-quirks",
+        action="store_true",
+        help="reproduce the thesis actor's bugs: a ReLU before the LogSoftmax, and the "
+        "LogSoftmax over the batch axis in updates",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
 def run(args: argparse.Namespace) -> int:
-    from safeland.reproduce import reproduce
-    from safeland.train.presets import train_preset
+    from safeland.train.reproduce import reproduce
 
-    train_preset(args.preset)  # validate before any work
-    if args.budget is not None and args.budget < 1:
-        raise ValueError(f"--budget must be an integer >= 1, got {args.budget}")
     report = reproduce(
         args.out,
+        protocol=args.protocol,
+        preset=args.preset,
         budget=args.budget,
         seeds=args.seeds,
-        preset=args.preset,
+        long_factor=args.long_factor,
+        long_envs=args.long_envs,
         episodes=args.episodes,
         mobilenet_weights=args.mobilenet_weights,
+        thesis_quirks=args.thesis_quirks,
         progress=not args.no_progress,
     )
     print(report.read_text())

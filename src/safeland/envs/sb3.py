@@ -3,7 +3,8 @@
 SB3 takes its own ``VecEnv``, not a Gymnasium ``VectorEnv`` (SB3 issues #1568, #1745). This
 module is the one bridge: it turns Gymnasium's ``(terminated, truncated)`` into SB3's
 ``dones``, puts the finished episode's last observation into ``infos[i]
-["terminal_observation"]`` and sets ``infos[i]["TimeLimit.truncated"]``, as SB3 expects.
+["terminal_observation"]`` and sets ``infos[i]["TimeLimit.truncated"]``, as SB3 expects
+(unless told not to bootstrap at the time limit).
 Requires the ``sb3`` extra.
 """
 
@@ -33,10 +34,15 @@ class SB3VecEnv(VecEnv):
     ``infos[i]`` is empty while sub-env ``i`` runs; when its episode ends it holds
     ``terminal_observation``, ``TimeLimit.truncated``, ``is_success`` (SB3 logs it as the
     success rate), ``outcome``, ``landable_fraction``, ``steps`` and ``reward_landed``.
+
+    ``bootstrap_time_limit=False`` reports ``TimeLimit.truncated`` False, so SB3 treats the
+    time limit as an episode end and does not bootstrap its value (the thesis's
+    ``lander.py``: ``mask = 1 - done`` for gym's ``TimeLimit`` too).
     """
 
-    def __init__(self, venv: LandingVectorEnv):
+    def __init__(self, venv: LandingVectorEnv, bootstrap_time_limit: bool = True):
         self.venv = venv
+        self.bootstrap_time_limit = bool(bootstrap_time_limit)
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
         self._actions: np.ndarray | None = None
         self.step_info: dict[str, Any] = {}
@@ -61,7 +67,8 @@ class SB3VecEnv(VecEnv):
         for i in np.flatnonzero(dones):
             d = infos[i]
             d["terminal_observation"] = info["final_obs"][i]
-            d["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            timeout = bool(truncated[i] and not terminated[i])
+            d["TimeLimit.truncated"] = timeout and self.bootstrap_time_limit
             for key in _DONE_KEYS:
                 value = info[key][i]
                 d[key] = value.item() if hasattr(value, "item") else value

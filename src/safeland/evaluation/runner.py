@@ -6,8 +6,10 @@ start is the pose ``LandingEnv().reset(seed=...)`` draws with that seed, and a h
 agent's random draws come from the same seed's second stream.
 Episodes are flown ``num_envs`` at a time in one :class:`~safeland.envs.LandingVectorEnv`, with
 one ``predict`` call per step for the whole batch; each slot is recorded until its episode
-ends (the slot then idles until the wave's last episode ends). Evaluation never uses early
-termination (thesis 5.3: it is a training device).
+ends (the slot then idles until the wave's last episode ends). Evaluation turns early
+termination off (thesis 5.3: it is a training device) unless
+``EvaluationConfig.early_termination`` keeps it, as the thesis's code, which tested in its
+training env (``lander.py``), did.
 """
 
 from __future__ import annotations
@@ -186,6 +188,7 @@ class EvaluationResult:
             "episode_seeds": [int(seeds[0]), int(seeds[-1])],
             "num_envs": self.evaluation.num_envs,
             "deterministic": self.evaluation.deterministic,
+            "early_termination": bool(self.config.task.early_termination),
             "safeland_version": __version__,
         }
 
@@ -252,7 +255,7 @@ def evaluate(
     """Fly ``agent`` (anything with SB3's ``predict``) through the evaluation's episodes."""
     cfg = config if config is not None else EnvConfig()
     ev = evaluation if evaluation is not None else EvaluationConfig()
-    if cfg.task.early_termination:
+    if cfg.task.early_termination and not ev.early_termination:
         cfg = cfg.replace(task__early_termination=False)
     name = name or getattr(agent, "name", type(agent).__name__)
     seeds = evaluation_seeds(ev.seed, ev.episodes)

@@ -69,6 +69,14 @@ def reward_surface_figure(result: EvaluationResult, episode: int, path: str | Pa
     return _save(draw_reward_surface(result, episode), path)
 
 
+def _z_top(cfg, track: np.ndarray) -> float:
+    """Top of the plotted altitude range: the ceiling, or without one (``inf``) the higher of
+    the reset area's top and the episode's highest point."""
+    if np.isfinite(cfg.motion.ceiling):
+        return float(cfg.motion.ceiling)
+    return float(max(cfg.motion.z_range[1], np.max(track[:, 2])))
+
+
 def draw_reward_surface(result: EvaluationResult, episode: int):
     """Reward surface over (l, h) with the episode's rewards as red points, beside the
     episode's 3D trajectory above the scene's floor (thesis figs 5.1, 5.3, 5.5, 5.7).
@@ -80,7 +88,9 @@ def draw_reward_surface(result: EvaluationResult, episode: int):
     traj = result.trajectory(episode)
     fig = _figure(figsize=(13, 5.5))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
-    h_max = cfg.motion.ceiling / rw.height_scale
+    track = result.path(episode)
+    z_top = _z_top(cfg, track)
+    h_max = z_top / rw.height_scale
     lg, hg = np.meshgrid(np.linspace(0, 1, 41), np.linspace(0, h_max, 41))
     ax.plot_surface(lg, hg, reward_surface(rw, lg, hg), cmap="viridis", alpha=0.6, linewidth=0)
     ax.scatter(
@@ -102,14 +112,13 @@ def draw_reward_surface(result: EvaluationResult, episode: int):
     if floor is not None:
         gx, gy, colours = floor
         ax3.plot_surface(gx, gy, np.zeros_like(gx), facecolors=colours, shade=False, linewidth=0)
-    track = result.path(episode)
     ax3.plot(track[:, 0], track[:, 1], track[:, 2], color="blue", linewidth=1.5, zorder=3)
     ax3.scatter(*track[0], color="blue", s=20, label="start", zorder=4)
     outcome = result.episodes["outcome"][episode]
     ax3.scatter(*track[-1], color="black", marker="x", s=40, label=outcome, zorder=4)
     ax3.set_xlim(*cfg.motion.x_range)
     ax3.set_ylim(*cfg.motion.y_range)
-    ax3.set_zlim(0, cfg.motion.ceiling)
+    ax3.set_zlim(0, z_top)
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [m]")
     ax3.set_zlabel("z [m]")

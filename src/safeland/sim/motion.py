@@ -22,6 +22,7 @@ __all__ = [
     "action_index",
     "lattice_delta",
     "apply_move",
+    "probe_collides",
     "sample_reset_pose",
 ]
 
@@ -69,28 +70,45 @@ def apply_move(
     """Move and sweep against the walls and the ceiling.
 
     Returns the new positions ``(N, 3)``, stopped at the boundary they hit, and whether each
-    move collided ``(N,)``. The floor is not a wall: reaching it is a touchdown, and the
+    move collided ``(N,)``: it ended more than ``motion.collision_tolerance`` metres from its
+    target (0: any move a wall or the ceiling stopped; the thesis's code, ``interaction.py``
+    ``move_3d``: 10 cm). The floor is not a wall: reaching it is a touchdown, and the
     position is kept at or above z = 0.
     """
     target = position + delta
-    lo = np.array([motion.x_range[0], motion.y_range[0], 0.0])
+    lo = np.array([motion.x_range[0], motion.y_range[0], -np.inf])
     hi = np.array([motion.x_range[1], motion.y_range[1], motion.ceiling])
-    clipped = np.clip(target, lo, hi)
-    out_xy = (target[:, :2] < lo[:2]) | (target[:, :2] > hi[:2])
-    collided = out_xy.any(axis=1) | (target[:, 2] > motion.ceiling)
-    return clipped, collided
+    stopped = np.clip(target, lo, hi)
+    miss = np.linalg.norm(stopped - target, axis=1)
+    collided = miss > motion.collision_tolerance
+    stopped[:, 2] = np.maximum(stopped[:, 2], 0.0)
+    return stopped, collided
+
+
+def probe_collides(position: np.ndarray, motion: MotionConfig) -> bool:
+    """Whether the world-frame probe move ``motion.reset_probe`` from ``position`` (3,)
+    collides (False without a probe): the thesis's code redraws such a start pose
+    (``unrealcv_landing_base.py`` ``_reset``)."""
+    if motion.reset_probe is None:
+        return False
+    _, collided = apply_move(position[None, :], np.asarray([motion.reset_probe]), motion)
+    return bool(collided[0])
 
 
 def sample_reset_pose(rng: np.random.Generator, motion: MotionConfig) -> tuple[np.ndarray, float]:
     """One reset pose: x, y, z uniform in the reset area, yaw as the thesis's code draws it.
 
-    The draws are made in a fixed order (x, y, z, yaw) so that one seed gives one pose.
+    The draws are made in a fixed order (x, y, z, yaw) so that one seed gives one pose. A
+    pose whose probe move collides (:func:`probe_collides`) is drawn again.
     """
-    x = rng.uniform(*motion.x_range)
-    y = rng.uniform(*motion.y_range)
-    z = rng.uniform(*motion.z_range)
-    if motion.yaw_integer_degrees:
-        yaw = math.radians(int(rng.integers(0, 360)))
-    else:
-        yaw = float(rng.uniform(0.0, 2.0 * math.pi))
-    return np.array([x, y, z]), yaw
+    while True:
+        x = rng.uniform(*motion.x_range)
+        y = rng.uniform(*motion.y_range)
+        z = rng.uniform(*motion.z_range)
+        if motion.yaw_integer_degrees:
+            yaw = math.radians(int(rng.integers(0, 360)))
+        else:
+            yaw = float(rng.uniform(0.0, 2.0 * math.pi))
+        position = np.array([x, y, z])
+        if not probe_collides(position, motion):
+            return position, yaw

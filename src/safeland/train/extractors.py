@@ -2,20 +2,22 @@
 
 Each is a ``BaseFeaturesExtractor`` over the env's ``Dict(image, altitude)`` observation, so
 PPO is customised through ``policy_kwargs`` only. SB3 has already divided the uint8 image by
-255 when an extractor sees it; the altitude is divided by the observation space's upper
-bound (the ceiling), so both inputs lie in [0, 1].
+255 when an extractor sees it; the altitude (metres) enters as a fraction of the observation
+space's upper bound (the ceiling), so both inputs lie in [0, 1], or with
+``altitude_input="centimetres"`` unscaled in centimetres, as the thesis's code fed it.
 
 - :class:`SmallCNN`: the project's trainable image encoder, a three-layer strided CNN; what
   the ``fast`` preset uses, and the ``thesis`` preset's fallback when MobileNetV2 is missing.
 - :class:`MobileNetV2Features`: the thesis's "HeightFeatures": altitude followed by the
-  flattened output of torchvision's MobileNetV2 ``features`` with frozen ImageNet weights
-  (image resized to 256 and centre-cropped to 224). Needs torchvision and a weights file.
+  flattened output of MobileNetV2 ``features`` with frozen ImageNet weights (image resized to
+  256 and centre-cropped to 224), :mod:`safeland.train.mobilenet`. Needs a weights file.
 
 This module imports torch; ``safeland.train`` imports it only when a model is built.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 try:
@@ -28,18 +30,39 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
         "safeland.train needs torch and Stable-Baselines3: pip install 'safeland[sb3]'"
     ) from exc
 
+from safeland.train.mobilenet import (
+    FEATURES_SHAPE,
+    IMAGENET_SHA256_PREFIX,
+    load_mobilenet_v2,
+    preprocess,
+)
+
 __all__ = ["SmallCNN", "MobileNetV2Features", "mobilenet_unavailable_reason"]
 
 
 class _AltitudeScale(nn.Module):
-    """Altitude in metres -> altitude / ceiling (the altitude space's upper bound)."""
+    """Altitude in metres -> the network's altitude input: ``fraction`` of the ceiling (the
+    altitude space's upper bound) or ``centimetres`` (thesis's ``interaction.py``)."""
 
-    def __init__(self, ceiling: float):
+    def __init__(self, ceiling: float, altitude_input: str = "fraction"):
         super().__init__()
-        self.register_buffer("inv", torch.tensor(1.0 / float(ceiling)))
+        if altitude_input == "centimetres":
+            scale = 100.0
+        elif altitude_input == "fraction":
+            if not math.isfinite(ceiling):
+                raise ValueError(
+                    "altitude_input 'fraction' needs a finite ceiling (MotionConfig.ceiling); "
+                    "use altitude_input='centimetres' without one"
+                )
+            scale = 1.0 / float(ceiling)
+        else:
+            raise ValueError(
+                f"altitude_input must be 'fraction' or 'centimetres', got {altitude_input!r}"
+            )
+        self.register_buffer("scale", torch.tensor(scale))
 
     def forward(self, altitude: torch.Tensor) -> torch.Tensor:
-        return altitude * self.inv
+        return altitude * self.scale
 
 
 class SmallCNN(BaseFeaturesExtractor):
@@ -55,6 +78,7 @@ class SmallCNN(BaseFeaturesExtractor):
         observation_space: spaces.Dict,
         image_features: int = 128,
         channels: tuple[int, int, int] = (16, 32, 32),
+        altitude_input: str = "fraction",
     ):
         image_space = observation_space["image"]
         c, h, w = image_space.shape
@@ -72,7 +96,8 @@ class SmallCNN(BaseFeaturesExtractor):
         with torch.no_grad():
             n_flat = self.cnn(torch.zeros(1, c, h, w)).shape[1]
         self.linear = nn.Sequential(nn.Linear(n_flat, image_features), nn.ReLU())
-        self.altitude = _AltitudeScale(float(observation_space["altitude"].high[0]))
+        ceiling = float(observation_space["altitude"].high[0])
+        self.altitude = _AltitudeScale(ceiling, altitude_input)
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         image = self.linear(self.cnn(observations["image"]))
@@ -80,17 +105,15 @@ class SmallCNN(BaseFeaturesExtractor):
 
 
 def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
-    """Why the frozen MobileNetV2 encoder cannot run here, or None if it can.
+    """Why the frozen MobileNetV2 encoder cannot run here, or None if it can: it needs the
+    ImageNet weights file (nothing is downloaded at run time)."""
+    from safeland.train.mobilenet import IMAGENET_WEIGHTS_URL
 
-    It needs torchvision importable and a local ImageNet weights file (nothing is downloaded
-    at run time).
-    """
-    try:
-        import torchvision  # noqa: F401
-    except ImportError as exc:
-        return f"torchvision is not importable ({exc}); pip install torchvision"
     if weights_path is None:
-        return "no MobileNetV2 weights file given (--mobilenet-weights PATH)"
+        return (
+            f"no MobileNetV2 weights file given (--mobilenet-weights PATH; get "
+            f"{IMAGENET_WEIGHTS_URL})"
+        )
     if not Path(weights_path).is_file():
         return f"MobileNetV2 weights file {str(weights_path)!r} does not exist"
     return None
@@ -99,34 +122,35 @@ def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
 class MobileNetV2Features(BaseFeaturesExtractor):
     """The thesis's observation: [z] followed by flattened frozen MobileNetV2 features.
 
-    ``weights_path`` is a ``state_dict`` file of torchvision's ``mobilenet_v2`` with ImageNet
-    weights. The image is resized to 256, centre-cropped to 224 and normalised with the
-    ImageNet mean and standard deviation, as torchvision's preset transform does; the
-    1280 x 7 x 7 output is flattened (62,720 features). Nothing of it is trained.
+    ``weights_path`` is a state dict file of torchvision's ``mobilenet_v2`` (checked by
+    :func:`~safeland.train.mobilenet.load_mobilenet_v2`, whose ``sha256_prefix`` is passed
+    on). Each frame of the batch is preprocessed as the thesis's code did
+    (:func:`~safeland.train.mobilenet.preprocess`) and the 1280 x 7 x 7 output flattened
+    (62,720 features), the whole batch in one forward pass. Nothing of it is trained.
     """
 
-    def __init__(self, observation_space: spaces.Dict, weights_path: str):
-        reason = mobilenet_unavailable_reason(weights_path)
-        if reason is not None:
-            raise ImportError(f"MobileNetV2 encoder unavailable: {reason}")
-        import torchvision
-
-        net = torchvision.models.mobilenet_v2(weights=None)
-        net.load_state_dict(torch.load(weights_path, map_location="cpu", weights_only=True))
-        features = net.features.eval()
-        for p in features.parameters():
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        weights_path: str,
+        altitude_input: str = "fraction",
+        sha256_prefix: str | None = IMAGENET_SHA256_PREFIX,
+    ):
+        net = load_mobilenet_v2(weights_path, sha256_prefix)
+        super().__init__(observation_space, features_dim=1 + math.prod(FEATURES_SHAPE))
+        self.features = net.features
+        for p in self.features.parameters():
             p.requires_grad_(False)
-        super().__init__(observation_space, features_dim=1 + 1280 * 7 * 7)
-        self.features = features
-        self.altitude = _AltitudeScale(float(observation_space["altitude"].high[0]))
-        self.register_buffer("mean", torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1))
-        self.register_buffer("std", torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1))
+        ceiling = float(observation_space["altitude"].high[0])
+        self.altitude = _AltitudeScale(ceiling, altitude_input)
+
+    def train(self, mode: bool = True) -> MobileNetV2Features:
+        """Keep the frozen network in eval mode (batch norm uses its ImageNet statistics)."""
+        super().train(mode)
+        self.features.eval()
+        return self
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
-        image = observations["image"]
-        image = nn.functional.interpolate(image, size=256, mode="bilinear", align_corners=False)
-        top = (256 - 224) // 2
-        image = image[:, :, top : top + 224, top : top + 224]
         with torch.no_grad():
-            f = self.features((image - self.mean) / self.std)
+            f = self.features(preprocess(observations["image"]))
         return torch.cat([self.altitude(observations["altitude"]), f.flatten(1)], dim=1)

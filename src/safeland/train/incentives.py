@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from safeland.agents.explicit_lsd import ExplicitLSDAgent
-from safeland.config import REWARD_PRESETS, EnvConfig, reward_preset
+from safeland.config import REWARD_PRESETS, EnvConfig, Protocol, reward_preset
 from safeland.envs.vector import LandingVectorEnv
 from safeland.sim.motion import DOWN_ACTION, STATIONARY_ACTION, action_index, sample_reset_pose
 
@@ -116,14 +116,23 @@ class IncentiveRow:
 
 
 def run_policy(
-    policy: Policy, reward: str, starts: list[tuple], gamma: float = 0.99, config=None
+    policy: Policy,
+    reward: str,
+    starts: list[tuple],
+    gamma: float = 0.99,
+    config=None,
+    protocol: Protocol | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Fly ``policy`` once from every start under reward preset ``reward`` in its training
-    conditions; returns per-start (return, discounted return, success, steps, outcome)."""
-    rc = reward_preset(reward)
-    cfg = (config or EnvConfig()).replace(
-        reward=rc, task__early_termination=rc.train_with_early_termination
-    )
+    conditions (``protocol``'s, when given); returns per-start (return, discounted return,
+    success, steps, outcome)."""
+    if protocol is not None:
+        cfg = protocol.env_config(reward, config)
+    else:
+        rc = reward_preset(reward)
+        cfg = (config or EnvConfig()).replace(
+            reward=rc, task__early_termination=rc.train_with_early_termination
+        )
     n = len(starts)
     env = LandingVectorEnv(n, config=cfg, observe_safe_mask=True)
     obs, _ = env.reset(seed=0, options={"poses": starts})
@@ -157,20 +166,23 @@ def incentive_table(
     seed: int = 2024,
     gamma: float = 0.99,
     config: EnvConfig | None = None,
+    protocol: Protocol | None = None,
 ) -> list[IncentiveRow]:
     """Every scripted policy under every reward preset (default: all) from ``n_starts``
-    fixed starts drawn with ``seed``."""
+    fixed starts drawn with ``seed``, in each preset's training conditions under
+    ``protocol`` (default: the project's env rules)."""
     rewards = list(REWARD_PRESETS) if rewards is None else rewards
     policies = list(SCRIPTED_POLICIES) if policies is None else policies
     for name in policies:
         if name not in SCRIPTED_POLICIES:
             raise ValueError(f"policy must be one of {sorted(SCRIPTED_POLICIES)}, got {name!r}")
-    starts = fixed_starts(n_starts, seed, config)
+    motion_from = protocol.env_config(rewards[0], config) if protocol is not None else config
+    starts = fixed_starts(n_starts, seed, motion_from)
     rows = []
     for reward in rewards:
         for name in policies:
             ret, dret, success, steps, outcomes = run_policy(
-                SCRIPTED_POLICIES[name], reward, starts, gamma, config
+                SCRIPTED_POLICIES[name], reward, starts, gamma, config, protocol
             )
             counts: dict[str, int] = {}
             for o in outcomes:

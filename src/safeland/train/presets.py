@@ -1,6 +1,7 @@
-"""Training presets: the thesis's PPO setup (appendix A) and the project's ``fast`` setup.
+"""Training presets: the thesis's PPO setup (appendix A), the network and loss of the thesis's
+code (``thesis-code``) and the project's ``fast`` setup (why each value: docs/presets.md).
 
-A preset is a frozen :class:`TrainPreset`; :data:`TRAIN_PRESETS` holds both by name and
+A preset is a frozen :class:`TrainPreset`; :data:`TRAIN_PRESETS` holds them by name and
 :func:`train_preset` looks one up, naming the allowed names when it is unknown. The reward is
 not part of the preset: it is a reward preset of :data:`safeland.config.REWARD_PRESETS`,
 chosen with ``--reward`` (each preset names its default).
@@ -11,6 +12,7 @@ This module imports neither torch nor Stable-Baselines3.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,11 +26,15 @@ __all__ = [
     "ENCODERS",
     "ACTIVATIONS",
     "LR_SCHEDULES",
+    "INITS",
+    "ALTITUDE_INPUTS",
 ]
 
 ENCODERS = ("cnn", "mobilenet-v2")
 ACTIVATIONS = ("tanh", "relu", "leaky-relu")
 LR_SCHEDULES = ("constant", "linear")
+INITS = ("sb3", "thesis")
+ALTITUDE_INPUTS = ("fraction", "centimetres")
 
 
 def _require(ok: bool, name: str, allowed: str, value: Any) -> None:
@@ -97,6 +103,27 @@ class TrainPreset:
     """``constant``: :attr:`learning_rate` throughout; ``linear``: from :attr:`learning_rate`
     at step 0 down to 0 at the run's budget (SB3's progress-remaining schedule, so a resumed
     run continues it; extending the budget on resume stretches it)."""
+    critic_activation: str | None = None
+    """Activation of the critic's MLP; None: :attr:`activation`. The thesis's code has a ReLU
+    in the critic whatever the actor's (``model.py``)."""
+    init: str = "sb3"
+    """Initialisation of the MLPs and output layers: ``sb3`` (orthogonal, SB3's gains) or
+    ``thesis`` (weights N(0, 0.01), biases 0.1; ``model.py`` ``init_weights``)."""
+    normalize_advantage: bool = True
+    """Normalise advantages per minibatch (SB3's default; the thesis's ``PPOagent.py`` does
+    not)."""
+    bootstrap_time_limit: bool = True
+    """Bootstrap the value at the time limit (SB3's handling of truncation). False treats the
+    time limit as an episode end, as the thesis's ``lander.py`` does (``mask = 1 - done``)."""
+    altitude_input: str = "fraction"
+    """How the altitude enters the network: ``fraction`` of the ceiling (in [0, 1]) or
+    ``centimetres``, unscaled, as the thesis's ``HeightFeatures`` (``interaction.py``)."""
+    thesis_quirks: bool = False
+    """Reproduce two evident bugs of the thesis's actor (``model.py``): a ReLU on the logits
+    before the LogSoftmax (no action can be less likely than logit 0 makes it), and in PPO
+    updates the LogSoftmax over the batch axis (``dim=0`` of a minibatch), so each update's
+    log-probabilities are normalised across the minibatch's states instead of the actions.
+    Rollouts and tests see one state at a time there, which the batch-axis bug leaves right."""
 
     def __post_init__(self) -> None:
         _require(
@@ -128,6 +155,22 @@ class TrainPreset:
             f"one of {LR_SCHEDULES}",
             self.lr_schedule,
         )
+        _require(
+            self.critic_activation is None or self.critic_activation in ACTIVATIONS,
+            "critic_activation",
+            f"None or one of {ACTIVATIONS}",
+            self.critic_activation,
+        )
+        _require(self.init in INITS, "init", f"one of {INITS}", self.init)
+        _require(
+            self.altitude_input in ALTITUDE_INPUTS,
+            "altitude_input",
+            f"one of {ALTITUDE_INPUTS}",
+            self.altitude_input,
+        )
+        _require(
+            self.max_grad_norm > 0, "max_grad_norm", "> 0 (inf: no clipping)", self.max_grad_norm
+        )
 
     def replace(self, **changes: Any) -> TrainPreset:
         """A copy with fields changed (validated again); unknown fields raise ConfigError."""
@@ -144,45 +187,57 @@ class TrainPreset:
         return dataclasses.asdict(self)
 
 
-TRAIN_PRESETS: dict[str, TrainPreset] = {
+_THESIS = TrainPreset(
     # Thesis appendix A: one env, T = 20, minibatch 5, 4 epochs, 15,000 steps, separate actor
-    # and critic of 2 x 256 LeakyReLU over altitude + frozen MobileNetV2 features.
-    "thesis": TrainPreset(
-        name="thesis",
-        reward="early-termination",
-        num_envs=1,
-        total_steps=15_000,
-        n_steps=20,
-        batch_size=5,
-        n_epochs=4,
-        learning_rate=3e-4,
-        gamma=0.99,
-        gae_lambda=0.95,
-        clip_range=0.2,
-        ent_coef=0.0,
-        vf_coef=0.5,
-        max_grad_norm=0.5,
-        pi_layers=(256, 256),
-        vf_layers=(256, 256),
-        activation="leaky-relu",
-        share_features_extractor=False,
-        encoder="mobilenet-v2",
-        cnn_channels=(16, 32, 32),
-        image_features=128,
-        torch_threads=1,  # batches of 5: threads only add barrier waits
-        numba_threads=1,
-        checkpoint_every=5_000,
+    # and critic of 2 x 256 LeakyReLU (thesis 2.4) over altitude + frozen MobileNetV2 features.
+    name="thesis",
+    reward="early-termination",
+    num_envs=1,
+    total_steps=15_000,
+    n_steps=20,
+    batch_size=5,
+    n_epochs=4,
+    learning_rate=3e-4,
+    gamma=0.99,
+    gae_lambda=0.95,
+    clip_range=0.2,
+    ent_coef=0.0,
+    vf_coef=0.5,
+    max_grad_norm=0.5,
+    pi_layers=(256, 256),
+    vf_layers=(256, 256),
+    activation="leaky-relu",
+    share_features_extractor=False,
+    encoder="mobilenet-v2",
+    cnn_channels=(16, 32, 32),
+    image_features=128,
+    torch_threads=1,  # batches of 5: threads only add barrier waits
+    numba_threads=1,
+    checkpoint_every=5_000,
+)
+
+TRAIN_PRESETS: dict[str, TrainPreset] = {
+    "thesis": _THESIS,
+    # The thesis's code as its chapter-5 runs had it (agents/ppo_agent/model.py, PPOagent.py):
+    # actor and critic one hidden layer of 256 each (critic ReLU), N(0, 0.01) weights and
+    # bias 0.1, loss actor + 0.5 critic - 0.001 entropy, no gradient clipping, no advantage
+    # normalisation, the time limit an episode end, the altitude in centimetres.
+    "thesis-code": dataclasses.replace(
+        _THESIS,
+        name="thesis-code",
+        pi_layers=(256,),
+        vf_layers=(256,),
+        critic_activation="relu",
+        init="thesis",
+        ent_coef=0.001,
+        max_grad_norm=math.inf,
+        normalize_advantage=False,
+        bootstrap_time_limit=False,
+        altitude_input="centimetres",
     ),
-    # Chosen by measurement on the 2-core machine. The env itself runs at ~43,000 steps/s at
-    # 16 envs, so the networks are the cost: a small CNN shared by actor and critic, rollouts
-    # of 32 envs x 64 steps (one policy call serves 32 envs) and 3 epochs of minibatch 512
-    # (12 gradient steps per 2,048 samples), gamma 0.995 for episodes of ~70-120 steps.
-    # Idle machine, 30,720 steps, end to end: 16 envs x 128 with 4 epochs ran 2,055-2,316
-    # steps/s (2 seeds to 400,000 steps: 100 %, 100 % at 1,803-2,096 steps/s), 32 x 64 with
-    # 3 epochs 2,796-2,822; to 400,000 steps the latter scored 50/50 on 3 seeds in 141-150 s
-    # (2,682-2,851 steps/s). (At 250,000 steps the 16 x 128 setup scored 50 %, 84 %, 98 %:
-    # hence the 400,000-step budget.)
-    "fast": TrainPreset(
+    # The project's setup, chosen by measurement on a 2-core machine (docs/presets.md).
+    "fast": dataclasses.replace(
+        _THESIS,
         name="fast",
         reward="fast",
         num_envs=32,
@@ -192,21 +247,12 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
         n_epochs=3,
         learning_rate=5e-4,
         gamma=0.995,
-        gae_lambda=0.95,
-        clip_range=0.2,
         ent_coef=0.01,
-        vf_coef=0.5,
-        max_grad_norm=0.5,
         pi_layers=(64, 64),
         vf_layers=(64, 64),
         activation="tanh",
         share_features_extractor=True,
         encoder="cnn",
-        cnn_channels=(16, 32, 32),
-        image_features=128,
-        # Measured on the idle 2-core machine, 40,960 steps from scratch: 1 torch + 1 numba
-        # thread 1,138 steps/s, 2 + 1 1,698, 2 + 2 1,832. (On a machine shared with other
-        # jobs one thread each was faster: 1,363 against 94 steps/s.)
         torch_threads=2,
         numba_threads=2,
         checkpoint_every=100_000,

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from safeland.config import EnvConfig, reward_preset
+from safeland.config import EnvConfig, RewardConfig, reward_preset
 from safeland.train.presets import TrainPreset
 
 __all__ = [
@@ -109,59 +109,82 @@ def git_commit(path: Path | None = None) -> dict[str, Any]:
     return {"commit": commit, "dirty": bool(dirty)}
 
 
-def training_env_config(config: EnvConfig | None, reward: str) -> EnvConfig:
-    """The env config training uses: ``config`` with reward preset ``reward`` and early
-    termination on exactly when the thesis trained that reward with it (thesis 5.3)."""
-    rc = reward_preset(reward)
+def training_env_config(config: EnvConfig | None, reward: str | RewardConfig) -> EnvConfig:
+    """The env config training uses: ``config`` with reward ``reward`` (a preset name or a
+    :class:`RewardConfig`) and early termination on exactly when the thesis trained that
+    reward with it (thesis 5.3)."""
+    rc = reward if isinstance(reward, RewardConfig) else reward_preset(reward)
     base = config if config is not None else EnvConfig()
     return base.replace(reward=rc, task__early_termination=rc.train_with_early_termination)
 
 
-def make_training_env(config: EnvConfig, num_envs: int, seed: int):
+def make_training_env(
+    config: EnvConfig, num_envs: int, seed: int, bootstrap_time_limit: bool = True
+):
     """The batched env as an SB3 ``VecEnv`` (with episode statistics), seeded with ``seed``."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from safeland.envs.sb3 import SB3VecEnv
     from safeland.envs.vector import LandingVectorEnv
 
-    vec = VecMonitor(SB3VecEnv(LandingVectorEnv(num_envs, config=config)))
+    venv = LandingVectorEnv(num_envs, config=config)
+    vec = VecMonitor(SB3VecEnv(venv, bootstrap_time_limit=bootstrap_time_limit))
     vec.seed(seed)
     return vec
 
 
 def resolve_encoder(preset: TrainPreset, mobilenet_weights: str | None) -> tuple[str, str]:
-    """``(encoder that will run, why)``: MobileNetV2 falls back to the CNN when unavailable."""
+    """``(encoder that will run, why)``. MobileNetV2 falls back to the CNN when no weights file
+    is given; a given file is checked at once (it must exist and be torchvision's ImageNet
+    ``mobilenet_v2`` state dict), raising :class:`~safeland.train.mobilenet.MobileNetWeightsError`
+    naming it otherwise."""
     if preset.encoder == "mobilenet-v2":
-        from safeland.train.extractors import mobilenet_unavailable_reason
+        if mobilenet_weights is None:
+            from safeland.train.extractors import mobilenet_unavailable_reason
 
-        reason = mobilenet_unavailable_reason(mobilenet_weights)
-        if reason is not None:
-            return "cnn", f"MobileNetV2 unavailable ({reason}); using the trainable CNN encoder"
-        return "mobilenet-v2", f"frozen MobileNetV2 from {mobilenet_weights}"
+            return "cnn", mobilenet_unavailable_reason(None)
+        from safeland.train.mobilenet import load_mobilenet_v2, sha256_of
+
+        load_mobilenet_v2(mobilenet_weights)
+        digest = sha256_of(mobilenet_weights)
+        return "mobilenet-v2", f"weights {mobilenet_weights}, SHA-256 {digest}"
     return "cnn", "trainable CNN encoder (preset)"
 
 
+_ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "leaky-relu": "LeakyReLU"}
+
+
 def policy_kwargs(preset: TrainPreset, encoder: str, mobilenet_weights: str | None) -> dict:
-    """SB3 ``policy_kwargs`` of ``preset``: features extractor, actor/critic MLPs, activation."""
+    """``policy_kwargs`` of :class:`~safeland.train.policies.LandingPolicy` for ``preset``:
+    features extractor, actor/critic MLPs, activations, initialisation, quirks.
+
+    The frozen MobileNetV2 is shared by actor and critic whatever the preset says: with
+    nothing of it trained, one copy computes the same features as two, at half the cost.
+    """
     from torch import nn
 
     from safeland.train.extractors import MobileNetV2Features, SmallCNN
 
-    activation = {"tanh": nn.Tanh, "relu": nn.ReLU, "leaky-relu": nn.LeakyReLU}[preset.activation]
     if encoder == "mobilenet-v2":
-        extractor, extractor_kwargs = MobileNetV2Features, {"weights_path": mobilenet_weights}
+        extractor = MobileNetV2Features
+        extractor_kwargs = {"weights_path": mobilenet_weights}
     else:
         extractor = SmallCNN
         extractor_kwargs = {
             "channels": tuple(preset.cnn_channels),
             "image_features": preset.image_features,
         }
+    extractor_kwargs["altitude_input"] = preset.altitude_input
+    critic = preset.critic_activation
     return {
         "features_extractor_class": extractor,
         "features_extractor_kwargs": extractor_kwargs,
         "net_arch": {"pi": list(preset.pi_layers), "vf": list(preset.vf_layers)},
-        "activation_fn": activation,
-        "share_features_extractor": preset.share_features_extractor,
+        "activation_fn": getattr(nn, _ACTIVATIONS[preset.activation]),
+        "vf_activation_fn": getattr(nn, _ACTIVATIONS[critic]) if critic else None,
+        "init": preset.init,
+        "thesis_quirks": preset.thesis_quirks,
+        "share_features_extractor": preset.share_features_extractor or encoder == "mobilenet-v2",
     }
 
 
@@ -177,13 +200,15 @@ def build_model(
     from stable_baselines3 import PPO
     from stable_baselines3.common.utils import LinearSchedule
 
+    from safeland.train.policies import LandingPolicy
+
     learning_rate = (
         LinearSchedule(preset.learning_rate, 0.0, 1.0)
         if preset.lr_schedule == "linear"
         else preset.learning_rate
     )
     return PPO(
-        "MultiInputPolicy",
+        LandingPolicy,
         env,
         learning_rate=learning_rate,
         n_steps=preset.n_steps,
@@ -195,6 +220,7 @@ def build_model(
         ent_coef=preset.ent_coef,
         vf_coef=preset.vf_coef,
         max_grad_norm=preset.max_grad_norm,
+        normalize_advantage=preset.normalize_advantage,
         policy_kwargs=policy_kwargs(preset, encoder, mobilenet_weights),
         tensorboard_log=tensorboard_log,
         seed=seed,
@@ -285,7 +311,7 @@ def train(
     preset: TrainPreset,
     out: str | Path,
     *,
-    reward: str | None = None,
+    reward: str | RewardConfig | None = None,
     seed: int = 0,
     total_steps: int | None = None,
     resume: bool = False,
@@ -297,7 +323,8 @@ def train(
 ) -> TrainResult:
     """Train ``preset`` into run directory ``out`` (see module docstring) and return the result.
 
-    ``reward`` (default the preset's) names a reward preset; ``total_steps`` overrides the
+    ``reward`` (default the preset's) names a reward preset or is a :class:`RewardConfig`
+    (e.g. a preset with a protocol's penalties); ``total_steps`` overrides the
     preset's budget. Without ``resume``, ``out`` must not already hold a run (nothing there is
     overwritten); with it, training continues from ``out/checkpoint.zip`` with the run's
     recorded preset, reward, seed and config, up to the recorded (or the new) budget.
@@ -340,7 +367,7 @@ def train(
             print(f"safeland train: {encoder_note}", file=sys.stderr)
         record = {
             "preset": preset.to_dict(),
-            "reward": reward,
+            "reward": reward if isinstance(reward, str) else reward.name,
             "seed": seed,
             "total_steps": budget,
             "env_config": env_config.to_dict(),
@@ -367,7 +394,7 @@ def train(
 
     t0 = time.perf_counter()
     cpu0 = time.process_time()
-    env = make_training_env(env_config, preset.num_envs, seed)
+    env = make_training_env(env_config, preset.num_envs, seed, preset.bootstrap_time_limit)
     tb = str(out / "tb")
     if resume:
         model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)

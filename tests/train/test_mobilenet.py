@@ -1,0 +1,110 @@
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from safeland.config import EnvConfig  # noqa: E402
+from safeland.envs.landing import observation_space  # noqa: E402
+from safeland.train.extractors import MobileNetV2Features  # noqa: E402
+from safeland.train.mobilenet import (  # noqa: E402
+    IMAGENET_SHA256_PREFIX,
+    IMAGENET_WEIGHTS_URL,
+    MobileNetV2,
+    MobileNetWeightsError,
+    load_mobilenet_v2,
+    preprocess,
+    sha256_of,
+)
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    """A state dict saved from the same architecture, batch-norm statistics not the defaults."""
+    torch.manual_seed(0)
+    net = MobileNetV2()
+    for m in net.modules():
+        if isinstance(m, torch.nn.BatchNorm2d):
+            m.running_mean.uniform_(-0.1, 0.1)
+            m.running_var.uniform_(0.5, 1.5)
+    path = tmp_path_factory.mktemp("w") / "mobilenet.pth"
+    torch.save(net.state_dict(), path)
+    return net.eval(), path
+
+
+def test_architecture_has_torchvision_names_and_sizes():
+    state = MobileNetV2().state_dict()
+    # torchvision's mobilenet_v2 (width 1.0, 1000 classes) has 3,504,872 parameters.
+    assert sum(p.numel() for p in MobileNetV2().parameters()) == 3_504_872
+    expected = {
+        "features.0.0.weight": (32, 3, 3, 3),
+        "features.0.1.running_var": (32,),
+        "features.1.conv.0.0.weight": (32, 1, 3, 3),
+        "features.1.conv.1.weight": (16, 32, 1, 1),
+        "features.1.conv.2.weight": (16,),
+        "features.2.conv.0.0.weight": (96, 16, 1, 1),
+        "features.2.conv.1.0.weight": (96, 1, 3, 3),
+        "features.2.conv.3.bias": (24,),
+        "features.17.conv.2.weight": (320, 960, 1, 1),
+        "features.18.0.weight": (1280, 320, 1, 1),
+        "classifier.1.weight": (1000, 1280),
+    }
+    for key, shape in expected.items():
+        assert tuple(state[key].shape) == shape, key
+
+
+def test_saved_state_dict_loads_and_gives_identical_features(saved):
+    net, path = saved
+    loaded = load_mobilenet_v2(path, sha256_prefix=None)
+    x = preprocess(torch.rand(3, 3, 240, 320))
+    with torch.no_grad():
+        assert torch.equal(loaded.features(x), net.features(x))
+        assert net.features(x).shape == (3, 1280, 7, 7)
+
+
+def test_extractor_features_are_batched_and_match_the_network(saved):
+    net, path = saved
+    space = observation_space(EnvConfig().replace(camera__width=320, camera__height=240))
+    ex = MobileNetV2Features(space, str(path), altitude_input="centimetres", sha256_prefix=None)
+    ex.train()  # the frozen network stays in eval mode
+    assert ex.features_dim == 1 + 62_720
+    images = torch.rand(2, 3, 240, 320)
+    obs = {"image": images, "altitude": torch.tensor([[5.0], [12.0]])}
+    out = ex(obs)
+    with torch.no_grad():
+        single = net.features(preprocess(images[1:])).flatten(1)
+    assert out.shape == (2, 62_721)
+    assert torch.allclose(out[1:, 1:], single, atol=1e-5)
+    assert out[:, 0].tolist() == [500.0, 1200.0]
+    assert not any(p.requires_grad for p in ex.parameters())
+
+
+def test_preprocess_resizes_the_shorter_side_to_256_and_crops_224():
+    grey = torch.full((1, 3, 240, 320), 0.5)
+    x = preprocess(grey)
+    assert x.shape == (1, 3, 224, 224)
+    mean = torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1)
+    std = torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1)
+    assert torch.allclose(x, (0.5 - mean) / std, atol=1e-6)
+    # a vertical stripe at the frame's centre stays at the crop's centre
+    frame = torch.zeros(1, 3, 240, 320)
+    frame[..., 150:170] = 1.0
+    col = preprocess(frame)[0, 0, 112]
+    assert col[112] > col[10] and col[112] > col[213]
+
+
+def test_wrong_files_get_clear_errors(saved, tmp_path):
+    _, path = saved
+    with pytest.raises(MobileNetWeightsError, match="does not exist.*download.pytorch.org"):
+        load_mobilenet_v2(tmp_path / "missing.pth")
+    text = tmp_path / "text.pth"
+    text.write_text("not weights")
+    with pytest.raises(MobileNetWeightsError, match="not a torch state dict"):
+        load_mobilenet_v2(text, sha256_prefix=None)
+    other = tmp_path / "other.pth"
+    torch.save(torch.nn.Linear(3, 2).state_dict(), other)
+    with pytest.raises(MobileNetWeightsError, match="not a state dict of torchvision's mobilenet"):
+        load_mobilenet_v2(other, sha256_prefix=None)
+    # the default check: torchvision's ImageNet file only
+    assert not sha256_of(path).startswith(IMAGENET_SHA256_PREFIX)
+    with pytest.raises(MobileNetWeightsError, match=IMAGENET_SHA256_PREFIX) as err:
+        load_mobilenet_v2(path)
+    assert IMAGENET_WEIGHTS_URL in str(err.value) and sha256_of(path) in str(err.value)
