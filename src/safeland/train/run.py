@@ -307,6 +307,156 @@ def _read_run(out: Path) -> dict:
         raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from exc
 
 
+@dataclass
+class _Plan:
+    """What a :func:`train` call trains: from a new run's arguments or a resumed run's record."""
+
+    preset: TrainPreset
+    seed: int
+    env_config: EnvConfig
+    budget: int
+    encoder: str
+    mobilenet_weights: str | None
+    record: dict
+
+
+def _resumed_plan(out: Path, total_steps: int | None) -> _Plan:
+    """The plan of the run recorded in ``out``: its preset, seed, config and budget."""
+    record = _read_run(out)
+    preset = TrainPreset(
+        **{k: tuple(v) if isinstance(v, list) else v for k, v in record["preset"].items()}
+    )
+    budget = int(total_steps if total_steps is not None else record["total_steps"])
+    return _Plan(
+        preset, int(record["seed"]), EnvConfig.from_dict(record["env_config"]), budget,
+        record["encoder"], record.get("mobilenet_weights"), record,
+    )  # fmt: skip
+
+
+def _new_plan(
+    preset: TrainPreset,
+    out: Path,
+    reward: str | RewardConfig | None,
+    seed: int,
+    total_steps: int | None,
+    config: EnvConfig | None,
+    mobilenet_weights: str | None,
+    command: list[str] | None,
+) -> _Plan:
+    """The plan and ``run.json`` record of a new run; checks ``out`` holds none yet."""
+    if (out / RUN_FILE).exists():
+        raise FileExistsError(
+            f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
+            f"or choose another --out"
+        )
+    reward = reward if reward is not None else preset.reward
+    env_config = training_env_config(config, reward)
+    budget = int(total_steps if total_steps is not None else preset.total_steps)
+    if budget < 1:
+        raise ValueError(f"--total-steps must be >= 1, got {budget}")
+    encoder, encoder_note = resolve_encoder(preset, mobilenet_weights)
+    if preset.encoder != encoder:
+        print(f"safeland train: {encoder_note}", file=sys.stderr)
+    record = {
+        "preset": preset.to_dict(),
+        "reward": reward if isinstance(reward, str) else reward.name,
+        "seed": seed,
+        "total_steps": budget,
+        "env_config": env_config.to_dict(),
+        "encoder": encoder,
+        "encoder_note": encoder_note,
+        "mobilenet_weights": mobilenet_weights,
+        "versions": package_versions(),
+        "git": git_commit(),
+        "command": command if command is not None else sys.argv,
+        "platform": platform.platform(),
+        "started_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "segments": [],
+        "checkpoint_steps": None,
+        "finished": None,
+    }
+    return _Plan(preset, seed, env_config, budget, encoder, mobilenet_weights, record)
+
+
+def _set_threads(preset: TrainPreset) -> None:
+    """The preset's torch and numba thread counts."""
+    import torch
+
+    if preset.torch_threads:
+        torch.set_num_threads(preset.torch_threads)
+    if preset.numba_threads:
+        import numba
+
+        numba.set_num_threads(min(preset.numba_threads, numba.config.NUMBA_NUM_THREADS))
+    torch.set_flush_denormal(True)  # denormal weights slow CPU convolutions many times over
+
+
+def _model_for(plan: _Plan, out: Path, env: Any, resume: bool, init_from: Any):
+    """The resumed checkpoint, or a new model (warm-started from ``init_from``), whose
+    ``run.json`` is written only now, so that a failed start writes nothing."""
+    tb = str(out / "tb")
+    if resume:
+        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
+        if int(model.num_timesteps) >= plan.budget and (out / MODEL).exists():
+            raise ValueError(
+                f"run in {str(out)!r} is already complete "
+                f"({int(model.num_timesteps)} >= {plan.budget} steps)"
+            )
+        return model
+    model = build_model(plan.preset, env, plan.seed, tb, plan.encoder, plan.mobilenet_weights)
+    if init_from is not None:
+        plan.record["init_from"] = initialise_from(model, init_from)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_json(out / RUN_FILE, plan.record)
+    return model
+
+
+def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool) -> dict:
+    """Learn up to the budget with checkpoints; returns the segment recorded in run.json."""
+    from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
+
+    record = plan.record
+
+    def on_save(steps: int) -> None:
+        record["checkpoint_steps"] = steps
+        _write_json(out / RUN_FILE, record)
+
+    checkpoint = AtomicCheckpoint(out, plan.preset.checkpoint_every, on_save)
+    callbacks = [RewardTermsLogger(), checkpoint, ProgressBar(plan.budget, disable=not progress)]
+    segment = {"start_steps": int(model.num_timesteps), "resumed": resume}
+    record["segments"].append(segment)
+    _write_json(out / RUN_FILE, record)
+    model.learn(
+        total_timesteps=max(plan.budget - segment["start_steps"], 0),
+        callback=callbacks,
+        reset_num_timesteps=not resume,
+        tb_log_name="PPO",
+        progress_bar=False,
+    )
+    checkpoint.save()
+    return segment
+
+
+def _finish(model: Any, plan: _Plan, out: Path, segment: dict, wall: float, cpu: float) -> float:
+    """Save ``model.zip`` and close the run record; returns the segment's steps per second."""
+    from safeland.train.callbacks import atomic_save
+
+    atomic_save(model.save, out / MODEL)
+    steps = int(model.num_timesteps)
+    sps = (steps - segment["start_steps"]) / wall if wall > 0 else 0.0
+    segment.update(
+        end_steps=steps, wall_s=round(wall, 2), cpu_s=round(cpu, 2), steps_per_s=round(sps, 1)
+    )
+    plan.record["finished"] = {
+        "num_timesteps": steps,
+        "wall_s": round(sum(s.get("wall_s", 0.0) for s in plan.record["segments"]), 2),
+        "model": MODEL,
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    _write_json(out / RUN_FILE, plan.record)
+    return sps
+
+
 def train(
     preset: TrainPreset,
     out: str | Path,
@@ -333,122 +483,23 @@ def train(
     and any schedule start at 0.
     """
     _require_sb3()
-    import torch
-
-    from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
-
     out = Path(out)
     if resume and init_from is not None:
         raise ValueError("--init-from starts a new run; it cannot be combined with --resume")
     if resume:
-        record = _read_run(out)
-        preset = TrainPreset(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in record["preset"].items()}
-        )
-        reward = record["reward"]
-        seed = int(record["seed"])
-        env_config = EnvConfig.from_dict(record["env_config"])
-        budget = int(total_steps if total_steps is not None else record["total_steps"])
-        encoder = record["encoder"]
-        mobilenet_weights = record.get("mobilenet_weights")
+        plan = _resumed_plan(out, total_steps)
     else:
-        if (out / RUN_FILE).exists():
-            raise FileExistsError(
-                f"{str(out)!r} already holds a run ({RUN_FILE}); pass --resume to continue it "
-                f"or choose another --out"
-            )
-        reward = reward if reward is not None else preset.reward
-        env_config = training_env_config(config, reward)
-        budget = int(total_steps if total_steps is not None else preset.total_steps)
-        if budget < 1:
-            raise ValueError(f"--total-steps must be >= 1, got {budget}")
-        encoder, encoder_note = resolve_encoder(preset, mobilenet_weights)
-        if preset.encoder != encoder:
-            print(f"safeland train: {encoder_note}", file=sys.stderr)
-        record = {
-            "preset": preset.to_dict(),
-            "reward": reward if isinstance(reward, str) else reward.name,
-            "seed": seed,
-            "total_steps": budget,
-            "env_config": env_config.to_dict(),
-            "encoder": encoder,
-            "encoder_note": encoder_note,
-            "mobilenet_weights": mobilenet_weights,
-            "versions": package_versions(),
-            "git": git_commit(),
-            "command": command if command is not None else sys.argv,
-            "platform": platform.platform(),
-            "started_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-            "segments": [],
-            "checkpoint_steps": None,
-            "finished": None,
-        }
-
-    if preset.torch_threads:
-        torch.set_num_threads(preset.torch_threads)
-    if preset.numba_threads:
-        import numba
-
-        numba.set_num_threads(min(preset.numba_threads, numba.config.NUMBA_NUM_THREADS))
-    torch.set_flush_denormal(True)  # denormal weights slow CPU convolutions many times over
-
-    t0 = time.perf_counter()
-    cpu0 = time.process_time()
-    env = make_training_env(env_config, preset.num_envs, seed, preset.bootstrap_time_limit)
-    tb = str(out / "tb")
-    if resume:
-        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb)
-    else:
-        model = build_model(preset, env, seed, tb, encoder, mobilenet_weights)
-        if init_from is not None:
-            try:
-                record["init_from"] = initialise_from(model, init_from)
-            except BaseException:
-                env.close()
-                raise
-        out.mkdir(parents=True, exist_ok=True)  # only now: a failed start writes nothing
-        _write_json(out / RUN_FILE, record)
-    start_steps = int(model.num_timesteps)
-    if start_steps >= budget and resume and (out / MODEL).exists():
-        raise ValueError(
-            f"run in {str(out)!r} is already complete ({start_steps} >= {budget} steps)"
-        )
-
-    def on_save(steps: int) -> None:
-        record["checkpoint_steps"] = steps
-        _write_json(out / RUN_FILE, record)
-
-    checkpoint = AtomicCheckpoint(out, preset.checkpoint_every, on_save)
-    callbacks = [RewardTermsLogger(), checkpoint, ProgressBar(budget, disable=not progress)]
-    segment = {"start_steps": start_steps, "resumed": resume}
-    record["segments"].append(segment)
-    _write_json(out / RUN_FILE, record)
-    model.learn(
-        total_timesteps=max(budget - start_steps, 0),
-        callback=callbacks,
-        reset_num_timesteps=not resume,
-        tb_log_name="PPO",
-        progress_bar=False,
+        plan = _new_plan(preset, out, reward, seed, total_steps, config, mobilenet_weights, command)
+    _set_threads(plan.preset)
+    t0, cpu0 = time.perf_counter(), time.process_time()
+    env = make_training_env(
+        plan.env_config, plan.preset.num_envs, plan.seed, plan.preset.bootstrap_time_limit
     )
-    wall = time.perf_counter() - t0
-    steps = int(model.num_timesteps)
-    checkpoint.save()
-    from safeland.train.callbacks import atomic_save
-
-    atomic_save(model.save, out / MODEL)
-    sps = (steps - start_steps) / wall if wall > 0 else 0.0
-    segment.update(
-        end_steps=steps,
-        wall_s=round(wall, 2),
-        cpu_s=round(time.process_time() - cpu0, 2),
-        steps_per_s=round(sps, 1),
-    )
-    record["finished"] = {
-        "num_timesteps": steps,
-        "wall_s": round(sum(s.get("wall_s", 0.0) for s in record["segments"]), 2),
-        "model": MODEL,
-        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    }
-    _write_json(out / RUN_FILE, record)
-    env.close()
-    return TrainResult(out, out / MODEL, steps, wall, sps, encoder)
+    try:
+        model = _model_for(plan, out, env, resume, init_from)
+        segment = _learn(model, plan, out, resume, progress)
+        wall = time.perf_counter() - t0
+        sps = _finish(model, plan, out, segment, wall, time.process_time() - cpu0)
+    finally:
+        env.close()
+    return TrainResult(out, out / MODEL, int(model.num_timesteps), wall, sps, plan.encoder)
