@@ -59,10 +59,10 @@ class _AltitudeScale(nn.Module):
             raise ValueError(
                 f"altitude_input must be 'fraction' or 'centimetres', got {altitude_input!r}"
             )
-        self.register_buffer("scale", torch.tensor(scale))
+        self.register_buffer("inv", torch.tensor(scale))  # name kept: saved models hold it
 
     def forward(self, altitude: torch.Tensor) -> torch.Tensor:
-        return altitude * self.scale
+        return altitude * self.inv
 
 
 class SmallCNN(BaseFeaturesExtractor):
