@@ -172,6 +172,13 @@ def write_report(
         for mode in modes:
             lines += _success_lines(study, result, mode)
     lines += ["### Baselines (same episodes, same protocol)", ""] + _baseline_lines(baselines)
+    if study.env_config("early-termination").motion.action_frame == "world":
+        lines += [
+            "explicit-lsd (the project's reference, not the thesis's) steers by its view in "
+            "the camera's frame; with world-frame moves and no yaw in its observation its "
+            "steps point in a direction rotated by the unknown yaw.",
+            "",
+        ]
     lines += ["## The thesis's findings, at 95 %", ""]
     for result in arms:
         lines += _findings_lines(result.arm.name, modes, verdicts)

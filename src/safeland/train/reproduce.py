@@ -245,7 +245,7 @@ def evaluate_baselines(study: Study) -> dict[str, dict]:
     cfg = study.env_config("early-termination")
     out: dict[str, dict] = {}
     for name in BASELINES:
-        res = evaluate(make_agent(name), cfg, study.evaluation("greedy"), name=name,
+        res = evaluate(make_agent(name, cfg), cfg, study.evaluation("greedy"), name=name,
                        progress=study.progress)  # fmt: skip
         write_result(res, study.out / "evaluation" / name, overwrite=True)
         out[name] = res.summary()
