@@ -72,8 +72,18 @@ def test_reproduce_tiny_budget_writes_report(tmp_path):
         for mode in ("sampled", "greedy"):
             assert (tmp_path / "evaluation" / f"{reward}-seed0-{mode}" / "summary.json").is_file()
     assert "## The thesis's findings, at 95 %" in text and "| fast | explicit-lsd |" in text
+    assert "top action's share of steps" in text
     assert (
         text.count("**agrees**") + text.count("**disagrees**") + text.count("**undecided**")
         == 4 * 2 * 2
     )  # four findings, two modes, two arms
     assert (tmp_path / "evaluation" / "figures" / "success.png").is_file()
+
+
+def test_top_action_share_measures_a_collapsed_policy():
+    import numpy as np
+
+    from safeland.train.reproduce import top_action_share
+
+    assert top_action_share(np.array([3, 3, 3, 3])) == 1.0
+    assert top_action_share(np.array([1, 2, 2, 5])) == 0.5

@@ -76,8 +76,8 @@ def _success_lines(study: Study, result: ArmResult, mode: str) -> list[str]:
         "",
         "| configuration | per seed: successes / episodes | pooled success [Wilson 95 %] | "
         + " | ".join(_OUTCOME_COLUMNS)
-        + " | training time per run |",
-        "|---|---|---|" + "---:|" * (len(_OUTCOME_COLUMNS) + 1),
+        + " | top action's share of steps, per seed | training time per run |",
+        "|---|---|---|" + "---:|" * (len(_OUTCOME_COLUMNS) + 2),
     ]
     for reward in THESIS_REWARDS:
         ss = result.trained[mode][reward]
@@ -85,11 +85,17 @@ def _success_lines(study: Study, result: ArmResult, mode: str) -> list[str]:
         lo, hi = wilson_interval(k, n)
         rates = " | ".join(f"{pooled(ss, o)[0] / n:.0%}" for o in _OUTCOME_COLUMNS)
         per_seed = ", ".join(f"{s['successes']}/{s['episodes']}" for s in ss)
+        top = ", ".join(f"{s['top_action_share']:.0%}" for s in ss)
         lines.append(
-            f"| {reward} | {per_seed} | {k / n:.0%} [{lo:.0%}, {hi:.0%}] | {rates} | "
+            f"| {reward} | {per_seed} | {k / n:.0%} [{lo:.0%}, {hi:.0%}] | {rates} | {top} | "
             f"{mean_train_s(result, reward):,.0f} s |"
         )
-    return lines + [""]
+    return lines + [
+        "",
+        "(A top action's share of 100 % is a policy collapsed onto one action: its sampled "
+        "and greedy tests fly alike.)",
+        "",
+    ]
 
 
 def _baseline_lines(baselines: dict[str, dict]) -> list[str]:

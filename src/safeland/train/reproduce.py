@@ -230,7 +230,9 @@ def evaluate_arm(study: Study, arm: Arm, runs: dict[str, list[Path]]) -> ArmResu
                     agent, cfg, study.evaluation(mode), name=name, progress=study.progress
                 )
                 write_result(res, study.out / "evaluation" / name, overwrite=True)
-                result.trained.setdefault(mode, {}).setdefault(reward, []).append(res.summary())
+                summary = res.summary()
+                summary["top_action_share"] = top_action_share(res.steps["action"])
+                result.trained.setdefault(mode, {}).setdefault(reward, []).append(summary)
     return result
 
 
@@ -289,6 +291,13 @@ def reproduce(out: str | Path, **options: Any) -> Path:
         elapsed = time.perf_counter() - started
         report = write_report(study, arms, baselines, verdicts, incentives, elapsed)
     return report
+
+
+def top_action_share(actions: np.ndarray) -> float:
+    """Share of all steps taken with the most frequent action: 1.0 when a policy has
+    collapsed onto one action."""
+    counts = np.bincount(np.asarray(actions, dtype=np.int64))
+    return float(counts.max() / counts.sum()) if counts.sum() else float("nan")
 
 
 def pooled(summaries: list[dict], outcome: str = "success") -> tuple[int, int]:
