@@ -91,7 +91,7 @@ def test_moves_are_in_the_world_frame():
 
 def test_no_ceiling():
     motion = THESIS.env_config("fov-height-100-300").motion
-    assert math.isinf(motion.ceiling)
+    assert motion.ceiling is None and math.isinf(motion.top)
     env = LandingEnv(config=THESIS.env_config("fov-height-100-300"))
     env.reset(options={"pose": (0.0, 0.0, 24.9, 0.0)})
     for _ in range(10):

@@ -1,8 +1,6 @@
 """The network and loss of the ``thesis-code`` preset are the thesis's (``model.py``,
 ``PPOagent.py``, ``lander.py``), and the off-by-default quirks reproduce its actor's bugs."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -15,7 +13,7 @@ from safeland.config import PROTOCOLS  # noqa: E402
 from safeland.envs.sb3 import SB3VecEnv  # noqa: E402
 from safeland.envs.vector import LandingVectorEnv  # noqa: E402
 from safeland.sim.motion import STATIONARY_ACTION  # noqa: E402
-from safeland.train.presets import train_preset  # noqa: E402
+from safeland.train.presets import NO_CLIPPING, train_preset  # noqa: E402
 from safeland.train.run import build_model, make_training_env  # noqa: E402
 
 CFG = PROTOCOLS["thesis"].env_config("fov-height-100-300")
@@ -56,7 +54,7 @@ def test_weights_are_normal_0_01_and_biases_0_1():
 def test_loss_settings():
     model = _model()
     assert model.ent_coef == 0.001 and model.vf_coef == 0.5
-    assert math.isinf(model.max_grad_norm)  # no gradient clipping
+    assert model.max_grad_norm == NO_CLIPPING  # no gradient clipping in effect
     assert model.normalize_advantage is False
     assert model.n_steps == 20 and model.batch_size == 5 and model.n_epochs == 4
 
@@ -103,3 +101,16 @@ def test_quirks_off_by_default_and_what_they_do():
         right = torch.log_softmax(logits, dim=1)[torch.arange(5), actions]
         assert torch.allclose(plain_log_prob, right, atol=1e-6)
         assert not torch.allclose(log_prob, plain_log_prob)
+
+
+def test_a_thesis_code_model_loads_back_through_the_safe_loader(tmp_path):
+    from safeland.agents import make_agent
+
+    model = _model(thesis_quirks=True)
+    model.save(tmp_path / "m.zip")
+    agent = make_agent(tmp_path / "m.zip")
+    policy = agent.model.policy
+    assert type(policy).__name__ == "LandingPolicy" and policy.thesis_quirks
+    assert [type(m) for m in policy.mlp_extractor.value_net] == [nn.Linear, nn.ReLU]
+    for key, value in model.policy.state_dict().items():
+        assert torch.equal(policy.state_dict()[key], value), key

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 import socket
+import struct
 import subprocess
 import threading
 import time
@@ -75,11 +76,60 @@ class _ReplyError(ValueError):
     """A reply that cannot be the answer to the command (retried after a re-dial)."""
 
 
+class _FrameTooLarge(Exception):
+    """A frame header announced more bytes than an image of the camera's size can take."""
+
+
+_MAGIC = 0x9E2B83C1
+"""First four bytes of every UnrealCV frame (uint32), then the payload size (uint32)."""
+
+
+def max_frame_bytes(camera: CameraConfig, options: UnrealCVOptions) -> int:
+    """Largest UnrealCV frame read: an uncompressed 4-channel float32 image (16 bytes a
+    pixel, more than a PNG or ``.npy`` of it takes) of the larger of the camera and the window
+    ``resolution``, plus 1 MiB; ``options.max_frame_bytes`` when set."""
+    if options.max_frame_bytes is not None:
+        return options.max_frame_bytes
+    pixels = max(camera.width * camera.height, options.resolution[0] * options.resolution[1])
+    return 16 * pixels + (1 << 20)
+
+
+def read_frame(sock: socket.socket, max_bytes: int) -> bytes | None:
+    """The payload of one UnrealCV frame from ``sock``; None on a closed connection, a
+    timeout or a bad magic number. A size over ``max_bytes`` raises :class:`_FrameTooLarge`
+    before a byte of the payload is read."""
+
+    def exact(n: int) -> bytes | None:
+        chunks, left = [], n
+        while left:
+            chunk = sock.recv(min(left, 1 << 20))
+            if not chunk:
+                return None
+            chunks.append(chunk)
+            left -= len(chunk)
+        return b"".join(chunks)
+
+    try:
+        head = exact(8)
+        if head is None:
+            return None
+        magic, size = struct.unpack("<II", head)
+        if magic != _MAGIC:
+            return None
+        if size > max_bytes:
+            raise _FrameTooLarge(
+                f"the engine announced a frame of {size} bytes, over the {max_bytes} an image "
+                "of the camera's size can take (UnrealCVOptions.max_frame_bytes)"
+            )
+        return exact(size)
+    except OSError:  # timeouts included
+        return None
+
+
 def _bounded_client_class() -> type:
     """A subclass of ``unrealcv.Client`` that dials and shakes hands within a timeout and
     reports a dead connection at once instead of re-reading it for a minute."""
     unrealcv = _import_unrealcv()
-    SocketMessage = unrealcv.SocketMessage
 
     class BoundedClient(unrealcv.Client):
         RECONNECT_ATTEMPTS = 0
@@ -89,7 +139,7 @@ def _bounded_client_class() -> type:
             try:
                 sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
                 sock.settimeout(timeout)
-                message = SocketMessage.ReceivePayload(sock)  # None on timeout or bad frame
+                message = read_frame(sock, self.max_frame_bytes)  # None: timeout, bad frame
                 if message is None or not message.startswith(b"connected"):
                     raise ConnectionError(
                         f"no UnrealCV handshake within {timeout:g} s"
@@ -106,9 +156,15 @@ def _bounded_client_class() -> type:
             self.t = threading.Thread(target=self.receive_loop_queue, daemon=True)
             self.t.start()
 
+        max_frame_bytes = 1 << 20
+
         def receive(self):
             sock = self.sock
-            message = SocketMessage.ReceivePayload(sock) if sock is not None else None
+            try:
+                message = read_frame(sock, self.max_frame_bytes) if sock is not None else None
+            except _FrameTooLarge as exc:
+                self.recv_data_q.put(ConnectionError(str(exc)))
+                return None
             if not message:
                 self.recv_data_q.put(ConnectionError("connection closed or malformed frame"))
                 return None
@@ -137,8 +193,10 @@ def _bounded_client_class() -> type:
 class UnrealCVConnection:
     """One UnrealCV endpoint: requests with a timeout, re-dialling on every failed try."""
 
-    def __init__(self, host: str, port: int, options: UnrealCVOptions):
+    def __init__(self, host: str, port: int, options: UnrealCVOptions, max_frame: int = 1 << 24):
         self.host, self.port, self.options = host, int(port), options
+        self.max_frame = int(max_frame)
+        """Largest frame read (:func:`max_frame_bytes`)."""
         self._client_cls = _bounded_client_class()
         self._client: Any = None
         self.dials = 0
@@ -151,6 +209,7 @@ class UnrealCVConnection:
 
     def _dial(self) -> Any:
         client = self._client_cls((self.host, self.port))
+        client.max_frame_bytes = self.max_frame
         client.connect_within(self.options.timeout)
         self.dials += 1
         return client
@@ -230,10 +289,29 @@ def _fmt(values: Any) -> str:
     return " ".join(f"{float(v):.10f}" for v in values)
 
 
+def check_binary(binary: str) -> None:
+    """Refuse (ConfigError naming it) a ``binary`` that is missing, not a file or not
+    executable: checked before anything is written or launched."""
+    if not os.path.isfile(binary):
+        raise ConfigError(f"UnrealCVOptions.env_bin {binary!r} does not exist or is not a file")
+    if not os.access(binary, os.X_OK):
+        raise ConfigError(f"UnrealCVOptions.env_bin {binary!r} is not executable (chmod +x)")
+
+
 def write_unrealcv_ini(binary: str, port: int, width: int, height: int) -> str:
-    """Write ``unrealcv.ini`` beside ``binary`` (port and window size) and return its path."""
+    """Write ``unrealcv.ini`` beside ``binary`` (port and window size) and return its path.
+
+    The file is never written through a symbolic link (refused with a ConfigError), so a
+    settings file cannot aim the write at a file elsewhere."""
     path = os.path.join(os.path.dirname(os.path.abspath(binary)), "unrealcv.ini")
-    with open(path, "w", encoding="utf-8") as f:
+    flags = os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0)
+    if os.path.islink(path):
+        raise ConfigError(f"{path!r} is a symbolic link; refusing to write unrealcv.ini there")
+    try:
+        fd = os.open(path, flags, 0o644)
+    except OSError as exc:
+        raise ConfigError(f"cannot write {path!r} beside UnrealCVOptions.env_bin: {exc}") from None
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
         f.write(f"[UnrealCV.Core]\nPort={port}\nWidth={width}\nHeight={height}\n")
     return path
 
@@ -261,7 +339,8 @@ class UnrealCVBackend(Backend):
                 f"{options.port!r}"
             )
         self._process: subprocess.Popen | None = None
-        self.connections = [UnrealCVConnection(options.host, p, options) for p in ports]
+        frame = max_frame_bytes(camera, options)
+        self.connections = [UnrealCVConnection(options.host, p, options, frame) for p in ports]
         try:
             if options.env_bin:
                 self._launch()
@@ -281,8 +360,7 @@ class UnrealCVBackend(Backend):
         opts = self.options
         if self.num_envs != 1:
             raise ConfigError("UnrealCVOptions.env_bin launches one engine: use num_envs=1")
-        if not os.path.isfile(opts.env_bin):
-            raise ConfigError(f"UnrealCVOptions.env_bin {opts.env_bin!r} does not exist")
+        check_binary(opts.env_bin)
         width, height = opts.resolution
         write_unrealcv_ini(opts.env_bin, opts.ports[0], width, height)
         argv = [opts.env_bin] + ([opts.env_map] if opts.env_map else [])
@@ -343,10 +421,15 @@ class UnrealCVBackend(Backend):
         envs = range(self.num_envs) if index is None else np.asarray(index).reshape(-1)
         images = np.empty((len(envs), 3, h, w), dtype=np.uint8)
         safe = np.empty((len(envs), h, w), dtype=np.float32)
+        pixels = self.connections[0].max_frame // 4 if self.connections else None
+
+        def decode(data: bytes) -> np.ndarray:
+            return decode_png(data, pixels)  # a frame's worth of RGBA pixels at most
+
         for j, i in enumerate(envs):
             conn = self.connections[i]
-            lit = conn.request(f"vget /camera/{cam}/lit png", decode_png)
-            mask = conn.request(f"vget /camera/{cam}/object_mask png", decode_png)
+            lit = conn.request(f"vget /camera/{cam}/lit png", decode)
+            mask = conn.request(f"vget /camera/{cam}/object_mask png", decode)
             rgb = fit_to_camera(lit, w, h)
             images[j] = np.clip(np.rint(rgb), 0, 255).astype(np.uint8).transpose(2, 0, 1)
             is_safe = color_mask(mask, self.safe_colors[i], opts.color_tolerance)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 
+from safeland.cli._evaluation_args import int_at_least
 from safeland.config import PROTOCOLS
 from safeland.train.presets import TRAIN_PRESETS
 
@@ -18,24 +19,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "chapter-5 runs had it (default: project)",
     )
     parser.add_argument(
-        "--budget", type=int, default=None, help="env steps per training run (default: preset's)"
+        "--budget",
+        type=int_at_least(1, "--budget"),
+        default=None,
+        help="env steps per training run (default: preset's)",
     )
-    parser.add_argument("--seeds", type=int, default=3, help="training seeds per configuration")
+    parser.add_argument(
+        "--seeds", type=int_at_least(1, "--seeds"), default=3, help="training seeds per reward"
+    )
     parser.add_argument(
         "--long-factor",
-        type=int,
+        type=int_at_least(0, "--long-factor"),
         default=10,
         help="longer arm: one seed per configuration with this many times the budget (0: none)",
     )
     parser.add_argument(
-        "--long-envs", type=int, default=8, help="batched envs of the longer arm (its only change)"
+        "--long-envs",
+        type=int_at_least(1, "--long-envs"),
+        default=8,
+        help="batched envs of the longer arm (its only change)",
     )
     parser.add_argument(
         "--preset",
         default=None,
         help=f"training preset, one of {', '.join(TRAIN_PRESETS)} (default: the protocol's)",
     )
-    parser.add_argument("--episodes", type=int, default=50, help="evaluation episodes per agent")
+    parser.add_argument(
+        "--episodes",
+        type=int_at_least(1, "--episodes"),
+        default=50,
+        help="evaluation episodes per agent",
+    )
     parser.add_argument(
         "--mobilenet-weights",
         default=None,

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.agents.base import AgentProtocol, Predictor, as_agent
+from safeland.agents.base import AgentProtocol, Predictor, as_agent, config_for
 from safeland.agents.rollout import STEP_FIELDS, FlownBatch, fly_batch, observation_keys
 from safeland.backends.base import Backend
 from safeland.config import (
@@ -300,8 +300,9 @@ def evaluate(
     :class:`~safeland.envs.LandingEnv` takes it)."""
     agent = as_agent(agent)
     ev = evaluation if evaluation is not None else EvaluationConfig()
-    cfg = evaluation_env_config(config, ev.early_termination)
+    cfg = config_for(agent, evaluation_env_config(config, ev.early_termination))
     name = name or agent.name
+    ev.check_steps(cfg.task.max_steps)
     seeds = evaluation_seeds(ev.seed, ev.episodes)
     batch = min(ev.num_envs, ev.episodes)
     env = LandingVectorEnv(batch, cfg, observe_safe_mask=agent.needs_safe_mask,

@@ -78,7 +78,7 @@ def reward_surface_figure(result: EvaluationResult, episode: int, path: str | Pa
 def _z_top(cfg, track: np.ndarray) -> float:
     """Top of the plotted altitude range: the ceiling, or without one (``inf``) the higher of
     the reset area's top and the episode's highest point."""
-    if np.isfinite(cfg.motion.ceiling):
+    if cfg.motion.ceiling is not None:
         return float(cfg.motion.ceiling)
     return float(max(cfg.motion.z_range[1], np.max(track[:, 2])))
 

@@ -4,7 +4,9 @@ Each is a ``BaseFeaturesExtractor`` over the env's ``Dict(image, altitude)`` obs
 PPO is customised through ``policy_kwargs`` only. SB3 has already divided the uint8 image by
 255 when an extractor sees it; the altitude (metres) enters as a fraction of the observation
 space's upper bound (the ceiling), so both inputs lie in [0, 1], or with
-``altitude_input="centimetres"`` unscaled in centimetres, as the thesis's code fed it.
+``altitude_input="centimetres"`` unscaled in centimetres, as the thesis's code fed it. When
+the space holds ``geofence`` (``task.observe_geofence``: position in the flight area and
+heading, already in [-1, 1]), its four values are appended after the altitude.
 
 - :class:`SmallCNN`: the project's trainable image encoder, a three-layer strided CNN; what
   the ``fast`` preset uses, and the ``thesis`` preset's fallback when MobileNetV2 is missing.
@@ -65,12 +67,28 @@ class _AltitudeScale(nn.Module):
         return altitude * self.inv
 
 
+def _geofence_dim(observation_space: spaces.Dict) -> int:
+    """Width of the ``geofence`` entry of the observation space, 0 without one."""
+    space = observation_space.spaces.get("geofence")
+    return 0 if space is None else int(space.shape[0])
+
+
+def _scalars(
+    altitude: _AltitudeScale, observations: dict[str, torch.Tensor], geofence: bool
+) -> list[torch.Tensor]:
+    """The scaled altitude, then (with ``geofence``) the geofence observation."""
+    out = [altitude(observations["altitude"])]
+    if geofence:
+        out.append(observations["geofence"])
+    return out
+
+
 class SmallCNN(BaseFeaturesExtractor):
     """Trainable CNN on the image, concatenated with the scaled altitude.
 
     Three strided convolutions (``channels``, kernel 8/4/3, strides 4/2/1 at 64 x 64 as in
     the Nature DQN encoder, narrower), ReLU, then a linear layer to ``image_features``.
-    ``features_dim = image_features + 1``.
+    ``features_dim = image_features + 1`` (+ 4 with a ``geofence`` observation).
     """
 
     def __init__(
@@ -82,7 +100,9 @@ class SmallCNN(BaseFeaturesExtractor):
     ):
         image_space = observation_space["image"]
         c, h, w = image_space.shape
-        super().__init__(observation_space, features_dim=image_features + 1)
+        extra = 1 + _geofence_dim(observation_space)
+        super().__init__(observation_space, features_dim=image_features + extra)
+        self.geofence = extra > 1
         c1, c2, c3 = channels
         self.cnn = nn.Sequential(
             nn.Conv2d(c, c1, kernel_size=8, stride=4),
@@ -101,7 +121,7 @@ class SmallCNN(BaseFeaturesExtractor):
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         image = self.linear(self.cnn(observations["image"]))
-        return torch.cat([image, self.altitude(observations["altitude"])], dim=1)
+        return torch.cat([image, *_scalars(self.altitude, observations, self.geofence)], dim=1)
 
 
 def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
@@ -120,7 +140,8 @@ def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
 
 
 class MobileNetV2Features(BaseFeaturesExtractor):
-    """The thesis's observation: [z] followed by flattened frozen MobileNetV2 features.
+    """The thesis's observation: [z] followed by flattened frozen MobileNetV2 features (the
+    geofence, when observed, between them).
 
     ``weights_path`` is a state dict file of torchvision's ``mobilenet_v2`` (checked by
     :func:`~safeland.train.mobilenet.load_mobilenet_v2`, whose ``sha256_prefix`` is passed
@@ -137,7 +158,9 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         sha256_prefix: str | None = IMAGENET_SHA256_PREFIX,
     ):
         net = load_mobilenet_v2(weights_path, sha256_prefix)
-        super().__init__(observation_space, features_dim=1 + math.prod(FEATURES_SHAPE))
+        extra = 1 + _geofence_dim(observation_space)
+        super().__init__(observation_space, features_dim=extra + math.prod(FEATURES_SHAPE))
+        self.geofence = extra > 1
         self.features = net.features
         for p in self.features.parameters():
             p.requires_grad_(False)
@@ -153,4 +176,6 @@ class MobileNetV2Features(BaseFeaturesExtractor):
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         with torch.no_grad():
             f = self.features(preprocess(observations["image"]))
-        return torch.cat([self.altitude(observations["altitude"]), f.flatten(1)], dim=1)
+        return torch.cat(
+            [*_scalars(self.altitude, observations, self.geofence), f.flatten(1)], dim=1
+        )

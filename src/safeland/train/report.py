@@ -4,7 +4,6 @@ judged at 95 %, the incentive table and the figures."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -42,7 +41,7 @@ def _protocol_lines(study: Study) -> list[str]:
     cfg, tp, p = study.env_config("early-termination"), study.preset, study.protocol
     m, t, r = cfg.motion, cfg.task, cfg.reward
     acts = ", ".join(f"{k}: {v}" for k, v in p.actor_activation) or "none"
-    ceiling = "none" if math.isinf(m.ceiling) else f"{m.ceiling:g} m"
+    ceiling = "none" if m.ceiling is None else f"{m.ceiling:g} m"
     rows = [
         ("test actions", " and ".join(p.test_actions) + f" ({p.test_actions[0]}: the protocol's)"),
         ("early termination at test", "kept where trained with it, baselines with it on"

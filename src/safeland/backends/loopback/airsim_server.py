@@ -23,7 +23,6 @@ from safeland.backends.loopback._server import LoopbackServer
 from safeland.backends.loopback.faults import Fault
 from safeland.backends.loopback.unrealcv_server import dithered_mask
 from safeland.config import EnvConfig
-from safeland.sim.camera import render
 from safeland.sim.scene import Scene
 
 __all__ = ["LoopbackAirSim", "MESHES"]
@@ -68,7 +67,7 @@ class LoopbackAirSim(LoopbackServer):
         self.answer_ping = answer_ping
         m = self.config.motion
         # Walls in NED: north = world y, east = world x, down = -z (floor at d = origin).
-        self._lo = self.origin + np.array([m.y_range[0], m.x_range[0], -m.ceiling])
+        self._lo = self.origin + np.array([m.y_range[0], m.x_range[0], -m.top])
         self._hi = self.origin + np.array([m.y_range[1], m.x_range[1], 0.0])
         self.position = self.origin + np.array([0.0, 0.0, -m.z_range[1]])
         self.orientation = np.array([1.0, 0.0, 0.0, 0.0])  # w, x, y, z
@@ -96,7 +95,7 @@ class LoopbackAirSim(LoopbackServer):
 
     def _images(self, requests: list[dict]) -> list[dict]:
         position, yaw = self.world_pose()
-        image, safe = render(self.scene, position[None], np.array([yaw]), self.camera)
+        image, safe = self.render_view(position, yaw)
         out = []
         for req in requests:
             kind = int(req.get("image_type", 0))

@@ -29,7 +29,6 @@ import numpy as np
 from safeland.backends.loopback._server import LoopbackServer
 from safeland.backends.loopback.faults import Fault
 from safeland.config import CameraConfig, EnvConfig
-from safeland.sim.camera import render
 from safeland.sim.scene import Scene
 
 __all__ = ["LoopbackUnrealCV", "MAGIC", "OBJECT_COLORS", "dithered_mask", "encode_png"]
@@ -96,7 +95,7 @@ class LoopbackUnrealCV(LoopbackServer):
         m = self.config.motion
         # Walls and ceiling in Unreal centimetres (y flips), floor at z = 0.
         self._lo = np.array([m.x_range[0] * 100, -m.y_range[1] * 100, 0.0])
-        self._hi = np.array([m.x_range[1] * 100, -m.y_range[0] * 100, m.ceiling * 100])
+        self._hi = np.array([m.x_range[1] * 100, -m.y_range[0] * 100, m.top * 100])
         self.location = np.array([0.0, 0.0, m.z_range[1] * 100])
         self.rotation = np.array([-90.0, -90.0, 0.0])
         self._state_lock = threading.Lock()
@@ -124,7 +123,7 @@ class LoopbackUnrealCV(LoopbackServer):
 
     def _render(self) -> tuple[np.ndarray, np.ndarray]:
         position, yaw = self.world_pose()
-        image, safe = render(self.scene, position[None], np.array([yaw]), self.camera)
+        image, safe = self.render_view(position, yaw)
         return image[0].transpose(1, 2, 0), safe[0]
 
     # -- commands ------------------------------------------------------------------------

@@ -47,8 +47,8 @@ class SceneCollection(Sequence):
     and kept in a least-recently-used cache of ``config.cache_size`` scenes."""
 
     def __init__(self, scenes: str | SceneSet, config: SceneConfig | None = None):
-        self.set = parse_scene_set(scenes)
         self.config = config or SceneConfig()
+        self.set = parse_scene_set(scenes, self.config.max_scenes)
         self._cache: OrderedDict[int, Scene] = OrderedDict()
 
     @property
