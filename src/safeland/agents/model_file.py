@@ -162,10 +162,10 @@ def _allowed_classes() -> dict[str, type]:
     import torch
     from stable_baselines3.common import torch_layers
 
-    from safeland.train.extractors import MobileNetV2Features, SmallCNN
+    from safeland.train.extractors import MobileNetV2Features, SegmenterFeatures, SmallCNN
 
     nn, optim = torch.nn, torch.optim
-    classes = [SmallCNN, MobileNetV2Features, torch_layers.CombinedExtractor,
+    classes = [SmallCNN, MobileNetV2Features, SegmenterFeatures, torch_layers.CombinedExtractor,
                torch_layers.NatureCNN, torch_layers.FlattenExtractor, nn.Tanh, nn.ReLU,
                nn.LeakyReLU, nn.ELU, nn.GELU, optim.Adam, optim.AdamW, optim.RMSprop,
                optim.SGD]  # fmt: skip

@@ -39,7 +39,7 @@ from safeland.train.mobilenet import (
     preprocess,
 )
 
-__all__ = ["SmallCNN", "MobileNetV2Features", "mobilenet_unavailable_reason"]
+__all__ = ["SmallCNN", "MobileNetV2Features", "SegmenterFeatures", "mobilenet_unavailable_reason"]
 
 
 class _AltitudeScale(nn.Module):
@@ -179,3 +179,106 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         return torch.cat(
             [*_scalars(self.altitude, observations, self.geofence), f.flatten(1)], dim=1
         )
+
+
+class SegmenterFeatures(BaseFeaturesExtractor):
+    """A frozen learned landing-site detector under a small trainable head.
+
+    The image and altitude go through a :class:`~safeland.train.segmenter.SafeGroundNet`
+    (trained beforehand by ``safeland train-segmenter`` on rendered views and their safe
+    masks; frozen here), whose predicted safe probability per 4 x 4-pixel cell feeds two
+    trainable convolutions and a linear layer; the scaled altitude is appended. So PPO learns
+    where to fly on a detector learned from dense supervision (three convolutions over the
+    16 x 16 cells, the second dilated), and the policy still sees
+    images and altitude only. The detector's weights are part of the policy's parameters
+    (saved in the model file); :meth:`load_detector` fills them from a segmenter file before
+    training.
+
+    The detector is frozen and deterministic, so its output for an image is memoised: PPO's
+    update epochs see the rollout's images again, and recomputing the detector for them
+    would cost more than the rest of the update.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        arch: dict | None = None,
+        head_channels: tuple[int, int] = (32, 64),
+        image_features: int = 128,
+        memo_size: int = 16384,
+    ):
+        from safeland.agents.detector import SafeGroundNet, SegmenterArch
+
+        fields = dict(arch or {})
+        if "dilations" in fields:
+            fields["dilations"] = tuple(fields["dilations"])
+        c, h, w = observation_space["image"].shape
+        extra = 1 + _geofence_dim(observation_space)
+        super().__init__(observation_space, features_dim=image_features + extra)
+        self.geofence = extra > 1
+        self.detector = SafeGroundNet(SegmenterArch(**fields))
+        for p in self.detector.parameters():
+            p.requires_grad_(False)
+        c1, c2 = head_channels
+        self.head = nn.Sequential(
+            nn.Conv2d(1, c1, 3, padding=1),
+            nn.ReLU(),
+            nn.Conv2d(c1, c1, 3, padding=2, dilation=2),
+            nn.ReLU(),
+            nn.Conv2d(c1, c2, 3, stride=2, padding=1),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            n_flat = self.head(torch.zeros(1, 1, h // 4, w // 4)).shape[1]
+        self.linear = nn.Sequential(nn.Linear(n_flat, image_features), nn.ReLU())
+        self.altitude = _AltitudeScale(float(observation_space["altitude"].high[0]))
+        self._memo: dict[bytes, torch.Tensor] = {}  # 16-byte digest -> (H/4, W/4)
+        self._memo_size = int(memo_size)
+
+    def load_detector(self, path: str | Path) -> dict:
+        """Copy the weights of the segmenter file ``path`` into the frozen detector; returns
+        the file's meta. Its architecture must be this extractor's."""
+        from safeland.agents.detector import SegmenterFileError, load_segmenter
+
+        net, meta = load_segmenter(path)
+        if net.arch != self.detector.arch:
+            raise SegmenterFileError(
+                f"segmenter file {str(path)!r}: 'arch' {net.arch} differs from the policy's "
+                f"{self.detector.arch}"
+            )
+        self.detector.load_state_dict(net.state_dict())
+        self._memo.clear()
+        return meta
+
+    def safe_probability(self, image: torch.Tensor, altitude: torch.Tensor) -> torch.Tensor:
+        """The detector's safe probability per cell ``(B, 1, H/4, W/4)``, memoised by a
+        digest of each image's and altitude's bytes."""
+        import hashlib
+
+        img, alt = image.numpy(), altitude.numpy()
+        keys = [
+            hashlib.blake2b(img[i].tobytes() + alt[i].tobytes(), digest_size=16).digest()
+            for i in range(img.shape[0])
+        ]
+        out: list[torch.Tensor | None] = [self._memo.get(k) for k in keys]
+        missing = [i for i, v in enumerate(out) if v is None]
+        if missing:
+            idx = torch.as_tensor(missing)
+            with torch.no_grad():
+                p = torch.sigmoid(self.detector(image[idx], altitude[idx]))
+            if len(self._memo) + len(missing) > self._memo_size:
+                self._memo.clear()
+            for j, i in enumerate(missing):
+                out[i] = self._memo[keys[i]] = p[j]
+        return torch.stack(out)[:, None]
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        image, altitude = observations["image"], observations["altitude"]
+        if image.requires_grad or image.device.type != "cpu":
+            with torch.no_grad():
+                p = torch.sigmoid(self.detector(image, altitude))[:, None]
+        else:
+            p = self.safe_probability(image, altitude)
+        features = self.linear(self.head(p))
+        return torch.cat([features, *_scalars(self.altitude, observations, self.geofence)], dim=1)

@@ -15,6 +15,7 @@ thesis trained with it; evaluation never uses it.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import platform
 import subprocess
@@ -141,11 +142,26 @@ def make_training_env(
     return vec
 
 
-def resolve_encoder(preset: TrainPreset, mobilenet_weights: str | None) -> tuple[str, str]:
+def resolve_encoder(
+    preset: TrainPreset, mobilenet_weights: str | None, segmenter: str | None = None
+) -> tuple[str, str]:
     """``(encoder that will run, why)``. MobileNetV2 falls back to the CNN when no weights file
     is given; a given file is checked at once (it must exist and be torchvision's ImageNet
     ``mobilenet_v2`` state dict), raising :class:`~safeland.train.mobilenet.MobileNetWeightsError`
-    naming it otherwise."""
+    naming it otherwise. The segmenter encoder has no fallback (a policy without its detector
+    is another method)."""
+    if preset.encoder == "segmenter":
+        if segmenter is None:
+            raise ValueError(
+                "encoder 'segmenter' needs a detector: pass --segmenter FILE (made by "
+                "safeland train-segmenter)"
+            )
+        return "segmenter", f"frozen learned landing-site detector from {segmenter}"
+    if segmenter is not None:
+        raise ValueError(
+            f"--segmenter is used only by encoder 'segmenter'; this preset's encoder is "
+            f"{preset.encoder!r} (add --hp encoder=segmenter)"
+        )
     if preset.encoder == "mobilenet-v2":
         if mobilenet_weights is None:
             from safeland.train.extractors import mobilenet_unavailable_reason
@@ -162,27 +178,40 @@ def resolve_encoder(preset: TrainPreset, mobilenet_weights: str | None) -> tuple
 _ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "leaky-relu": "LeakyReLU"}
 
 
-def policy_kwargs(preset: TrainPreset, encoder: str, mobilenet_weights: str | None) -> dict:
+def policy_kwargs(
+    preset: TrainPreset,
+    encoder: str,
+    mobilenet_weights: str | None,
+    segmenter_arch: dict | None = None,
+) -> dict:
     """``policy_kwargs`` of :class:`~safeland.train.policies.LandingPolicy` for ``preset``:
     features extractor, actor/critic MLPs, activations, initialisation, quirks.
+    ``segmenter_arch`` is the detector's architecture (the ``arch`` of its file).
 
     The frozen MobileNetV2 is shared by actor and critic whatever the preset says: with
     nothing of it trained, one copy computes the same features as two, at half the cost.
     """
     from torch import nn
 
-    from safeland.train.extractors import MobileNetV2Features, SmallCNN
+    from safeland.train.extractors import MobileNetV2Features, SegmenterFeatures, SmallCNN
 
     if encoder == "mobilenet-v2":
         extractor = MobileNetV2Features
         extractor_kwargs = {"weights_path": mobilenet_weights}
+    elif encoder == "segmenter":
+        extractor = SegmenterFeatures
+        extractor_kwargs = {
+            "arch": dict(segmenter_arch or {}),
+            "image_features": preset.image_features,
+        }
     else:
         extractor = SmallCNN
         extractor_kwargs = {
             "channels": tuple(preset.cnn_channels),
             "image_features": preset.image_features,
         }
-    extractor_kwargs["altitude_input"] = preset.altitude_input
+    if encoder != "segmenter":
+        extractor_kwargs["altitude_input"] = preset.altitude_input
     critic = preset.critic_activation
     return {
         "features_extractor_class": extractor,
@@ -203,19 +232,29 @@ def build_model(
     tensorboard_log: str | None = None,
     encoder: str = "cnn",
     mobilenet_weights: str | None = None,
+    segmenter: str | None = None,
 ):
-    """An SB3 ``PPO`` with ``preset``'s hyperparameters on ``env`` (no fork of SB3)."""
+    """An SB3 ``PPO`` with ``preset``'s hyperparameters on ``env`` (no fork of SB3).
+
+    With encoder ``segmenter``, the detector's weights are copied from the file
+    ``segmenter`` into every :class:`~safeland.train.extractors.SegmenterFeatures`."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.utils import LinearSchedule
 
     from safeland.train.policies import LandingPolicy
 
+    arch = None
+    if encoder == "segmenter":
+        from safeland.train.segmenter import load_segmenter
+
+        net, _ = load_segmenter(segmenter)
+        arch = {**dataclasses.asdict(net.arch), "dilations": list(net.arch.dilations)}
     learning_rate = (
         LinearSchedule(preset.learning_rate, 0.0, 1.0)
         if preset.lr_schedule == "linear"
         else preset.learning_rate
     )
-    return PPO(
+    model = PPO(
         LandingPolicy,
         env,
         learning_rate=learning_rate,
@@ -229,12 +268,19 @@ def build_model(
         vf_coef=preset.vf_coef,
         max_grad_norm=preset.max_grad_norm,
         normalize_advantage=preset.normalize_advantage,
-        policy_kwargs=policy_kwargs(preset, encoder, mobilenet_weights),
+        policy_kwargs=policy_kwargs(preset, encoder, mobilenet_weights, arch),
         tensorboard_log=tensorboard_log,
         seed=seed,
         device="cpu",
         verbose=0,
     )
+    if encoder == "segmenter":
+        from safeland.train.extractors import SegmenterFeatures
+
+        for module in model.policy.modules():
+            if isinstance(module, SegmenterFeatures):
+                module.load_detector(segmenter)
+    return model
 
 
 def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
@@ -306,6 +352,20 @@ def check_new_run_dir(out: Path) -> None:
             f"--out {str(out)!r} is not empty and holds no safeland run ({RUN_FILE}); a new "
             "run starts in a missing or empty folder: choose another --out"
         )
+
+
+def _segmenter_record(segmenter: str | None) -> dict[str, Any]:
+    """run.json entries of the detector a segmenter-encoder run starts from."""
+    if segmenter is None:
+        return {}
+    from safeland.train.segmenter import file_sha256, load_segmenter
+
+    _, meta = load_segmenter(segmenter)
+    return {
+        "segmenter": segmenter,
+        "segmenter_sha256": file_sha256(segmenter),
+        "segmenter_meta": meta,
+    }
 
 
 def _write_json(path: Path, doc: dict) -> None:
@@ -396,6 +456,8 @@ class _Plan:
     encoder: str
     mobilenet_weights: str | None
     record: dict
+    segmenter: str | None = None
+    """The detector file of a new segmenter-encoder run (a resumed run's is in the checkpoint)."""
 
 
 def _resumed_plan(out: Path, total_steps: int | None) -> _Plan:
@@ -416,6 +478,7 @@ def _new_plan(
     config: EnvConfig | None,
     mobilenet_weights: str | None,
     command: list[str] | None,
+    segmenter: str | None = None,
 ) -> _Plan:
     """The plan and ``run.json`` record of a new run; checks ``out`` holds none yet."""
     check_new_run_dir(out)
@@ -424,7 +487,7 @@ def _new_plan(
     budget = int(total_steps if total_steps is not None else preset.total_steps)
     if budget < 1:
         raise ValueError(f"--total-steps must be >= 1, got {budget}")
-    encoder, encoder_note = resolve_encoder(preset, mobilenet_weights)
+    encoder, encoder_note = resolve_encoder(preset, mobilenet_weights, segmenter)
     if preset.encoder != encoder:
         print(f"safeland train: {encoder_note}", file=sys.stderr)
     record = {
@@ -436,6 +499,7 @@ def _new_plan(
         "encoder": encoder,
         "encoder_note": encoder_note,
         "mobilenet_weights": mobilenet_weights,
+        **_segmenter_record(segmenter),
         "versions": package_versions(),
         "git": git_commit(),
         "command": command if command is not None else sys.argv,
@@ -445,7 +509,7 @@ def _new_plan(
         "checkpoint_steps": None,
         "finished": None,
     }
-    return _Plan(preset, seed, env_config, budget, encoder, mobilenet_weights, record)
+    return _Plan(preset, seed, env_config, budget, encoder, mobilenet_weights, record, segmenter)
 
 
 def _set_threads(preset: TrainPreset) -> None:
@@ -474,7 +538,9 @@ def _model_for(plan: _Plan, out: Path, env: Any, resume: bool, init_from: Any):
                 f"({int(model.num_timesteps)} >= {plan.budget} steps)"
             )
         return model
-    model = build_model(plan.preset, env, plan.seed, tb, plan.encoder, plan.mobilenet_weights)
+    model = build_model(
+        plan.preset, env, plan.seed, tb, plan.encoder, plan.mobilenet_weights, plan.segmenter
+    )
     if init_from is not None:
         plan.record["init_from"] = initialise_from(model, init_from)
     out.mkdir(parents=True, exist_ok=True)
@@ -538,6 +604,7 @@ def train(
     resume: bool = False,
     config: EnvConfig | None = None,
     mobilenet_weights: str | None = None,
+    segmenter: str | Path | None = None,
     init_from: str | Path | None = None,
     progress: bool = True,
     command: list[str] | None = None,
@@ -561,7 +628,10 @@ def train(
     if resume:
         plan = _resumed_plan(out, total_steps)
     else:
-        plan = _new_plan(preset, out, reward, seed, total_steps, config, mobilenet_weights, command)
+        segmenter = str(segmenter) if segmenter is not None else None
+        plan = _new_plan(
+            preset, out, reward, seed, total_steps, config, mobilenet_weights, command, segmenter
+        )
     check_rollout_size(plan.preset, plan.env_config)
     _set_threads(plan.preset)
     t0, cpu0 = time.perf_counter(), time.process_time()
