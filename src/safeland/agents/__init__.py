@@ -47,8 +47,7 @@ def make_agent(
     config = config or EnvConfig()
     text = str(spec)
     if text in AGENTS:
-        cls = AGENTS[text]
-        return cls.from_config(config) if hasattr(cls, "from_config") else cls()
+        return AGENTS[text].from_config(config)
     if text.startswith("explicit-learned:"):
         from safeland.agents.explicit_learned import ExplicitLearnedAgent
 

@@ -447,26 +447,29 @@ def _resumed(out: Path, record: dict) -> tuple:
 
 @dataclass
 class _Plan:
-    """What a :func:`train` call trains: from a new run's arguments or a resumed run's record."""
+    """What a :func:`train` call trains: a new run's choices or a resumed run's record."""
 
     preset: TrainPreset
+    reward: str
     seed: int
     env_config: EnvConfig
     budget: int
     encoder: str
     mobilenet_weights: str | None
+    segmenter: str | None
+    """The detector file of a segmenter-encoder run's start (a resumed run's weights are in
+    its checkpoint)."""
     record: dict
-    segmenter: str | None = None
-    """The detector file of a new segmenter-encoder run (a resumed run's is in the checkpoint)."""
+    """The ``run.json`` document, updated as training goes."""
 
 
 def _resumed_plan(out: Path, total_steps: int | None) -> _Plan:
-    """The plan of the run recorded in ``out``: its preset, seed, config and budget (every
-    field of the record checked)."""
+    """The plan of the run recorded in ``out`` (every field checked, :func:`_resumed`), up to
+    ``total_steps`` (default its budget)."""
     record = _read_run(out)
-    preset, _, seed, env_config, encoder, weights = _resumed(out, record)
+    preset, reward, seed, env_config, encoder, mobilenet_weights = _resumed(out, record)
     budget = int(total_steps if total_steps is not None else record["total_steps"])
-    return _Plan(preset, seed, env_config, budget, encoder, weights, record)
+    return _Plan(preset, reward, seed, env_config, budget, encoder, mobilenet_weights, None, record)
 
 
 def _new_plan(
@@ -477,16 +480,18 @@ def _new_plan(
     total_steps: int | None,
     config: EnvConfig | None,
     mobilenet_weights: str | None,
+    segmenter: str | Path | None,
     command: list[str] | None,
-    segmenter: str | None = None,
 ) -> _Plan:
-    """The plan and ``run.json`` record of a new run; checks ``out`` holds none yet."""
+    """The plan and ``run.json`` record of a new run into ``out`` (missing or empty,
+    :func:`check_new_run_dir`)."""
     check_new_run_dir(out)
     reward = reward if reward is not None else preset.reward
     env_config = training_env_config(config, reward)
     budget = int(total_steps if total_steps is not None else preset.total_steps)
     if budget < 1:
         raise ValueError(f"--total-steps must be >= 1, got {budget}")
+    segmenter = str(segmenter) if segmenter is not None else None
     encoder, encoder_note = resolve_encoder(preset, mobilenet_weights, segmenter)
     if preset.encoder != encoder:
         print(f"safeland train: {encoder_note}", file=sys.stderr)
@@ -509,11 +514,14 @@ def _new_plan(
         "checkpoint_steps": None,
         "finished": None,
     }
-    return _Plan(preset, seed, env_config, budget, encoder, mobilenet_weights, record, segmenter)
+    name = reward if isinstance(reward, str) else reward.name
+    return _Plan(
+        preset, name, seed, env_config, budget, encoder, mobilenet_weights, segmenter, record
+    )
 
 
 def _set_threads(preset: TrainPreset) -> None:
-    """The preset's torch and numba thread counts."""
+    """The preset's torch and numba thread counts; denormals flushed."""
     import torch
 
     if preset.torch_threads:
@@ -525,31 +533,31 @@ def _set_threads(preset: TrainPreset) -> None:
     torch.set_flush_denormal(True)  # denormal weights slow CPU convolutions many times over
 
 
-def _model_for(plan: _Plan, out: Path, env: Any, resume: bool, init_from: Any):
-    """The resumed checkpoint, or a new model (warm-started from ``init_from``), whose
-    ``run.json`` is written only now, so that a failed start writes nothing."""
+def _open_model(plan: _Plan, env: Any, out: Path, resume: bool, init_from: str | Path | None):
+    """The resumed checkpoint, or a new model (warm-started from ``init_from``) whose run
+    record is written only now, so that a failed start writes nothing."""
     tb = str(out / "tb")
     if resume:
         sizes = {"n_steps": plan.preset.n_steps, "batch_size": plan.preset.batch_size}
         model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb, **sizes)
-        if int(model.num_timesteps) >= plan.budget and (out / MODEL).exists():
-            raise ValueError(
-                f"run in {str(out)!r} is already complete "
-                f"({int(model.num_timesteps)} >= {plan.budget} steps)"
-            )
-        return model
-    model = build_model(
-        plan.preset, env, plan.seed, tb, plan.encoder, plan.mobilenet_weights, plan.segmenter
-    )
-    if init_from is not None:
-        plan.record["init_from"] = initialise_from(model, init_from)
-    out.mkdir(parents=True, exist_ok=True)
-    _write_json(out / RUN_FILE, plan.record)
+    else:
+        model = build_model(plan.preset, env, plan.seed, tb, plan.encoder, plan.mobilenet_weights,
+                            plan.segmenter)  # fmt: skip
+        if init_from is not None:
+            plan.record["init_from"] = initialise_from(model, init_from)
+        out.mkdir(parents=True, exist_ok=True)
+        _write_json(out / RUN_FILE, plan.record)
+    if int(model.num_timesteps) >= plan.budget and resume and (out / MODEL).exists():
+        raise ValueError(
+            f"run in {str(out)!r} is already complete ({int(model.num_timesteps)} >= "
+            f"{plan.budget} steps)"
+        )
     return model
 
 
-def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool) -> dict:
-    """Learn up to the budget with checkpoints; returns the segment recorded in run.json."""
+def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool):
+    """Learn up to the budget with the logging, checkpoint and progress callbacks; returns
+    the checkpoint callback and the segment this call adds to the record."""
     from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
 
     record = plan.record
@@ -570,27 +578,21 @@ def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool) -> 
         tb_log_name="PPO",
         progress_bar=False,
     )
-    checkpoint.save()
-    return segment
+    return checkpoint, segment
 
 
-def _finish(model: Any, plan: _Plan, out: Path, segment: dict, wall: float, cpu: float) -> float:
-    """Save ``model.zip`` and close the run record; returns the segment's steps per second."""
-    from safeland.train.callbacks import atomic_save
-
-    atomic_save(model.save, out / MODEL)
-    steps = int(model.num_timesteps)
+def _finish(record: dict, segment: dict, steps: int, wall: float, cpu_s: float) -> float:
+    """Close this call's segment and mark the run finished; returns its env steps per s."""
     sps = (steps - segment["start_steps"]) / wall if wall > 0 else 0.0
     segment.update(
-        end_steps=steps, wall_s=round(wall, 2), cpu_s=round(cpu, 2), steps_per_s=round(sps, 1)
+        end_steps=steps, wall_s=round(wall, 2), cpu_s=round(cpu_s, 2), steps_per_s=round(sps, 1)
     )
-    plan.record["finished"] = {
+    record["finished"] = {
         "num_timesteps": steps,
-        "wall_s": round(sum(s.get("wall_s", 0.0) for s in plan.record["segments"]), 2),
+        "wall_s": round(sum(s.get("wall_s", 0.0) for s in record["segments"]), 2),
         "model": MODEL,
         "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
-    _write_json(out / RUN_FILE, plan.record)
     return sps
 
 
@@ -621,6 +623,8 @@ def train(
     and any schedule start at 0.
     """
     _require_sb3()
+    from safeland.train.callbacks import atomic_save
+
     out = Path(out)
     if resume and init_from is not None:
         raise ValueError("--init-from starts a new run; it cannot be combined with --resume")
@@ -628,9 +632,8 @@ def train(
     if resume:
         plan = _resumed_plan(out, total_steps)
     else:
-        segmenter = str(segmenter) if segmenter is not None else None
         plan = _new_plan(
-            preset, out, reward, seed, total_steps, config, mobilenet_weights, command, segmenter
+            preset, out, reward, seed, total_steps, config, mobilenet_weights, segmenter, command
         )
     check_rollout_size(plan.preset, plan.env_config)
     _set_threads(plan.preset)
@@ -639,10 +642,13 @@ def train(
         plan.env_config, plan.preset.num_envs, plan.seed, plan.preset.bootstrap_time_limit
     )
     try:
-        model = _model_for(plan, out, env, resume, init_from)
-        segment = _learn(model, plan, out, resume, progress)
-        wall = time.perf_counter() - t0
-        sps = _finish(model, plan, out, segment, wall, time.process_time() - cpu0)
+        model = _open_model(plan, env, out, resume, init_from)
+        checkpoint, segment = _learn(model, plan, out, resume, progress)
+        wall, steps = time.perf_counter() - t0, int(model.num_timesteps)
+        checkpoint.save()
+        atomic_save(model.save, out / MODEL)
+        sps = _finish(plan.record, segment, steps, wall, time.process_time() - cpu0)
+        _write_json(out / RUN_FILE, plan.record)
     finally:
         env.close()
-    return TrainResult(out, out / MODEL, int(model.num_timesteps), wall, sps, plan.encoder)
+    return TrainResult(out, out / MODEL, steps, wall, sps, plan.encoder)

@@ -1,4 +1,10 @@
-"""What every procedural family generator takes and returns."""
+"""What every procedural family generator takes and returns, and the drawing its steps share.
+
+A family module defines ``DESCRIPTION`` (what is safe and what is not, in one line),
+``SAFE_BAND`` (the documented band of the safe share of the flyable area,
+``flyable_safe_fraction``, which tests check over seeds 0-29 at the default resolution) and
+``generate(rng, canvas, params) -> FamilyScene``, its steps painting one :class:`Layers`.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from safeland.sim.scenes.canvas import Canvas
+from safeland.sim.scenes.canvas import Canvas, footprint_unsafe, shade
 
 __all__ = ["FamilyParams", "FamilyScene", "Layers"]
 
@@ -53,3 +59,13 @@ class Layers:
     """World y ``(n, 1)`` of the texel centres."""
     fine: np.ndarray
     """``(n, n)`` float32 texel-scale noise of unit spread (grain, blades, clods)."""
+
+    def finish(self, params: FamilyParams, light: np.ndarray, ambient: float) -> FamilyScene:
+        """The scene lit by ``light`` (a hillshade of :attr:`height`), with ground the
+        elevation criterion rejects (``params``) unsafe too."""
+        rgb = shade(self.rgb, light, ambient=ambient)
+        unsafe = self.unsafe | footprint_unsafe(
+            self.height, self.canvas, params.footprint, params.max_slope_deg,
+            params.max_roughness,
+        )  # fmt: skip
+        return FamilyScene(rgb, ~unsafe, self.height)

@@ -21,10 +21,8 @@ from safeland.sim.scenes.canvas import (
     Canvas,
     cast_shadow,
     fill,
-    footprint_unsafe,
     fractal_noise,
     hillshade,
-    shade,
     tree,
 )
 from safeland.sim.scenes.family import FamilyParams, FamilyScene, Layers
@@ -34,8 +32,6 @@ DESCRIPTION = (
     "furrows, ditches, hedges, bales and tractors unsafe"
 )
 SAFE_BAND = (0.1, 0.99)
-"""Documented band of the safe share of the flyable area (``flyable_safe_fraction``; tested
-over seeds: seeds 0-29 at the default resolution lie inside it with margin)."""
 
 FURROW_AMPLITUDE = (0.1, 0.16)
 """Range of the furrows' half height (ridge to mean) in metres: a sine of amplitude ``a``
@@ -246,8 +242,4 @@ def generate(rng: np.random.Generator, canvas: Canvas, params: FamilyParams) -> 
         heading = theta + rng.integers(4) * np.pi / 2 + rng.normal(0.0, 0.05)
         _tractor(rng, g, *rng.uniform(-16.0, 16.0, 2), heading)
 
-    rgb = shade(rgb, hillshade(height, canvas, 315.0, 40.0), ambient=0.45)
-    unsafe |= footprint_unsafe(
-        height, canvas, params.footprint, params.max_slope_deg, params.max_roughness
-    )
-    return FamilyScene(rgb, ~unsafe, height)
+    return g.finish(params, hillshade(height, canvas, 315.0, 40.0), ambient=0.45)
