@@ -12,7 +12,7 @@ from pathlib import Path
 SRC = Path(__file__).resolve().parents[1] / "src"
 MAX_FUNCTION_LINES = 80
 
-LONG_FUNCTIONS = {"safeland.reproduce.reproduce": 139}
+LONG_FUNCTIONS: dict[str, int] = {}
 """Functions over the limit that are still to be split, with their length now: each entry
 fails the test when the function grows, shrinks under the limit or disappears, so the list
 can only get shorter."""

@@ -13,8 +13,23 @@ from dataclasses import dataclass
 
 from safeland.evaluation.stats import difference_interval, wilson_interval
 
-__all__ = ["THESIS_BASELINES", "EQUIVALENCE_MARGIN", "Finding", "findings", "compare"]
+__all__ = [
+    "THESIS_REWARDS",
+    "THESIS_BASELINES",
+    "EQUIVALENCE_MARGIN",
+    "Finding",
+    "findings",
+    "compare",
+    "pooled",
+]
 
+THESIS_REWARDS = (
+    "fov-height-100-100",
+    "fov-height-100-300",
+    "fov-height-step",
+    "early-termination",
+)
+"""The reward configurations of thesis ch. 5, in the thesis's order."""
 THESIS_BASELINES = ("random", "random-down", "just-land")
 """The thesis's random agents (thesis 5.4): Random, RandomDown, JustLand."""
 EQUIVALENCE_MARGIN = 0.10
@@ -37,9 +52,13 @@ class Finding:
     """The rates and intervals behind the verdict."""
 
 
-def _count(summaries: list[dict], outcome: str) -> tuple[int, int]:
+def pooled(summaries: list[dict], outcome: str = "success") -> tuple[int, int]:
+    """``(count of outcome, episodes)`` over ``summaries`` (seeds pooled)."""
     n = sum(s["episodes"] for s in summaries)
     return sum(s["outcomes"].get(outcome, 0) for s in summaries), n
+
+
+_count = pooled
 
 
 def compare(a: tuple[int, int], b: tuple[int, int], margin: float = 0.0) -> tuple[str, str]:

@@ -5,13 +5,14 @@ judged at 95 %, the incentive table and the figures."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
+
+import numpy as np
 
 from safeland.evaluation.stats import wilson_interval
-from safeland.train.findings import Finding
+from safeland.train.findings import THESIS_REWARDS, Finding, pooled
 
-if TYPE_CHECKING:
-    from safeland.train.reproduce import ArmResult, Study
+Study = ArmResult = Any  # safeland.train.reproduce's, which imports this module
 
 __all__ = ["write_report", "encoder_statement"]
 
@@ -66,8 +67,6 @@ def _protocol_lines(study: Study) -> list[str]:
 
 
 def _success_lines(study: Study, result: ArmResult, mode: str) -> list[str]:
-    from safeland.train.reproduce import THESIS_REWARDS, mean_train_s, pooled
-
     arm = result.arm
     lines = [
         f"### {arm.name} arm: {arm.budget:,} steps, {arm.seeds} seed(s), {arm.num_envs} "
@@ -87,7 +86,7 @@ def _success_lines(study: Study, result: ArmResult, mode: str) -> list[str]:
         top = ", ".join(f"{s['top_action_share']:.0%}" for s in ss)
         lines.append(
             f"| {reward} | {per_seed} | {k / n:.0%} [{lo:.0%}, {hi:.0%}] | {rates} | {top} | "
-            f"{mean_train_s(result, reward):,.0f} s |"
+            f"{np.mean(result.train_s[reward]):,.0f} s |"
         )
     return lines + [
         "",
@@ -126,8 +125,6 @@ def _findings_lines(arm: str, modes: tuple[str, ...], verdicts: dict) -> list[st
 
 
 def _figure_lines(study: Study) -> list[str]:
-    from safeland.train.reproduce import THESIS_REWARDS
-
     mode = study.protocol.test_actions[0]
     lines = ["## Figures", "", "![success of all agents](evaluation/figures/success.png)", ""]
     for reward in THESIS_REWARDS:

@@ -26,7 +26,7 @@ import numpy as np
 
 from safeland.config import EnvConfig, EvaluationConfig, Protocol
 from safeland.config import protocol as protocol_named
-from safeland.train.findings import THESIS_BASELINES, Finding, findings
+from safeland.train.findings import THESIS_BASELINES, THESIS_REWARDS, Finding, findings, pooled
 from safeland.train.presets import TrainPreset, train_preset
 
 __all__ = [
@@ -38,15 +38,9 @@ __all__ = [
     "reproduce",
     "findings",
     "Finding",
+    "pooled",
 ]
 
-THESIS_REWARDS = (
-    "fov-height-100-100",
-    "fov-height-100-300",
-    "fov-height-step",
-    "early-termination",
-)
-"""The reward configurations of thesis ch. 5, in the thesis's order."""
 BASELINES = (*THESIS_BASELINES, "explicit-lsd")
 """Baseline agents evaluated beside the trained ones: the thesis's three random agents
 (thesis 5.4) and the project's explicit landing-site detector."""
@@ -298,12 +292,6 @@ def top_action_share(actions: np.ndarray) -> float:
     collapsed onto one action."""
     counts = np.bincount(np.asarray(actions, dtype=np.int64))
     return float(counts.max() / counts.sum()) if counts.sum() else float("nan")
-
-
-def pooled(summaries: list[dict], outcome: str = "success") -> tuple[int, int]:
-    """``(count of outcome, episodes)`` over ``summaries``."""
-    n = sum(s["episodes"] for s in summaries)
-    return sum(s["outcomes"].get(outcome, 0) for s in summaries), n
 
 
 def mean_train_s(result: ArmResult, reward: str) -> float:
