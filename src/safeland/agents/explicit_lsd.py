@@ -104,7 +104,7 @@ class ExplicitLSDAgent(Agent):
         dx = np.where(np.abs(mx) > dead, np.sign(mx), 0).astype(np.int64)
         dy = np.where(np.abs(my) > dead, np.sign(my), 0).astype(np.int64)
         central = np.hypot(bx, by) <= 0.5 * z * self.camera.half_tan
-        can_climb = z + self.motion.step < self.motion.ceiling
+        can_climb = z + self.motion.step < self.motion.top
         dz = np.where(seen, np.where(central, -1, 0), np.where(can_climb, 1, 0)).astype(np.int64)
         return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)
 

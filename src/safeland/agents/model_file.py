@@ -173,6 +173,8 @@ def _allowed_classes() -> dict[str, type]:
 
 
 _CLASS_KWARGS = ("features_extractor_class", "activation_fn", "optimizer_class")
+_OPTIONAL_CLASS_KWARGS = ("vf_activation_fn",)
+"""Class arguments of safeland's ``LandingPolicy`` that may also be None."""
 
 
 def _policy_kwargs(model: ModelFile, entry: dict) -> dict[str, Any]:
@@ -182,7 +184,9 @@ def _policy_kwargs(model: ModelFile, entry: dict) -> dict[str, Any]:
     for key, value in entry.items():
         if key.startswith(":"):
             continue
-        if key in _CLASS_KWARGS:
+        if key in _OPTIONAL_CLASS_KWARGS and value is None:
+            out[key] = None
+        elif key in _CLASS_KWARGS + _OPTIONAL_CLASS_KWARGS:
             if value not in allowed:
                 raise model.fail(f"policy_kwargs.{key}", f"names {value!r}, not one of "
                                  f"{sorted(allowed)}")  # fmt: skip
@@ -285,8 +289,14 @@ def custom_objects(model: ModelFile, algo_cls: type, for_training: bool) -> dict
 
 
 def _policy_class(model: ModelFile, algo_cls: type, entry: dict) -> type:
-    """SB3's multi-input policy of ``algo_cls`` (safeland's observations are a Dict)."""
+    """SB3's multi-input policy of ``algo_cls`` (safeland's observations are a Dict), or
+    safeland's :class:`~safeland.train.policies.LandingPolicy` (its subclass) for a model
+    trained by ``safeland train``."""
     module = str(entry.get("__module__", ""))
+    if module == "safeland.train.policies":
+        from safeland.train.policies import LandingPolicy
+
+        return LandingPolicy
     if not module.startswith("stable_baselines3."):
         raise model.fail("policy_class", f"is not a Stable-Baselines3 policy ({module!r})")
     return algo_cls.policy_aliases["MultiInputPolicy"]

@@ -309,10 +309,10 @@ class LandingCore:
             x, y, z, yaw = (float(v) for v in pose)
         except (TypeError, ValueError):
             raise ConfigError(f"options['pose'] must be (x, y, z, yaw), got {pose!r}") from None
-        if not (x0 <= x <= x1 and y0 <= y <= y1 and 0.0 < z <= m.ceiling):
+        if not (x0 <= x <= x1 and y0 <= y <= y1 and 0.0 < z <= m.top):
             raise ConfigError(
                 f"options['pose'] must lie in the flyable volume x in {(x0, x1)}, y in "
-                f"{(y0, y1)}, z in (0, {m.ceiling}], got {pose!r}"
+                f"{(y0, y1)}, z in (0, {m.top}], got {pose!r}"
             )
         return np.array([x, y, z]), yaw
 

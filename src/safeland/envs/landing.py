@@ -25,7 +25,7 @@ def observation_space(config: EnvConfig, observe_safe_mask: bool = False) -> spa
         # Channel-first RGB so SB3 recognises an image.
         "image": spaces.Box(0, 255, (3, cam.height, cam.width), dtype=np.uint8),
         # Altitude above the floor in metres, between the floor and the ceiling.
-        "altitude": spaces.Box(0.0, config.motion.ceiling, (1,), dtype=np.float32),
+        "altitude": spaces.Box(0.0, config.motion.top, (1,), dtype=np.float32),
     }
     if config.task.observe_geofence:
         # x, y normalised to the flight area's walls, then cos(yaw), sin(yaw): all in [-1, 1].

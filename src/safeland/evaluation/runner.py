@@ -6,8 +6,10 @@ start is the pose ``LandingEnv().reset(seed=...)`` draws with that seed, and a h
 agent's random draws come from the same seed's second stream.
 Episodes are flown ``num_envs`` at a time in one :class:`~safeland.envs.LandingVectorEnv`, with
 one ``predict`` call per step for the whole batch; each slot is recorded until its episode
-ends (the slot then idles until the wave's last episode ends). Evaluation never uses early
-termination (thesis 5.3: it is a training device).
+ends (the slot then idles until the wave's last episode ends). Evaluation turns early
+termination off (thesis 5.3: it is a training device) unless
+``EvaluationConfig.early_termination`` keeps it, as the thesis's code, which tested in its
+training env (``lander.py``), did.
 """
 
 from __future__ import annotations
@@ -169,6 +171,7 @@ class EvaluationResult:
             "episode_seeds": [int(seeds[0]), int(seeds[-1])],
             "num_envs": self.evaluation.num_envs,
             "deterministic": self.evaluation.deterministic,
+            "early_termination": bool(self.config.task.early_termination),
             "safeland_version": __version__,
         }
 
@@ -203,11 +206,16 @@ class _Progress:
             print(file=sys.stderr)
 
 
-def evaluation_env_config(config: EnvConfig | None) -> EnvConfig:
+def evaluation_env_config(
+    config: EnvConfig | None, keep_early_termination: bool = False
+) -> EnvConfig:
     """The env config evaluation flies in: ``config`` without early termination (thesis 5.3:
-    a training device)."""
+    a training device), unless ``keep_early_termination`` (the thesis's code tested in its
+    training env, ``lander.py``)."""
     cfg = config if config is not None else EnvConfig()
-    return cfg.replace(task__early_termination=False) if cfg.task.early_termination else cfg
+    if cfg.task.early_termination and not keep_early_termination:
+        return cfg.replace(task__early_termination=False)
+    return cfg
 
 
 class _Run:
@@ -287,8 +295,8 @@ def evaluate(
     ``backend`` (a name or a :class:`~safeland.backends.base.Backend` of ``num_envs`` MAVs, as
     :class:`~safeland.envs.LandingEnv` takes it)."""
     agent = as_agent(agent)
-    cfg = config_for(agent, evaluation_env_config(config))
     ev = evaluation if evaluation is not None else EvaluationConfig()
+    cfg = config_for(agent, evaluation_env_config(config, ev.early_termination))
     name = name or agent.name
     ev.check_steps(cfg.task.max_steps)
     seeds = evaluation_seeds(ev.seed, ev.episodes)

@@ -22,6 +22,7 @@ __all__ = [
     "action_index",
     "lattice_delta",
     "apply_move",
+    "probe_collides",
     "sample_reset_pose",
     "flight_area",
     "geofence_position",
@@ -81,19 +82,36 @@ def apply_move(
     ``walls`` is each MAV's flight area ``(N, 4)`` (or one ``(4,)`` for all) as
     ``(x_min, x_max, y_min, y_max)``; by default ``motion``'s x and y ranges. Returns the new
     positions ``(N, 3)``, stopped at the boundary they hit, and whether each move collided
-    ``(N,)``. The floor is not a wall: reaching it is a touchdown, and the position is kept
-    at or above z = 0.
+    ``(N,)``: it ended more than ``motion.collision_tolerance`` metres from its target (0: any
+    move a wall or the ceiling stopped; the thesis's code, ``interaction.py`` ``move_3d``:
+    10 cm). The floor is not a wall: reaching it is a touchdown, and the position is kept at
+    or above z = 0.
     """
     target = position + delta
     w = flight_area(motion) if walls is None else np.asarray(walls, dtype=np.float64)
     x0, x1, y0, y1 = (w[..., k] for k in range(4))  # scalars, or (N,) per MAV
     x, y, z = target[:, 0], target[:, 1], target[:, 2]
-    collided = (x < x0) | (x > x1) | (y < y0) | (y > y1) | (z > motion.ceiling)
     clipped = np.empty_like(target)
     np.clip(x, x0, x1, out=clipped[:, 0])
     np.clip(y, y0, y1, out=clipped[:, 1])
-    np.clip(z, 0.0, motion.ceiling, out=clipped[:, 2])
+    np.minimum(z, motion.top, out=clipped[:, 2])
+    if motion.collision_tolerance > 0:
+        collided = np.linalg.norm(clipped - target, axis=1) > motion.collision_tolerance
+    else:
+        collided = (x < x0) | (x > x1) | (y < y0) | (y > y1) | (z > motion.top)
+    np.maximum(clipped[:, 2], 0.0, out=clipped[:, 2])
     return clipped, collided
+
+
+def probe_collides(position: np.ndarray, motion: MotionConfig, walls=None) -> bool:
+    """Whether the world-frame probe move ``motion.reset_probe`` from ``position`` (3,)
+    collides (False without a probe): the thesis's code redraws such a start pose
+    (``unrealcv_landing_base.py`` ``_reset``)."""
+    if motion.reset_probe is None:
+        return False
+    probe = np.asarray([motion.reset_probe])
+    _, collided = apply_move(position[None, :], probe, motion, walls)
+    return bool(collided[0])
 
 
 def geofence_position(position: np.ndarray, walls: np.ndarray) -> np.ndarray:
@@ -111,14 +129,18 @@ def sample_reset_pose(
     """One reset pose: x, y uniform in the flight area (``walls``, by default ``motion``'s x
     and y ranges), z uniform in the reset altitudes, yaw as the thesis's code draws it.
 
-    The draws are made in a fixed order (x, y, z, yaw) so that one seed gives one pose.
+    The draws are made in a fixed order (x, y, z, yaw) so that one seed gives one pose. A
+    pose whose probe move collides (:func:`probe_collides`) is drawn again.
     """
     x0, x1, y0, y1 = flight_area(motion, walls)
-    x = rng.uniform(x0, x1)
-    y = rng.uniform(y0, y1)
-    z = rng.uniform(*motion.z_range)
-    if motion.yaw_integer_degrees:
-        yaw = math.radians(int(rng.integers(0, 360)))
-    else:
-        yaw = float(rng.uniform(0.0, 2.0 * math.pi))
-    return np.array([x, y, z]), yaw
+    while True:
+        x = rng.uniform(x0, x1)
+        y = rng.uniform(y0, y1)
+        z = rng.uniform(*motion.z_range)
+        if motion.yaw_integer_degrees:
+            yaw = math.radians(int(rng.integers(0, 360)))
+        else:
+            yaw = float(rng.uniform(0.0, 2.0 * math.pi))
+        position = np.array([x, y, z])
+        if not probe_collides(position, motion, walls):
+            return position, yaw

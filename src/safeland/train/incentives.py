@@ -32,7 +32,7 @@ from safeland.agents.base import Agent, config_for
 from safeland.agents.baselines import JustLandAgent
 from safeland.agents.explicit_lsd import ExplicitLSDAgent
 from safeland.agents.rollout import fly_batch
-from safeland.config import REWARD_PRESETS, EnvConfig
+from safeland.config import REWARD_PRESETS, EnvConfig, Protocol
 from safeland.envs.vector import LandingVectorEnv
 from safeland.sim.motion import DOWN_ACTION, STATIONARY_ACTION, action_index, sample_reset_pose
 from safeland.train.run import training_env_config
@@ -126,12 +126,20 @@ class IncentiveRow:
 
 
 def run_policy(
-    policy: str, reward: str, starts: list[tuple], gamma: float = 0.99, config=None
+    policy: str,
+    reward: str,
+    starts: list[tuple],
+    gamma: float = 0.99,
+    config=None,
+    protocol: Protocol | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Fly scripted policy ``policy`` once from every start under reward preset ``reward`` in
-    its training conditions; returns per-start (return, discounted return, success, steps,
-    outcome)."""
-    cfg = training_env_config(config, reward)
+    its training conditions (``protocol``'s, when given); returns per-start (return,
+    discounted return, success, steps, outcome)."""
+    if protocol is not None:
+        cfg = protocol.env_config(reward, config)
+    else:
+        cfg = training_env_config(config, reward)
     agent = SCRIPTED_POLICIES[policy](cfg)
     cfg = config_for(agent, cfg)
     n = len(starts)
@@ -155,19 +163,24 @@ def incentive_table(
     seed: int = 2024,
     gamma: float = 0.99,
     config: EnvConfig | None = None,
+    protocol: Protocol | None = None,
 ) -> list[IncentiveRow]:
     """Every scripted policy under every reward preset (default: all) from ``n_starts``
-    fixed starts drawn with ``seed``."""
+    fixed starts drawn with ``seed``, in each preset's training conditions under
+    ``protocol`` (default: the project's env rules)."""
     rewards = list(REWARD_PRESETS) if rewards is None else rewards
     policies = list(SCRIPTED_POLICIES) if policies is None else policies
     for name in policies:
         if name not in SCRIPTED_POLICIES:
             raise ValueError(f"policy must be one of {sorted(SCRIPTED_POLICIES)}, got {name!r}")
-    starts = fixed_starts(n_starts, seed, config)
+    motion_from = protocol.env_config(rewards[0], config) if protocol is not None else config
+    starts = fixed_starts(n_starts, seed, motion_from)
     rows = []
     for reward in rewards:
         for name in policies:
-            ret, dret, success, steps, outcomes = run_policy(name, reward, starts, gamma, config)
+            ret, dret, success, steps, outcomes = run_policy(
+                name, reward, starts, gamma, config, protocol
+            )
             counts: dict[str, int] = {}
             for o in outcomes:
                 counts[str(o)] = counts.get(str(o), 0) + 1

@@ -67,7 +67,7 @@ class LoopbackAirSim(LoopbackServer):
         self.answer_ping = answer_ping
         m = self.config.motion
         # Walls in NED: north = world y, east = world x, down = -z (floor at d = origin).
-        self._lo = self.origin + np.array([m.y_range[0], m.x_range[0], -m.ceiling])
+        self._lo = self.origin + np.array([m.y_range[0], m.x_range[0], -m.top])
         self._hi = self.origin + np.array([m.y_range[1], m.x_range[1], 0.0])
         self.position = self.origin + np.array([0.0, 0.0, -m.z_range[1]])
         self.orientation = np.array([1.0, 0.0, 0.0, 0.0])  # w, x, y, z

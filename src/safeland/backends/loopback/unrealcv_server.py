@@ -95,7 +95,7 @@ class LoopbackUnrealCV(LoopbackServer):
         m = self.config.motion
         # Walls and ceiling in Unreal centimetres (y flips), floor at z = 0.
         self._lo = np.array([m.x_range[0] * 100, -m.y_range[1] * 100, 0.0])
-        self._hi = np.array([m.x_range[1] * 100, -m.y_range[0] * 100, m.ceiling * 100])
+        self._hi = np.array([m.x_range[1] * 100, -m.y_range[0] * 100, m.top * 100])
         self.location = np.array([0.0, 0.0, m.z_range[1] * 100])
         self.rotation = np.array([-90.0, -90.0, 0.0])
         self._state_lock = threading.Lock()
