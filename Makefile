@@ -24,8 +24,9 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(PY) -m safeland.demo --out $(DEMO_OUT) $(if $(TRAIN),--train,)
 
+# Two pytest workers (pytest-xdist, the dev extra): the suite is CPU-bound and this machine has 2 cores.
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2
 
 test-all: $(STAMP)
 	$(PY) -m pytest -q -m ''
