@@ -2,6 +2,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from safeland.agents.detector import file_sha256  # noqa: E402
 from safeland.config import EnvConfig  # noqa: E402
 from safeland.envs.landing import observation_space  # noqa: E402
 from safeland.train.extractors import MobileNetV2Features  # noqa: E402
@@ -12,7 +13,6 @@ from safeland.train.mobilenet import (  # noqa: E402
     MobileNetWeightsError,
     load_mobilenet_v2,
     preprocess,
-    sha256_of,
 )
 
 
@@ -104,7 +104,7 @@ def test_wrong_files_get_clear_errors(saved, tmp_path):
     with pytest.raises(MobileNetWeightsError, match="not a state dict of torchvision's mobilenet"):
         load_mobilenet_v2(other, sha256_prefix=None)
     # the default check: torchvision's ImageNet file only
-    assert not sha256_of(path).startswith(IMAGENET_SHA256_PREFIX)
+    assert not file_sha256(path).startswith(IMAGENET_SHA256_PREFIX)
     with pytest.raises(MobileNetWeightsError, match=IMAGENET_SHA256_PREFIX) as err:
         load_mobilenet_v2(path)
-    assert IMAGENET_WEIGHTS_URL in str(err.value) and sha256_of(path) in str(err.value)
+    assert IMAGENET_WEIGHTS_URL in str(err.value) and file_sha256(path) in str(err.value)

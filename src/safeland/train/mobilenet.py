@@ -13,11 +13,12 @@ and loads the state dict file of torchvision's ImageNet weights, which the user 
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import torch
 from torch import nn
+
+from safeland.agents.detector import file_sha256
 
 __all__ = [
     "IMAGENET_WEIGHTS_FILE",
@@ -27,7 +28,6 @@ __all__ = [
     "MobileNetV2",
     "load_mobilenet_v2",
     "preprocess",
-    "sha256_of",
     "FEATURES_SHAPE",
 ]
 
@@ -103,15 +103,6 @@ class MobileNetV2(nn.Module):
         return self.classifier(x)
 
 
-def sha256_of(path: str | Path) -> str:
-    """Hex SHA-256 of the file at ``path``."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def load_mobilenet_v2(
     path: str | Path, sha256_prefix: str | None = IMAGENET_SHA256_PREFIX
 ) -> MobileNetV2:
@@ -127,7 +118,7 @@ def load_mobilenet_v2(
     if not path.is_file():
         raise MobileNetWeightsError(f"{where} does not exist; get {IMAGENET_WEIGHTS_URL}")
     if sha256_prefix is not None:
-        digest = sha256_of(path)
+        digest = file_sha256(path)
         if not digest.startswith(sha256_prefix):
             raise MobileNetWeightsError(
                 f"{where} has SHA-256 {digest}, not torchvision's ImageNet weights "

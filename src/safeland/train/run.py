@@ -167,10 +167,11 @@ def resolve_encoder(
             from safeland.train.extractors import mobilenet_unavailable_reason
 
             return "cnn", mobilenet_unavailable_reason(None)
-        from safeland.train.mobilenet import load_mobilenet_v2, sha256_of
+        from safeland.agents.detector import file_sha256
+        from safeland.train.mobilenet import load_mobilenet_v2
 
         load_mobilenet_v2(mobilenet_weights)
-        digest = sha256_of(mobilenet_weights)
+        digest = file_sha256(mobilenet_weights)
         return "mobilenet-v2", f"weights {mobilenet_weights}, SHA-256 {digest}"
     return "cnn", "trainable CNN encoder (preset)"
 
