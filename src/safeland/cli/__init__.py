@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "train-segmenter": "train a learned landing-site detector on rendered views and masks",
     "distill": "teacher-student training (DAgger) of an image-only policy from explicit-lsd",
     "reproduce": "train and evaluate the thesis's four reward configurations; write a report",
+    "sweep": "a grid of trainings, each evaluated, as Ray Tune trials (local or a cluster)",
 }
 
 

@@ -21,6 +21,7 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -556,7 +557,14 @@ def _open_model(plan: _Plan, env: Any, out: Path, resume: bool, init_from: str |
     return model
 
 
-def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool):
+def _learn(
+    model: Any,
+    plan: _Plan,
+    out: Path,
+    resume: bool,
+    progress: bool,
+    on_checkpoint: Callable[[int], None] | None = None,
+):
     """Learn up to the budget with the logging, checkpoint and progress callbacks; returns
     the checkpoint callback and the segment this call adds to the record."""
     from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
@@ -566,6 +574,8 @@ def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool):
     def on_save(steps: int) -> None:
         record["checkpoint_steps"] = steps
         _write_json(out / RUN_FILE, record)
+        if on_checkpoint is not None:
+            on_checkpoint(steps)
 
     checkpoint = AtomicCheckpoint(out, plan.preset.checkpoint_every, on_save)
     callbacks = [RewardTermsLogger(), checkpoint, ProgressBar(plan.budget, disable=not progress)]
@@ -611,6 +621,7 @@ def train(
     init_from: str | Path | None = None,
     progress: bool = True,
     command: list[str] | None = None,
+    on_checkpoint: Callable[[int], None] | None = None,
 ) -> TrainResult:
     """Train ``preset`` into run directory ``out`` (see module docstring) and return the result.
 
@@ -621,7 +632,8 @@ def train(
     recorded preset, reward, seed and config, up to the recorded (or the new) budget.
     ``init_from`` (new runs only) starts from the weights of a saved model of the same
     architecture (:func:`initialise_from`) instead of a random initialisation; the step count
-    and any schedule start at 0.
+    and any schedule start at 0. ``on_checkpoint`` is called with the step count after each
+    checkpoint and its ``run.json`` are written (a sweep hands them to Ray Tune there).
     """
     _require_sb3()
     from safeland.train.callbacks import atomic_save
@@ -644,7 +656,7 @@ def train(
     )
     try:
         model = _open_model(plan, env, out, resume, init_from)
-        checkpoint, segment = _learn(model, plan, out, resume, progress)
+        checkpoint, segment = _learn(model, plan, out, resume, progress, on_checkpoint)
         wall, steps = time.perf_counter() - t0, int(model.num_timesteps)
         checkpoint.save()
         atomic_save(model.save, out / MODEL)

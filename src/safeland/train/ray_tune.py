@@ -1,0 +1,228 @@
+"""Run training jobs as Ray Tune trials: on this machine by default, on a Ray cluster with an
+address (``ray start --head`` / ``ray start --address``, or Ray's cluster launcher).
+
+A *job* is anything with a unique ``name``, the ``run_dir`` its checkpoints are written into
+(a ``safeland train`` run directory) and ``run(on_checkpoint) -> metrics``, which trains (or
+resumes, or skips when finished) and calls ``on_checkpoint(steps)`` after each checkpoint
+(:func:`safeland.train.run.train`'s hook). Each job becomes one Tune trial of one grid:
+
+- resources: each trial reserves ``cpus_per_job`` CPUs (its torch and numba threads), so Ray
+  runs as many side by side as the machine or cluster has room for;
+- checkpoints: each of the run's atomic checkpoints (``checkpoint.zip``, ``checkpoint.json``
+  and ``run.json``) is handed to Tune with ``tune.report(..., checkpoint=...)``; a trial that
+  dies is started again (``FailureConfig(max_failures)``) and first restores the newest of
+  Tune's checkpoint (``tune.get_checkpoint``) and its run directory's, then resumes, so its
+  step count continues;
+- a driver that was killed continues with ``resume=True`` (``Tuner.restore``): finished
+  trials are kept, unfinished and failed ones are run again from their checkpoints. A job
+  whose run is finished skips its training whatever Tune remembers, so nothing finished is
+  computed twice.
+
+Tune keeps its experiment state in ``storage`` (``tune/`` of a sweep directory; its
+``tuner.pkl`` is Ray's own file, written and read only by Ray). Every path must be on a file
+system all of the cluster's machines mount at the same place.
+
+Ray is imported only here (``pip install 'safeland[ray]'``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+__all__ = ["Job", "RayOutcome", "require_ray", "start_ray", "run_on_ray", "CHECKPOINT_FILES"]
+
+CHECKPOINT_FILES = ("checkpoint.zip", "checkpoint.json", "run.json")
+"""The files of a run directory one checkpoint consists of (:mod:`safeland.train.run`)."""
+
+
+class Job(Protocol):
+    """One training job (see the module docstring)."""
+
+    name: str
+    run_dir: Path
+
+    def run(self, on_checkpoint: Callable[[int], None]) -> dict[str, Any]: ...
+
+
+@dataclass
+class RayOutcome:
+    """What :func:`run_on_ray` ran: the last metrics of each finished job, the error of each
+    failed one."""
+
+    results: dict[str, dict[str, Any]] = field(default_factory=dict)
+    failed: dict[str, str] = field(default_factory=dict)
+
+
+def require_ray() -> None:
+    """Raise ImportError naming the extra when Ray Tune is not installed."""
+    try:
+        import ray  # noqa: F401
+        from ray import tune  # noqa: F401
+    except ImportError as exc:
+        raise ImportError(
+            f"sweeps run on Ray Tune ({exc}): pip install 'safeland[ray]'"
+        ) from None
+
+
+def _source_root() -> str:
+    """The folder the imported ``safeland`` package lives in (a source tree's ``src``)."""
+    import safeland
+
+    return str(Path(safeland.__file__).resolve().parent.parent)
+
+
+def start_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
+    """Connect to the Ray cluster at ``address``, or start Ray on this machine with
+    ``num_cpus`` CPUs (default all of them) whose workers import the same ``safeland`` as
+    this process. Returns whether it connected (False: Ray was already initialised)."""
+    require_ray()
+    import ray
+
+    if ray.is_initialized():
+        return False
+    if address is not None:
+        if num_cpus is not None:
+            raise ValueError("--cpus applies to a local Ray only; a cluster has its own CPUs")
+        ray.init(address=address)
+        return True
+    cpus = num_cpus if num_cpus is not None else os.cpu_count() or 1
+    if not isinstance(cpus, int) or cpus < 1:
+        raise ValueError(f"--cpus must be an integer >= 1, got {cpus!r}")
+    path = os.pathsep.join(p for p in (_source_root(), os.environ.get("PYTHONPATH")) if p)
+    ray.init(num_cpus=cpus, include_dashboard=False,
+             runtime_env={"env_vars": {"PYTHONPATH": path}})  # fmt: skip
+    return True
+
+
+def _steps(path: Path) -> int:
+    """The step count of a ``checkpoint.json`` (-1 when there is none)."""
+    try:
+        return int(json.loads(path.read_text())["num_timesteps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return -1
+
+
+def _report_checkpoint(run_dir: Path, steps: int) -> None:
+    """Hand the run's checkpoint files to Tune as one checkpoint of ``steps`` steps."""
+    from ray import tune
+
+    with tempfile.TemporaryDirectory(prefix="safeland-ckpt-") as tmp:
+        for name in CHECKPOINT_FILES:
+            shutil.copy2(run_dir / name, Path(tmp) / name)
+        tune.report({"num_timesteps": steps}, checkpoint=tune.Checkpoint.from_directory(tmp))
+
+
+def _restore_checkpoint(run_dir: Path) -> None:
+    """Put Tune's latest checkpoint of this trial into ``run_dir`` when it is newer than the
+    run directory's own (e.g. a run directory lost with its machine)."""
+    from ray import tune
+
+    checkpoint = tune.get_checkpoint()
+    if checkpoint is None or (run_dir / "model.zip").is_file():
+        return
+    from safeland.train.callbacks import atomic_save
+
+    with checkpoint.as_directory() as folder:
+        folder = Path(folder)
+        if _steps(folder / "checkpoint.json") <= _steps(run_dir / "checkpoint.json"):
+            return
+        run_dir.mkdir(parents=True, exist_ok=True)
+        for name in CHECKPOINT_FILES:
+            data = (folder / name).read_bytes()
+            atomic_save(lambda f, data=data: f.write(data), run_dir / name)
+
+
+def _trainable(config: dict[str, Any], jobs: dict[str, Job]) -> None:
+    """One Tune trial: restore, run the job reporting each checkpoint, report its metrics."""
+    from ray import tune
+
+    job = jobs[config["job"]]
+    run_dir = Path(job.run_dir)
+    _restore_checkpoint(run_dir)
+    metrics = job.run(lambda steps: _report_checkpoint(run_dir, steps))
+    tune.report({**metrics, "finished": 1})
+
+
+def _trial_name(trial: Any) -> str:
+    return str(trial.config["job"])
+
+
+def _cluster_cpus() -> float:
+    import ray
+
+    return float(ray.cluster_resources().get("CPU", 0))
+
+
+def _tuner(jobs: dict[str, Job], storage: Path, cpus_per_job: int, max_failures: int,
+           resume: bool, verbose: int):  # fmt: skip
+    from ray import tune
+
+    trainable = tune.with_resources(
+        tune.with_parameters(_trainable, jobs=jobs), {"cpu": cpus_per_job}
+    )
+    if resume and tune.Tuner.can_restore(str(storage)):
+        return tune.Tuner.restore(str(storage), trainable=trainable, resume_errored=True)
+    return tune.Tuner(
+        trainable,
+        param_space={"job": tune.grid_search(list(jobs))},
+        tune_config=tune.TuneConfig(
+            trial_name_creator=_trial_name, trial_dirname_creator=_trial_name
+        ),
+        run_config=tune.RunConfig(
+            name=storage.name,
+            storage_path=str(storage.parent),
+            failure_config=tune.FailureConfig(max_failures=max_failures),
+            checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
+            verbose=verbose,
+        ),
+    )
+
+
+def run_on_ray(
+    jobs: Sequence[Job],
+    storage: str | Path,
+    *,
+    cpus_per_job: int = 1,
+    max_failures: int = 3,
+    resume: bool = False,
+    address: str | None = None,
+    num_cpus: int | None = None,
+    verbose: int = 1,
+) -> RayOutcome:
+    """Run ``jobs`` as the trials of one Tune grid whose state lives in ``storage`` (see the
+    module docstring); Ray is started here (:func:`start_ray`) unless it already runs, and
+    shut down again if it was started here."""
+    names = [job.name for job in jobs]
+    if len(set(names)) != len(names):
+        raise ValueError(f"job names must be distinct, got {names}")
+    storage = Path(storage).resolve()
+    started = start_ray(address, num_cpus)
+    try:
+        cpus = _cluster_cpus()
+        if cpus_per_job > cpus:
+            raise ValueError(
+                f"resources.threads must be at most the {cpus:g} CPUs Ray has, got "
+                f"{cpus_per_job} (no trial could start)"
+            )
+        grid = _tuner({j.name: j for j in jobs}, storage, cpus_per_job, max_failures,
+                      resume, verbose).fit()  # fmt: skip
+        outcome = RayOutcome()
+        for result in grid:
+            name = result.config["job"]
+            if result.error is not None:
+                outcome.failed[name] = " ".join(str(result.error).split())[:500]
+            else:
+                outcome.results[name] = dict(result.metrics or {})
+        return outcome
+    finally:
+        if started:
+            import ray
+
+            ray.shutdown()
