@@ -66,9 +66,7 @@ def require_ray() -> None:
         import ray  # noqa: F401
         from ray import tune  # noqa: F401
     except ImportError as exc:
-        raise ImportError(
-            f"sweeps run on Ray Tune ({exc}): pip install 'safeland[ray]'"
-        ) from None
+        raise ImportError(f"sweeps run on Ray Tune ({exc}): pip install 'safeland[ray]'") from None
 
 
 def _source_root() -> str:

@@ -359,6 +359,12 @@ def _left_out_scenes(scenes: str, family: str | None) -> str:
     return ",".join(kept)
 
 
+def _given(settings: dict, key: str, default: Any) -> Any:
+    """``settings[key]``, or ``default`` when it is missing or null."""
+    value = settings.get(key)
+    return default if value is None else value
+
+
 def _slug(value: Any) -> str:
     return re.sub(r"[^A-Za-z0-9.+=-]+", "-", _as_text(value)).strip("-")[:40] or "x"
 
@@ -381,14 +387,14 @@ def _build_trial(settings: dict, values: dict[str, Any], evaluation, resources) 
                                 exclude=("name",))  # fmt: skip
     t = resources.threads
     preset = train_preset(name).replace(**changes, torch_threads=t, numba_threads=t)
-    reward = settings.get("reward") or preset.reward
+    reward = _given(settings, "reward", preset.reward)
     require(reward in REWARD_PRESETS, "train.reward", f"one of {sorted(REWARD_PRESETS)}", reward)
     seed = settings.get("seed", 0)
     check_seed(seed)
-    budget = settings.get("total_steps") or preset.total_steps
+    budget = _given(settings, "total_steps", preset.total_steps)
     require(isinstance(budget, int) and not isinstance(budget, bool) and budget >= 1,
             "train.total_steps", "an integer >= 1", budget)  # fmt: skip
-    scenes = settings.get("scenes") or "checkerboard"
+    scenes = _given(settings, "scenes", "checkerboard")
     require(isinstance(scenes, str), "train.scenes", "a scene set such as meadow:0-79", scenes)
     parse_scene_set(scenes)
     left_out = settings.get("leave_out")
@@ -621,8 +627,8 @@ def run_sweep(
     (only with the same trials)."""
     from safeland.train.ray_tune import require_ray, run_on_ray
 
-    require_ray()
     sweep = read_sweep_file(spec)
+    require_ray()
     root = Path(out).resolve()
     where = SweepDir(root)
     where.prepare(sweep, resume)
@@ -697,8 +703,12 @@ def summary_rows(root: str | Path) -> list[dict[str, Any]]:
             left = [f["left_out"] for f in done if f["left_out"] is not None]
             if left:
                 lk, ln = sum(a for a, _ in left), sum(b for _, b in left)
-                row["left_out"] = {"family": trials[0].left_out, "successes": lk,
-                                   "episodes": ln, "ci95": list(wilson_interval(lk, ln))}
+                row["left_out"] = {
+                    "family": trials[0].left_out,
+                    "successes": lk,
+                    "episodes": ln,
+                    "ci95": list(wilson_interval(lk, ln)),
+                }
         rows.append(row)
     return rows
 

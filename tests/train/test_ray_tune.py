@@ -1,0 +1,144 @@
+"""Sweeps on a local Ray: a trial killed mid-run resumes from its checkpoint; a sweep whose
+driver stopped continues with Tuner.restore and recomputes nothing finished."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("ray.tune")
+
+from safeland.train.sweep import SweepDir, run_sweep  # noqa: E402
+
+TINY_HP = (
+    "{num_envs: 4, n_steps: 16, batch_size: 32, n_epochs: 1, cnn_channels: [4, 8, 8], "
+    "image_features: 16, pi_layers: [16], vf_layers: [16], checkpoint_every: 512}"
+)
+
+
+def _spec(tmp_path, steps: int, max_failures: int = 2):
+    path = tmp_path / "sweep.yaml"
+    path.write_text(
+        f"name: kill-test\n"
+        f"train:\n  preset: fast\n  total_steps: {steps}\n  hp: {TINY_HP}\n"
+        f"axes:\n  seed: 2\n  reward: [fast, early-termination]\n"
+        f"evaluate:\n  episodes: 4\n  num_envs: 4\n"
+        f"resources:\n  threads: 1\n  max_failures: {max_failures}\n"
+    )
+    return path
+
+
+def _kill_after_first_checkpoint(result_json, killed: dict) -> None:
+    """Kill the trial's worker process once it has reported its first checkpoint."""
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline:
+        if result_json.is_file():
+            for line in result_json.read_text().splitlines():
+                row = json.loads(line)
+                if row.get("num_timesteps", 0) >= 512 and not row.get("finished"):
+                    killed.update(pid=row["pid"], steps=row["num_timesteps"])
+                    os.kill(row["pid"], signal.SIGKILL)
+                    return
+        time.sleep(0.05)
+
+
+@pytest.mark.slow
+def test_a_killed_trial_resumes_from_its_checkpoint_and_the_sweep_finishes(tmp_path):
+    out = tmp_path / "sweep"
+    victim = "reward-fast_seed-1"
+    killed: dict = {}
+    killer = threading.Thread(
+        target=_kill_after_first_checkpoint,
+        args=(out / "tune" / victim / "result.json", killed),
+        daemon=True,
+    )
+    killer.start()
+    outcome = run_sweep(_spec(tmp_path, 8192), out, num_cpus=2, verbose=0)
+    killer.join(timeout=1)
+    assert killed, "the trial was never seen at its first checkpoint"
+    assert outcome.failed == {} and len(outcome.results) == 4
+    where = SweepDir(out)
+    for trial in where.read().trials:
+        run_dir = where.run_dir(trial)
+        assert (run_dir / "model.zip").is_file()
+        assert (where.eval_dir(trial) / "summary.json").is_file()
+        record = json.loads((run_dir / "run.json").read_text())
+        assert record["finished"]["num_timesteps"] == 8192
+        starts = [s["start_steps"] for s in record["segments"]]
+        if trial.name == victim:
+            # killed after a checkpoint of >= 512 steps: the retry continued from one
+            assert len(starts) == 2 and starts[0] == 0 and starts[1] >= 512
+            assert record["segments"][1]["resumed"] is True
+        else:
+            assert starts == [0]
+    table = (out / "table.md").read_text()
+    assert "| reward=fast | 2/2 | " in table and "| reward=early-termination | 2/2 | " in table
+    rows = json.loads((out / "table.json").read_text())
+    assert [r["episodes"] for r in rows] == [8, 8]
+
+
+def _reported(out) -> dict[str, list[dict]]:
+    """Each trial's rows of Tune's ``result.json`` so far."""
+    rows = {}
+    for path in (out / "tune").glob("*/result.json"):
+        rows[path.parent.name] = [json.loads(x) for x in path.read_text().splitlines() if x]
+    return rows
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+@pytest.mark.slow
+def test_resume_after_the_driver_was_killed_keeps_finished_trials(tmp_path):
+    import safeland
+
+    spec, out = _spec(tmp_path, 8192), tmp_path / "sweep"
+    env = dict(os.environ, PYTHONPATH=str(Path(safeland.__file__).parents[1]))
+    driver = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from safeland.cli import main; sys.exit(main())",
+         "sweep", str(spec), "--out", str(out), "--cpus", "2"],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and driver.poll() is None:
+        rows = _reported(out)
+        done = {n for n, r in rows.items() if any(x.get("finished") for x in r)}
+        midway = {n for n, r in rows.items() if n not in done
+                  and any(x.get("num_timesteps", 0) >= 512 for x in r)}  # fmt: skip
+        if done and midway:
+            break
+        time.sleep(0.05)
+    os.killpg(driver.pid, signal.SIGKILL)  # the driver and the local Ray it started
+    driver.wait()
+    assert done and midway, "the sweep was not caught between a finished and a running trial"
+    pids = {x["pid"] for r in _reported(out).values() for x in r}
+    deadline = time.monotonic() + 120
+    while any(_alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.5)  # the trials' workers end once their Ray is gone
+    where = SweepDir(out)
+    trials = {t.name: t for t in where.read().trials}
+    models = {n: (where.run_dir(trials[n]) / "model.zip").stat().st_mtime_ns for n in done}
+    outcome = run_sweep(spec, out, num_cpus=2, resume=True, verbose=0)
+    assert outcome.failed == {} and set(outcome.results) == set(trials)
+    for name, trial in trials.items():
+        record = json.loads((where.run_dir(trial) / "run.json").read_text())
+        assert record["finished"]["num_timesteps"] == 8192
+        starts = [s["start_steps"] for s in record["segments"]]
+        if name in done:  # never recomputed
+            assert starts == [0]
+            assert (where.run_dir(trial) / "model.zip").stat().st_mtime_ns == models[name]
+        if name in midway:  # continued from its checkpoint
+            assert len(starts) == 2 and starts[1] >= 512
+    assert "2/2" in (out / "table.md").read_text()
