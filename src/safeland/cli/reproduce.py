@@ -61,6 +61,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="reproduce the thesis actor's bugs: a ReLU before the LogSoftmax, and the "
         "LogSoftmax over the batch axis in updates",
     )
+    parser.add_argument(
+        "--jobs",
+        type=int_at_least(1, "--jobs"),
+        default=None,
+        help="training runs at once, each in its own process (default: as many as the cores "
+        "hold at the preset's threads; 1: one after the other). Results do not depend on it",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -79,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         mobilenet_weights=args.mobilenet_weights,
         thesis_quirks=args.thesis_quirks,
         progress=not args.no_progress,
+        jobs=args.jobs,
     )
     print(report.read_text())
     print(f"report: {report}")

@@ -40,12 +40,19 @@ def _landing_env(vec_env: Any) -> Any:
 
 
 class ProgressBar(BaseCallback):
-    """tqdm bar over ``total`` env steps: steps, success rate (last 100 episodes), steps/s."""
+    """tqdm bar over ``total`` env steps: steps, success rate (last 100 episodes), steps/s.
 
-    def __init__(self, total: int, disable: bool = False):
+    ``on_progress`` (optional) is also called with the step count after every rollout and at
+    the end (how a run in a worker process reports to its parent's bar).
+    """
+
+    def __init__(
+        self, total: int, disable: bool = False, on_progress: Callable[[int], None] | None = None
+    ):
         super().__init__()
         self.total = int(total)
         self.disable = disable
+        self.on_progress = on_progress
         self.bar = None
 
     def _on_training_start(self) -> None:
@@ -72,11 +79,15 @@ class ProgressBar(BaseCallback):
         sps = (self.model.num_timesteps - self._n0) / elapsed
         self.bar.set_postfix_str(f"success {rate}, {sps:,.0f} steps/s", refresh=False)
         self.bar.update(self.model.num_timesteps - self.bar.n)
+        if self.on_progress is not None:
+            self.on_progress(int(self.model.num_timesteps))
 
     def _on_training_end(self) -> None:
         if self.bar is not None:
             self.bar.update(self.model.num_timesteps - self.bar.n)
             self.bar.close()
+        if self.on_progress is not None:
+            self.on_progress(int(self.model.num_timesteps))
 
 
 class RewardTermsLogger(BaseCallback):

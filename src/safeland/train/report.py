@@ -139,6 +139,13 @@ def _figure_lines(study: Study) -> list[str]:
     return lines
 
 
+def _jobs_phrase(study: Study) -> str:
+    """How many training runs went at once (a run's result does not depend on it)."""
+    if study.jobs > 1:
+        return f"up to {study.jobs} training runs at once, each in its own process"
+    return "training runs one after the other"
+
+
 def write_report(
     study: Study,
     arms: list[ArmResult],
@@ -157,7 +164,8 @@ def write_report(
         "",
         f"Protocol `{study.protocol.name}`. Every agent evaluated on the same {study.episodes} "
         f"episodes (evaluation seed {study.evaluation_seed}; paired starts). Total time "
-        f"{elapsed_s / 60:,.1f} min ({arm_times}, training and evaluation).",
+        f"{elapsed_s / 60:,.1f} min ({arm_times}, training and evaluation), "
+        f"{_jobs_phrase(study)}.",
     ]
     if len(study.arms) > 1:
         long = study.arms[1]
@@ -176,9 +184,9 @@ def write_report(
     lines += ["### Baselines (same episodes, same protocol)", ""] + _baseline_lines(baselines)
     if study.env_config("early-termination").motion.action_frame == "world":
         lines += [
-            "explicit-lsd (the project's reference, not the thesis's) steers by its view in "
-            "the camera's frame; with world-frame moves and no yaw in its observation its "
-            "steps point in a direction rotated by the unknown yaw.",
+            "explicit-lsd (the project's reference, not the thesis's) reads the safe mask, "
+            "and with world-frame moves also its heading (a compass), which no learned agent "
+            "here observes.",
             "",
         ]
     lines += ["## The thesis's findings, at 95 %", ""]

@@ -20,7 +20,7 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,6 +28,9 @@ from safeland.config import EnvConfig, EvaluationConfig, Protocol
 from safeland.config import protocol as protocol_named
 from safeland.train.findings import THESIS_BASELINES, THESIS_REWARDS, Finding, findings, pooled
 from safeland.train.presets import TrainPreset, train_preset
+
+if TYPE_CHECKING:
+    from safeland.train.jobs import TrainJob
 
 __all__ = [
     "THESIS_REWARDS",
@@ -83,6 +86,8 @@ class Study:
     incentive_starts: int
     progress: bool
     long_factor: int
+    jobs: int = 1
+    """Training runs at once, each in its own process."""
 
     def env_config(self, reward: str) -> EnvConfig:
         """The env config of ``reward`` under the protocol (camera of the encoder)."""
@@ -137,11 +142,13 @@ def plan_study(
     mobilenet_weights: str | None = None,
     thesis_quirks: bool = False,
     progress: bool = True,
+    jobs: int | None = None,
 ) -> Study:
     """Validate the arguments of :func:`reproduce` and resolve protocol, preset and encoder.
 
     ``long_factor`` 0 leaves the longer arm out; otherwise it trains one seed per
-    configuration with ``long_factor`` times the budget on ``long_envs`` envs.
+    configuration with ``long_factor`` times the budget on ``long_envs`` envs. ``jobs``
+    training runs go at once (default: as many as the cores hold at the preset's threads).
     """
     from safeland.train.run import resolve_encoder
 
@@ -151,6 +158,7 @@ def plan_study(
         ("--long-factor", long_factor, 0),
         ("--long-envs", long_envs, 1),
         ("--episodes", episodes, 1),
+        ("--jobs", 1 if jobs is None else jobs, 1),
     ):
         if not isinstance(value, int) or value < low:
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")  # fmt: skip
@@ -159,12 +167,16 @@ def plan_study(
     if budget < 1:
         raise ValueError(f"--budget must be an integer >= 1, got {budget}")
     encoder, note = resolve_encoder(tp, mobilenet_weights)
+    if jobs is None:
+        from safeland.train.jobs import default_workers
+
+        jobs = default_workers(tp)
     arms = [Arm("main", budget, seeds, tp.num_envs)]
     if long_factor > 0:
         arms.append(Arm("long", budget * long_factor, 1, long_envs, f"-x{long_factor}"))
     return Study(
         Path(out), proto, tp, encoder, note, mobilenet_weights, tuple(arms), episodes,
-        evaluation_seed, incentive_starts, progress, long_factor,
+        evaluation_seed, incentive_starts, progress, long_factor, jobs,
     )  # fmt: skip
 
 
@@ -178,30 +190,37 @@ def write_incentives(study: Study) -> str:
     return text
 
 
-def train_arm(study: Study, arm: Arm) -> dict[str, list[Path]]:
-    """Train (or reuse, or resume) every run of ``arm``; returns the run directories."""
-    from safeland.train.run import train
+def arm_jobs(study: Study, arm: Arm) -> dict[str, list[TrainJob]]:
+    """The training runs of ``arm`` as jobs, by configuration."""
+    from safeland.train.jobs import TrainJob
 
-    runs: dict[str, list[Path]] = {}
+    jobs: dict[str, list[TrainJob]] = {}
     for reward in THESIS_REWARDS:
         cfg = study.env_config(reward)
         for s in range(arm.seeds):
-            run_dir = study.out / "runs" / arm.run_name(reward, s)
-            if not (run_dir / "model.zip").is_file():
-                resume = (run_dir / "checkpoint.zip").is_file()
-                train(
+            jobs.setdefault(reward, []).append(
+                TrainJob(
+                    study.out / "runs" / arm.run_name(reward, s),
                     study.preset_for(reward, arm),
-                    run_dir,
-                    reward=cfg.reward,
-                    seed=s,
-                    total_steps=arm.budget,
-                    resume=resume,
-                    config=cfg,
-                    mobilenet_weights=study.mobilenet_weights,
-                    progress=study.progress,
+                    cfg.reward,
+                    s,
+                    arm.budget,
+                    cfg,
+                    study.mobilenet_weights,
                 )
-            runs.setdefault(reward, []).append(run_dir)
-    return runs
+            )
+    return jobs
+
+
+def train_arm(study: Study, arm: Arm) -> dict[str, list[Path]]:
+    """Train (or reuse, or resume) every run of ``arm``, ``study.jobs`` at once; returns the
+    run directories by configuration."""
+    from safeland.train.jobs import run_jobs
+
+    jobs = arm_jobs(study, arm)
+    flat = [j for reward in jobs for j in jobs[reward]]
+    run_jobs(flat, workers=study.jobs, progress=study.progress, desc=f"{arm.name} arm")
+    return {reward: [Path(j.out) for j in js] for reward, js in jobs.items()}
 
 
 def evaluate_arm(study: Study, arm: Arm, runs: dict[str, list[Path]]) -> ArmResult:

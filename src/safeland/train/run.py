@@ -21,6 +21,7 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -556,7 +557,14 @@ def _open_model(plan: _Plan, env: Any, out: Path, resume: bool, init_from: str |
     return model
 
 
-def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool):
+def _learn(
+    model: Any,
+    plan: _Plan,
+    out: Path,
+    resume: bool,
+    progress: bool,
+    on_progress: Callable[[int], None] | None = None,
+):
     """Learn up to the budget with the logging, checkpoint and progress callbacks; returns
     the checkpoint callback and the segment this call adds to the record."""
     from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
@@ -568,7 +576,8 @@ def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool):
         _write_json(out / RUN_FILE, record)
 
     checkpoint = AtomicCheckpoint(out, plan.preset.checkpoint_every, on_save)
-    callbacks = [RewardTermsLogger(), checkpoint, ProgressBar(plan.budget, disable=not progress)]
+    bar = ProgressBar(plan.budget, not progress, on_progress)
+    callbacks = [RewardTermsLogger(), checkpoint, bar]
     segment = {"start_steps": int(model.num_timesteps), "resumed": resume}
     record["segments"].append(segment)
     _write_json(out / RUN_FILE, record)
@@ -611,6 +620,7 @@ def train(
     init_from: str | Path | None = None,
     progress: bool = True,
     command: list[str] | None = None,
+    on_progress: Callable[[int], None] | None = None,
 ) -> TrainResult:
     """Train ``preset`` into run directory ``out`` (see module docstring) and return the result.
 
@@ -621,7 +631,8 @@ def train(
     recorded preset, reward, seed and config, up to the recorded (or the new) budget.
     ``init_from`` (new runs only) starts from the weights of a saved model of the same
     architecture (:func:`initialise_from`) instead of a random initialisation; the step count
-    and any schedule start at 0.
+    and any schedule start at 0. ``on_progress``, if given, is called with the step count
+    after every rollout.
     """
     _require_sb3()
     from safeland.train.callbacks import atomic_save
@@ -644,7 +655,7 @@ def train(
     )
     try:
         model = _open_model(plan, env, out, resume, init_from)
-        checkpoint, segment = _learn(model, plan, out, resume, progress)
+        checkpoint, segment = _learn(model, plan, out, resume, progress, on_progress)
         wall, steps = time.perf_counter() - t0, int(model.num_timesteps)
         checkpoint.save()
         atomic_save(model.save, out / MODEL)
