@@ -563,6 +563,7 @@ def _learn(
     out: Path,
     resume: bool,
     progress: bool,
+    on_progress: Callable[[int], None] | None = None,
     on_checkpoint: Callable[[int], None] | None = None,
 ):
     """Learn up to the budget with the logging, checkpoint and progress callbacks; returns
@@ -578,7 +579,8 @@ def _learn(
             on_checkpoint(steps)
 
     checkpoint = AtomicCheckpoint(out, plan.preset.checkpoint_every, on_save)
-    callbacks = [RewardTermsLogger(), checkpoint, ProgressBar(plan.budget, disable=not progress)]
+    bar = ProgressBar(plan.budget, not progress, on_progress)
+    callbacks = [RewardTermsLogger(), checkpoint, bar]
     segment = {"start_steps": int(model.num_timesteps), "resumed": resume}
     record["segments"].append(segment)
     _write_json(out / RUN_FILE, record)
@@ -621,6 +623,7 @@ def train(
     init_from: str | Path | None = None,
     progress: bool = True,
     command: list[str] | None = None,
+    on_progress: Callable[[int], None] | None = None,
     on_checkpoint: Callable[[int], None] | None = None,
 ) -> TrainResult:
     """Train ``preset`` into run directory ``out`` (see module docstring) and return the result.
@@ -632,8 +635,9 @@ def train(
     recorded preset, reward, seed and config, up to the recorded (or the new) budget.
     ``init_from`` (new runs only) starts from the weights of a saved model of the same
     architecture (:func:`initialise_from`) instead of a random initialisation; the step count
-    and any schedule start at 0. ``on_checkpoint`` is called with the step count after each
-    checkpoint and its ``run.json`` are written (a sweep hands them to Ray Tune there).
+    and any schedule start at 0. ``on_progress``, if given, is called with the step count
+    after every rollout; ``on_checkpoint`` after each checkpoint and its ``run.json`` are
+    written (a sweep hands them to Ray Tune there).
     """
     _require_sb3()
     from safeland.train.callbacks import atomic_save
@@ -656,7 +660,9 @@ def train(
     )
     try:
         model = _open_model(plan, env, out, resume, init_from)
-        checkpoint, segment = _learn(model, plan, out, resume, progress, on_checkpoint)
+        checkpoint, segment = _learn(
+            model, plan, out, resume, progress, on_progress, on_checkpoint
+        )
         wall, steps = time.perf_counter() - t0, int(model.num_timesteps)
         checkpoint.save()
         atomic_save(model.save, out / MODEL)
