@@ -39,6 +39,7 @@ other training scenes, evaluation scenes, episodes or seed (choose another ``--o
     PYTHONPATH=src python benchmarks/bench_heldout.py --leave-each-out --out runs/lofo
     PYTHONPATH=src python benchmarks/bench_heldout.py --leave-out glacier --out runs/lofo
     PYTHONPATH=src python benchmarks/bench_heldout.py --models runs/gen-ft/model.zip  # eval only
+    PYTHONPATH=src python benchmarks/bench_heldout.py --leave-each-out --ray auto  # on a cluster
 
 About an hour per training run of ``fast-finetune`` on 2 cores.
 """
@@ -46,6 +47,7 @@ About an hour per training run of ``fast-finetune`` on 2 cores.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import re
 import sys
@@ -507,6 +509,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--env", action="append", default=[], metavar="SECTION__FIELD=VALUE",
                    help="env config field for training and evaluation (repeatable)")  # fmt: skip
     p.add_argument("--no-baselines", action="store_true")
+    p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                   help="train the models as Ray Tune trials: on this machine, or on the Ray "
+                   "cluster at ADDRESS (e.g. auto)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no training progress bars")
     args = p.parse_args(argv)
     if args.families is None:
@@ -531,6 +536,44 @@ def _report_plan(args, jobs, evals, config) -> None:
         _log(line)
 
 
+@dataclass(frozen=True)
+class RayJob:
+    """One model's training (every run of its recipe) as a Ray Tune trial (``--ray``,
+    :mod:`safeland.train.ray_tune`): a trial that dies is retried and resumes each run from
+    its run directory, as a rerun of the benchmark does."""
+
+    name: str
+    recipe: str
+    job: TrainJob
+
+    @property
+    def out(self) -> Path:
+        return self.job.out
+
+    def run(self, progress: bool = False, on_checkpoint: Callable | None = None) -> None:
+        RECIPES[self.recipe].train(dataclasses.replace(self.job, progress=progress))
+
+
+def train_on_ray(args: argparse.Namespace, jobs: Sequence[Job], config: EnvConfig) -> None:
+    """Train every job's model as one Ray Tune trial, on this machine (``--ray``) or the
+    cluster at ``--ray ADDRESS``; each trial reserves the ``fast`` preset's threads (every
+    recipe trains its networks)."""
+    from ray import cloudpickle
+
+    from safeland.train.presets import train_preset
+    from safeland.train.ray_tune import run_jobs_on_ray
+
+    if __name__ != "__main__":  # imported from a file: Ray's workers cannot import it by name
+        cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    todo = [RayJob(f"{j.name}-seed{j.seed}", args.recipe, train_job(j, args, config))
+            for j in jobs if j.model is None]  # fmt: skip
+    fast = train_preset("fast")
+    threads = max(fast.torch_threads, fast.numba_threads, 1)
+    address = None if args.ray == "local" else args.ray
+    _log(f"training {len(todo)} models as Ray Tune trials ({address or 'local Ray'})")
+    run_jobs_on_ray(todo, args.out / "tune", cpus_per_job=threads, address=address)
+
+
 def run_study(args: argparse.Namespace) -> dict:
     """Train and evaluate what :func:`plan_jobs` plans, reusing what is done; the rows of
     the tables (``models``, ``baselines``)."""
@@ -538,6 +581,8 @@ def run_study(args: argparse.Namespace) -> dict:
     jobs = plan_jobs(args)
     evals = [plan_evaluations(job, args, config) for job in jobs]  # checks disjointness first
     _report_plan(args, jobs, evals, config)
+    if args.ray is not None:
+        train_on_ray(args, jobs, config)  # the loop below then finds every run done
     recipe = RECIPES[args.recipe]
     for i, (job, job_evals) in enumerate(zip(jobs, evals, strict=True), 1):
         if job.model is None:

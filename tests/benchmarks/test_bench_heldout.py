@@ -220,3 +220,24 @@ def test_segmenter_dagger_recipe_layout(tmp_path):
     assert recipe.companions(job) == {
         "explicit-learned": f"explicit-learned:{tmp_path / 'seed3-segmenter.pt'}"
     }
+
+
+@pytest.mark.slow
+def test_tiny_study_trains_its_models_as_ray_trials(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("ray.tune")
+    tiny = bench.fast_finetune("tiny", 256, 128, num_envs=4, batch_size=128, torch_threads=1,
+                               numba_threads=1, checkpoint_every=128)  # fmt: skip
+    monkeypatch.setitem(bench.RECIPES, "tiny", tiny)
+    argv = ["--recipe", "tiny", "--families", "meadow", "--train-scenes", "meadow:0-1",
+            "--seeds", "0", "1", "--eval-scenes", "1000-1000", "--episodes", "2",
+            "--env", "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
+            "--ray", "--out", str(tmp_path)]  # fmt: skip
+    assert bench.main(argv) == 0
+    assert "| trained seed 1 |" in capsys.readouterr().out
+    (experiment,) = (tmp_path / "tune").iterdir()
+    assert {p.name for p in experiment.iterdir() if p.is_dir()} == {
+        "trained-seed0", "trained-seed1"
+    }  # fmt: skip
+    for run in ("seed0-ft", "seed1-ft"):
+        record = json.loads((tmp_path / "tiny" / "trained" / run / "run.json").read_text())
+        assert record["finished"]["num_timesteps"] >= 128

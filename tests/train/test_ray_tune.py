@@ -142,3 +142,22 @@ def test_resume_after_the_driver_was_killed_keeps_finished_trials(tmp_path):
         if name in midway:  # continued from its checkpoint
             assert len(starts) == 2 and starts[1] >= 512
     assert "2/2" in (out / "table.md").read_text()
+
+
+@pytest.mark.slow
+def test_reproduce_trains_its_runs_as_ray_trials(tmp_path):
+    from safeland.train.findings import THESIS_REWARDS
+    from safeland.train.reproduce import reproduce
+
+    report = reproduce(
+        tmp_path, protocol="thesis", budget=40, seeds=1, long_factor=0, episodes=4,
+        incentive_starts=4, progress=False, ray="local",
+    )  # fmt: skip
+    assert "| early-termination |" in report.read_text()
+    for reward in THESIS_REWARDS:
+        record = json.loads((tmp_path / "runs" / f"{reward}-seed0" / "run.json").read_text())
+        assert record["finished"]["num_timesteps"] == 40
+    (experiment,) = (tmp_path / "tune" / "main").iterdir()
+    assert {p.name for p in experiment.iterdir() if p.is_dir()} == {
+        f"{r}-seed0" for r in THESIS_REWARDS
+    }

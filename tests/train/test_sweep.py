@@ -238,13 +238,13 @@ def test_one_trial_trains_evaluates_and_is_never_recomputed(tmp_path):
     where.prepare(sweep, resume=False)
     job = SweepJob(sweep.trials[0], tmp_path)
     seen = []
-    metrics = job.run(seen.append)
+    metrics = job.run(on_checkpoint=seen.append)
     assert metrics["num_timesteps"] == 128 and metrics["episodes"] == 3
     assert seen and seen[-1] == 128  # each checkpoint was announced
-    model = job.run_dir / "model.zip"
+    model = job.out / "model.zip"
     mtime = model.stat().st_mtime_ns
-    assert job.run(seen.append) == metrics and model.stat().st_mtime_ns == mtime
-    record = json.loads((job.run_dir / "run.json").read_text())
+    assert job.run(on_checkpoint=seen.append) == metrics and model.stat().st_mtime_ns == mtime
+    record = json.loads((job.out / "run.json").read_text())
     assert record["seed"] == 0 and record["preset"]["torch_threads"] == 1
     summary = json.loads((where.eval_dir(job.trial) / "summary.json").read_text())
     assert summary["agent"] == "trial" and summary["episodes"] == 3

@@ -68,6 +68,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="training runs at once, each in its own process (default: as many as the cores "
         "hold at the preset's threads; 1: one after the other). Results do not depend on it",
     )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        default=None,
+        metavar="ADDRESS",
+        help="run the trainings as Ray Tune trials (pip install 'safeland[ray]'): on this "
+        "machine, or on the Ray cluster at ADDRESS (e.g. auto); a dying run is retried from "
+        "its checkpoint",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
 
@@ -87,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
         thesis_quirks=args.thesis_quirks,
         progress=not args.no_progress,
         jobs=args.jobs,
+        ray=args.ray,
     )
     print(report.read_text())
     print(f"report: {report}")

@@ -62,8 +62,14 @@ class TrainJob:
         except (OSError, ValueError, TypeError):
             return 0
 
-    def run(self, progress: bool = True, on_progress: Callable[[int], None] | None = None) -> Path:
-        """Train, resume or reuse the run; returns its directory."""
+    def run(
+        self,
+        progress: bool = True,
+        on_progress: Callable[[int], None] | None = None,
+        on_checkpoint: Callable[[int], None] | None = None,
+    ) -> Path:
+        """Train, resume or reuse the run; returns its directory. ``on_progress`` and
+        ``on_checkpoint`` go to :func:`~safeland.train.run.train`."""
         from safeland.train.run import train
 
         out = Path(self.out)
@@ -80,6 +86,7 @@ class TrainJob:
                 segmenter=self.segmenter,
                 progress=progress,
                 on_progress=on_progress,
+                on_checkpoint=on_checkpoint,
             )
         return out
 

@@ -1,10 +1,12 @@
 """Run training jobs as Ray Tune trials: on this machine by default, on a Ray cluster with an
 address (``ray start --head`` / ``ray start --address``, or Ray's cluster launcher).
 
-A *job* is anything with a unique ``name``, the ``run_dir`` its checkpoints are written into
-(a ``safeland train`` run directory) and ``run(on_checkpoint) -> metrics``, which trains (or
-resumes, or skips when finished) and calls ``on_checkpoint(steps)`` after each checkpoint
-(:func:`safeland.train.run.train`'s hook). Each job becomes one Tune trial of one grid:
+A *job* is what :func:`safeland.train.jobs.run_jobs` runs in local processes, e.g. a
+:class:`~safeland.train.jobs.TrainJob`: a unique ``name``, its directory ``out`` and
+``run(progress=..., on_checkpoint=...)``, which trains (or resumes, or reuses a finished
+run) and calls ``on_checkpoint(steps)`` after each checkpoint of a run directory ``out``
+(:func:`safeland.train.run.train`'s hook); what it returns is reported to Tune when it is a
+mapping of metrics. Each job becomes one Tune trial of one grid:
 
 - resources: each trial reserves ``cpus_per_job`` CPUs (its torch and numba threads), so Ray
   runs as many side by side as the machine or cluster has room for;
@@ -12,7 +14,8 @@ resumes, or skips when finished) and calls ``on_checkpoint(steps)`` after each c
   and ``run.json``) is handed to Tune with ``tune.report(..., checkpoint=...)``; a trial that
   dies is started again (``FailureConfig(max_failures)``) and first restores the newest of
   Tune's checkpoint (``tune.get_checkpoint``) and its run directory's, then resumes, so its
-  step count continues;
+  step count continues (a run killed before its first checkpoint starts again; a job that
+  reports no checkpoints, such as a multi-stage recipe, resumes from its own directories);
 - a driver that was killed continues with ``resume=True`` (``Tuner.restore``): finished
   trials are kept, unfinished and failed ones are run again from their checkpoints. A job
   whose run is finished skips its training whatever Tune remembers, so nothing finished is
@@ -36,7 +39,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-__all__ = ["Job", "RayOutcome", "require_ray", "start_ray", "run_on_ray", "CHECKPOINT_FILES"]
+__all__ = [
+    "Job",
+    "RayOutcome",
+    "require_ray",
+    "start_ray",
+    "run_on_ray",
+    "run_jobs_on_ray",
+    "CHECKPOINT_FILES",
+]
 
 CHECKPOINT_FILES = ("checkpoint.zip", "checkpoint.json", "run.json")
 """The files of a run directory one checkpoint consists of (:mod:`safeland.train.run`)."""
@@ -46,9 +57,9 @@ class Job(Protocol):
     """One training job (see the module docstring)."""
 
     name: str
-    run_dir: Path
+    out: Path
 
-    def run(self, on_checkpoint: Callable[[int], None]) -> dict[str, Any]: ...
+    def run(self, progress: bool = ..., *, on_checkpoint: Callable[[int], None]) -> Any: ...
 
 
 @dataclass
@@ -119,11 +130,17 @@ def _report_checkpoint(run_dir: Path, steps: int) -> None:
 
 def _restore_checkpoint(run_dir: Path) -> None:
     """Put Tune's latest checkpoint of this trial into ``run_dir`` when it is newer than the
-    run directory's own (e.g. a run directory lost with its machine)."""
+    run directory's own (e.g. a run directory lost with its machine); clear a run that was
+    stopped before its first checkpoint (nothing in it to keep), so that it starts again."""
     from ray import tune
 
+    if (run_dir / "model.zip").is_file():
+        return
     checkpoint = tune.get_checkpoint()
-    if checkpoint is None or (run_dir / "model.zip").is_file():
+    begun = (run_dir / "run.json").is_file() and not (run_dir / "checkpoint.zip").is_file()
+    if checkpoint is None:
+        if begun:
+            shutil.rmtree(run_dir)
         return
     from safeland.train.callbacks import atomic_save
 
@@ -142,10 +159,10 @@ def _trainable(config: dict[str, Any], jobs: dict[str, Job]) -> None:
     from ray import tune
 
     job = jobs[config["job"]]
-    run_dir = Path(job.run_dir)
+    run_dir = Path(job.out)
     _restore_checkpoint(run_dir)
-    metrics = job.run(lambda steps: _report_checkpoint(run_dir, steps))
-    tune.report({**metrics, "finished": 1})
+    result = job.run(progress=False, on_checkpoint=lambda n: _report_checkpoint(run_dir, n))
+    tune.report({**(result if isinstance(result, dict) else {}), "finished": 1})
 
 
 def _trial_name(trial: Any) -> str:
@@ -224,3 +241,30 @@ def run_on_ray(
             import ray
 
             ray.shutdown()
+
+
+def run_jobs_on_ray(
+    jobs: Sequence[Job],
+    storage: str | Path,
+    *,
+    cpus_per_job: int = 1,
+    address: str | None = None,
+    num_cpus: int | None = None,
+    max_failures: int = 3,
+) -> list[Path]:
+    """:func:`safeland.train.jobs.run_jobs` on Ray: every job (finished ones reused) as a
+    trial reserving ``cpus_per_job`` CPUs (its threads), on this machine or the cluster at
+    ``address``, in a fresh Tune experiment under ``storage`` (the jobs' own directories
+    carry a rerun). Raises RuntimeError naming the jobs that failed ``max_failures`` + 1
+    times; returns the jobs' directories in order."""
+    import time
+
+    jobs = list(jobs)
+    experiment = Path(storage) / time.strftime("%Y%m%d-%H%M%S")
+    outcome = run_on_ray(jobs, experiment, cpus_per_job=cpus_per_job, max_failures=max_failures,
+                         address=address, num_cpus=num_cpus)  # fmt: skip
+    if outcome.failed:
+        name, error = next(iter(outcome.failed.items()))
+        raise RuntimeError(f"{len(outcome.failed)} training jobs failed on Ray, first {name}: "
+                           f"{error}")  # fmt: skip
+    return [Path(j.out) for j in jobs]

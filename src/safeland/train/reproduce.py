@@ -88,6 +88,9 @@ class Study:
     long_factor: int
     jobs: int = 1
     """Training runs at once, each in its own process."""
+    ray: str | None = None
+    """Run the trainings as Ray Tune trials instead (:mod:`safeland.train.ray_tune`):
+    ``local`` on a Ray started on this machine, else the address of a Ray cluster."""
 
     def env_config(self, reward: str) -> EnvConfig:
         """The env config of ``reward`` under the protocol (camera of the encoder)."""
@@ -143,12 +146,14 @@ def plan_study(
     thesis_quirks: bool = False,
     progress: bool = True,
     jobs: int | None = None,
+    ray: str | None = None,
 ) -> Study:
     """Validate the arguments of :func:`reproduce` and resolve protocol, preset and encoder.
 
     ``long_factor`` 0 leaves the longer arm out; otherwise it trains one seed per
     configuration with ``long_factor`` times the budget on ``long_envs`` envs. ``jobs``
-    training runs go at once (default: as many as the cores hold at the preset's threads).
+    training runs go at once (default: as many as the cores hold at the preset's threads);
+    ``ray`` (``local`` or a cluster's address) runs them as Ray Tune trials instead.
     """
     from safeland.train.run import resolve_encoder
 
@@ -167,6 +172,12 @@ def plan_study(
     if budget < 1:
         raise ValueError(f"--budget must be an integer >= 1, got {budget}")
     encoder, note = resolve_encoder(tp, mobilenet_weights)
+    if ray is not None:
+        from safeland.train.ray_tune import require_ray
+
+        if jobs is not None:
+            raise ValueError("--jobs sets local worker processes; with --ray, Ray places the runs")
+        require_ray()
     if jobs is None:
         from safeland.train.jobs import default_workers
 
@@ -176,7 +187,7 @@ def plan_study(
         arms.append(Arm("long", budget * long_factor, 1, long_envs, f"-x{long_factor}"))
     return Study(
         Path(out), proto, tp, encoder, note, mobilenet_weights, tuple(arms), episodes,
-        evaluation_seed, incentive_starts, progress, long_factor, jobs,
+        evaluation_seed, incentive_starts, progress, long_factor, jobs, ray,
     )  # fmt: skip
 
 
@@ -219,7 +230,15 @@ def train_arm(study: Study, arm: Arm) -> dict[str, list[Path]]:
 
     jobs = arm_jobs(study, arm)
     flat = [j for reward in jobs for j in jobs[reward]]
-    run_jobs(flat, workers=study.jobs, progress=study.progress, desc=f"{arm.name} arm")
+    if study.ray is not None:
+        from safeland.train.ray_tune import run_jobs_on_ray
+
+        threads = max(study.preset.torch_threads, study.preset.numba_threads, 1)
+        address = None if study.ray == "local" else study.ray
+        run_jobs_on_ray(flat, study.out / "tune" / arm.name, cpus_per_job=threads,
+                        address=address)  # fmt: skip
+    else:
+        run_jobs(flat, workers=study.jobs, progress=study.progress, desc=f"{arm.name} arm")
     return {reward: [Path(j.out) for j in js] for reward, js in jobs.items()}
 
 

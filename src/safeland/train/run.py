@@ -660,9 +660,7 @@ def train(
     )
     try:
         model = _open_model(plan, env, out, resume, init_from)
-        checkpoint, segment = _learn(
-            model, plan, out, resume, progress, on_progress, on_checkpoint
-        )
+        checkpoint, segment = _learn(model, plan, out, resume, progress, on_progress, on_checkpoint)
         wall, steps = time.perf_counter() - t0, int(model.num_timesteps)
         checkpoint.save()
         atomic_save(model.save, out / MODEL)

@@ -53,7 +53,6 @@ import itertools
 import json
 import math
 import re
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -81,7 +80,6 @@ __all__ = [
     "read_sweep_file",
     "parse_sweep",
     "SweepDir",
-    "run_state",
     "run_trial",
     "SweepJob",
     "run_sweep",
@@ -160,6 +158,13 @@ class Trial:
     def scenes(self) -> str:
         """The training scene set."""
         return self.config.scene.name
+
+    def train_job(self, run_dir: Path):
+        """The trial's training as a :class:`~safeland.train.jobs.TrainJob` into ``run_dir``."""
+        from safeland.train.jobs import TrainJob
+
+        return TrainJob(run_dir, self.preset, self.reward, self.seed, self.total_steps,
+                        self.config)  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -520,45 +525,6 @@ class SweepDir:
 # -- one trial ---------------------------------------------------------------------------------
 
 
-def run_state(run_dir: Path) -> str:
-    """``new`` (no run), ``done`` (``model.zip`` written), ``interrupted`` (a checkpoint to
-    resume) or ``unstarted`` (begun, stopped before its first checkpoint)."""
-    if not (run_dir / "run.json").is_file():
-        return "new"
-    if (run_dir / "model.zip").is_file():
-        return "done"
-    return "interrupted" if (run_dir / "checkpoint.zip").is_file() else "unstarted"
-
-
-def train_trial(
-    trial: Trial, run_dir: Path, on_checkpoint: Callable[[int], None] | None = None
-) -> str:
-    """Train ``trial`` into ``run_dir`` unless it is done: resume it from its checkpoint, or
-    start it (a run stopped before its first checkpoint starts again). Returns the state it
-    found (:func:`run_state`)."""
-    from safeland.train.run import train
-
-    state = run_state(run_dir)
-    if state == "done":
-        return state
-    if state == "unstarted":
-        shutil.rmtree(run_dir)  # nothing in it is worth keeping: no checkpoint yet
-    run_dir.parent.mkdir(parents=True, exist_ok=True)
-    train(
-        trial.preset,
-        run_dir,
-        reward=trial.reward,
-        seed=trial.seed,
-        total_steps=trial.total_steps,
-        resume=state == "interrupted",
-        config=trial.config,
-        progress=False,
-        command=["safeland", "sweep", trial.name],
-        on_checkpoint=on_checkpoint,
-    )
-    return state
-
-
 def evaluate_trial(trial: Trial, run_dir: Path, eval_dir: Path) -> dict[str, Any]:
     """Evaluate the trial's ``model.zip`` into ``eval_dir`` (as ``safeland evaluate``), or
     read the summary back when the evaluation is there."""
@@ -576,13 +542,16 @@ def evaluate_trial(trial: Trial, run_dir: Path, eval_dir: Path) -> dict[str, Any
 
 
 def run_trial(
-    trial: Trial, root: Path, on_checkpoint: Callable[[int], None] | None = None
+    trial: Trial,
+    root: Path,
+    progress: bool = False,
+    on_checkpoint: Callable[[int], None] | None = None,
 ) -> dict[str, Any]:
-    """Train (or resume, or skip) and evaluate one trial of the sweep in ``root``; returns
+    """Train (or resume, or reuse) and evaluate one trial of the sweep in ``root``; returns
     the figures a scheduler reports: steps, successes, episodes, success rate."""
     where = SweepDir(Path(root))
     run_dir, eval_dir = where.run_dir(trial), where.eval_dir(trial)
-    train_trial(trial, run_dir, on_checkpoint)
+    trial.train_job(run_dir).run(progress=progress, on_checkpoint=on_checkpoint)
     summary = evaluate_trial(trial, run_dir, eval_dir)
     record = json.loads((run_dir / "run.json").read_text())
     return {
@@ -595,7 +564,8 @@ def run_trial(
 
 @dataclass(frozen=True)
 class SweepJob:
-    """A trial as a job of :func:`safeland.train.ray_tune.run_on_ray`."""
+    """A trial as a job of :func:`safeland.train.ray_tune.run_on_ray`: its training
+    (:meth:`Trial.train_job`) and then its evaluation."""
 
     trial: Trial
     root: Path
@@ -605,11 +575,14 @@ class SweepJob:
         return self.trial.name
 
     @property
-    def run_dir(self) -> Path:
+    def out(self) -> Path:
+        """The trial's run directory."""
         return SweepDir(self.root).run_dir(self.trial)
 
-    def run(self, on_checkpoint: Callable[[int], None] | None = None) -> dict[str, Any]:
-        return run_trial(self.trial, self.root, on_checkpoint)
+    def run(
+        self, progress: bool = False, on_checkpoint: Callable[[int], None] | None = None
+    ) -> dict[str, Any]:
+        return run_trial(self.trial, self.root, progress, on_checkpoint)
 
 
 def run_sweep(
