@@ -87,3 +87,8 @@ def test_top_action_share_measures_a_collapsed_policy():
 
     assert top_action_share(np.array([3, 3, 3, 3])) == 1.0
     assert top_action_share(np.array([1, 2, 2, 5])) == 0.5
+
+
+def test_ray_and_jobs_do_not_mix(tmp_path):
+    with pytest.raises(ValueError, match="with --ray, Ray places the runs"):
+        plan_study(tmp_path, ray="local", jobs=2)

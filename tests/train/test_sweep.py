@@ -250,3 +250,12 @@ def test_one_trial_trains_evaluates_and_is_never_recomputed(tmp_path):
     assert summary["agent"] == "trial" and summary["episodes"] == 3
     (row,) = summary_rows(tmp_path)
     assert row["done"] == 1 and row["episodes"] == 3
+
+
+@pytest.mark.parametrize("name", ["rewards-by-seed", "leave-one-family-out"])
+def test_the_shipped_sweep_files_parse(name):
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "configs" / "sweeps" / f"{name}.yaml"
+    sweep = read_sweep_file(path)
+    assert sweep.name == name and len(sweep.trials) in (6, 8)

@@ -14,7 +14,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         default=None,
         metavar="SPEC.yaml",
-        help="sweep file: base train command, axes, evaluation (see docs/sweeps.md)",
+        help="sweep file: base train command, axes, evaluation (README, Sweeps)",
     )
     parser.add_argument("--out", default=None, help="sweep directory (new, or with --resume)")
     parser.add_argument(
