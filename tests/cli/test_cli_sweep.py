@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import safeland
 from safeland.cli import main
 
@@ -48,6 +50,7 @@ def test_sweep_arguments_are_checked(tmp_path, capsys):
 
 
 def test_report_rebuilds_the_table(tmp_path, capsys):
+    pytest.importorskip("stable_baselines3")  # atomic writes
     from safeland.train.sweep import SweepDir, parse_sweep
 
     sweep = parse_sweep({"axes": {"seed": 2}})

@@ -160,6 +160,7 @@ def test_sweep_files_are_bounded_yaml(tmp_path):
 
 
 def test_a_sweep_directory_is_new_or_resumed_with_the_same_trials(tmp_path):
+    pytest.importorskip("stable_baselines3")  # atomic writes
     sweep = parse_sweep(_doc(axes={"seed": 2}))
     where = SweepDir(tmp_path / "s")
     where.prepare(sweep, resume=False)
@@ -189,6 +190,7 @@ def _fake_trial(where, trial, successes, episodes, wall, families=None):
 
 
 def test_the_table_pools_seeds_with_wilson_intervals_and_their_spread(tmp_path):
+    pytest.importorskip("stable_baselines3")  # atomic writes
     sweep = parse_sweep(_doc(axes={"reward": ["fast", "early-termination"], "seed": 3}))
     where = SweepDir(tmp_path)
     where.prepare(sweep, resume=False)
@@ -214,6 +216,7 @@ def test_the_table_pools_seeds_with_wilson_intervals_and_their_spread(tmp_path):
 
 
 def test_the_table_counts_the_left_out_family(tmp_path):
+    pytest.importorskip("stable_baselines3")  # atomic writes
     sweep = parse_sweep(_doc(train={"scenes": "meadow:0-3,urban:0-3", "hp": TINY_HP},
                              axes={"leave_out": ["urban"], "seed": 2},
                              evaluate={"scenes": "meadow:9,urban:9"}))  # fmt: skip
