@@ -108,3 +108,36 @@ def test_wrong_files_get_clear_errors(saved, tmp_path):
     with pytest.raises(MobileNetWeightsError, match=IMAGENET_SHA256_PREFIX) as err:
         load_mobilenet_v2(path)
     assert IMAGENET_WEIGHTS_URL in str(err.value) and file_sha256(path) in str(err.value)
+
+
+def test_frozen_features_are_computed_once_per_frame(saved):
+    net, path = saved
+    space = observation_space(EnvConfig().replace(camera__width=320, camera__height=240))
+    ex = MobileNetV2Features(space, str(path), sha256_prefix=None)
+    frames = torch.rand(6, 3, 240, 320)
+    calls = []
+    real = ex.features.forward
+    ex.features.forward = lambda x: calls.append(len(x)) or real(x)
+    rollout = torch.cat([ex.image_features(frames[i : i + 1]) for i in range(6)])
+    minibatch = ex.image_features(frames[[4, 1, 3]])  # an update epoch's minibatch
+    assert calls == [1] * 6  # the minibatch came from the memo
+    torch.testing.assert_close(minibatch, rollout[[4, 1, 3]])
+    with torch.no_grad():
+        direct = net.features(preprocess(frames)).flatten(1)
+    torch.testing.assert_close(rollout, direct, atol=1e-5, rtol=1e-4)
+
+
+def test_the_memo_holds_at_most_its_bytes():
+    from safeland.train.extractors import FrozenMemo
+
+    memo = FrozenMemo(max_bytes=3 * 10 * 4)  # three outputs of 10 float32
+    x = torch.rand(5, 7)
+
+    def compute(idx):
+        return x[idx].sum(1, keepdim=True).expand(-1, 10).clone()
+
+    out = memo((x,), compute)
+    assert len(memo) <= 3 and memo._bytes <= memo.max_bytes
+    torch.testing.assert_close(out, compute(torch.arange(5)))
+    torch.testing.assert_close(memo((x[:2],), compute), compute(torch.arange(2)))
+    assert len(memo) <= 3

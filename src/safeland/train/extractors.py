@@ -20,6 +20,7 @@ This module imports torch; ``safeland.train`` imports it only when a model is bu
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 try:
@@ -39,7 +40,13 @@ from safeland.train.mobilenet import (
     preprocess,
 )
 
-__all__ = ["SmallCNN", "MobileNetV2Features", "SegmenterFeatures", "mobilenet_unavailable_reason"]
+__all__ = [
+    "SmallCNN",
+    "MobileNetV2Features",
+    "SegmenterFeatures",
+    "FrozenMemo",
+    "mobilenet_unavailable_reason",
+]
 
 
 class _AltitudeScale(nn.Module):
@@ -139,6 +146,61 @@ def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
     return None
 
 
+class FrozenMemo:
+    """Outputs of a frozen, deterministic network, by a 16-byte digest of each sample's
+    input bytes, holding at most ``max_bytes`` of outputs (cleared whole when full).
+
+    PPO's update epochs see the rollout's observations again; for a network nothing of which
+    is trained, recomputing them costs more than the rest of the update. A memoised output is
+    the one computed at rollout time (at that batch's size; batched and single forwards
+    agree to float rounding).
+    """
+
+    def __init__(self, max_bytes: int):
+        self.max_bytes = int(max_bytes)
+        self._out: dict[bytes, torch.Tensor] = {}
+        self._bytes = 0
+
+    def __len__(self) -> int:
+        return len(self._out)
+
+    def clear(self) -> None:
+        self._out.clear()
+        self._bytes = 0
+
+    def __call__(
+        self, inputs: tuple[torch.Tensor, ...], compute: Callable[[torch.Tensor], torch.Tensor]
+    ) -> torch.Tensor:
+        """Per-sample outputs for the batch ``inputs`` (CPU tensors sharing the batch axis);
+        ``compute(idx)`` returns the outputs of the samples ``idx`` not memoised yet."""
+        import hashlib
+
+        arrays = [t.detach().numpy() for t in inputs]
+        keys = [
+            hashlib.blake2b(b"".join(a[i].tobytes() for a in arrays), digest_size=16).digest()
+            for i in range(arrays[0].shape[0])
+        ]
+        out: list[torch.Tensor | None] = [self._out.get(k) for k in keys]
+        missing = [i for i, v in enumerate(out) if v is None]
+        if missing:
+            with torch.no_grad():
+                new = compute(torch.as_tensor(missing))
+            size = new[0].numel() * new.element_size()
+            for j, i in enumerate(missing):
+                out[i] = new[j]
+                if self._bytes + size > self.max_bytes:
+                    self.clear()
+                if size <= self.max_bytes:
+                    self._out[keys[i]] = new[j]
+                    self._bytes += size
+        return torch.stack(out)
+
+
+MEMO_BYTES = 256 * 2**20
+"""Default bound of a frozen encoder's :class:`FrozenMemo`: 256 MiB (about 1,000 MobileNetV2
+feature maps of 62,720 floats, several of the thesis protocol's rollouts)."""
+
+
 class MobileNetV2Features(BaseFeaturesExtractor):
     """The thesis's observation: [z] followed by flattened frozen MobileNetV2 features (the
     geofence, when observed, between them).
@@ -147,7 +209,9 @@ class MobileNetV2Features(BaseFeaturesExtractor):
     :func:`~safeland.train.mobilenet.load_mobilenet_v2`, whose ``sha256_prefix`` is passed
     on). Each frame of the batch is preprocessed as the thesis's code did
     (:func:`~safeland.train.mobilenet.preprocess`) and the 1280 x 7 x 7 output flattened
-    (62,720 features), the whole batch in one forward pass. Nothing of it is trained.
+    (62,720 features), the whole batch in one forward pass. Nothing of it is trained, so its
+    features are memoised (:class:`FrozenMemo`, at most ``memo_bytes``): each frame goes
+    through the network once, at rollout time, not again in every update epoch.
     """
 
     def __init__(
@@ -156,6 +220,7 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         weights_path: str,
         altitude_input: str = "fraction",
         sha256_prefix: str | None = IMAGENET_SHA256_PREFIX,
+        memo_bytes: int = MEMO_BYTES,
     ):
         net = load_mobilenet_v2(weights_path, sha256_prefix)
         extra = 1 + _geofence_dim(observation_space)
@@ -166,6 +231,7 @@ class MobileNetV2Features(BaseFeaturesExtractor):
             p.requires_grad_(False)
         ceiling = float(observation_space["altitude"].high[0])
         self.altitude = _AltitudeScale(ceiling, altitude_input)
+        self.memo = FrozenMemo(memo_bytes)
 
     def train(self, mode: bool = True) -> MobileNetV2Features:
         """Keep the frozen network in eval mode (batch norm uses its ImageNet statistics)."""
@@ -173,12 +239,16 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         self.features.eval()
         return self
 
+    def image_features(self, image: torch.Tensor) -> torch.Tensor:
+        """Flattened frozen features ``(B, 62720)`` of frames ``(B, 3, H, W)`` in [0, 1]."""
+        if image.device.type != "cpu":
+            with torch.no_grad():
+                return self.features(preprocess(image)).flatten(1)
+        return self.memo((image,), lambda idx: self.features(preprocess(image[idx])).flatten(1))
+
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
-        with torch.no_grad():
-            f = self.features(preprocess(observations["image"]))
-        return torch.cat(
-            [*_scalars(self.altitude, observations, self.geofence), f.flatten(1)], dim=1
-        )
+        f = self.image_features(observations["image"])
+        return torch.cat([*_scalars(self.altitude, observations, self.geofence), f], dim=1)
 
 
 class SegmenterFeatures(BaseFeaturesExtractor):
@@ -194,9 +264,8 @@ class SegmenterFeatures(BaseFeaturesExtractor):
     (saved in the model file); :meth:`load_detector` fills them from a segmenter file before
     training.
 
-    The detector is frozen and deterministic, so its output for an image is memoised: PPO's
-    update epochs see the rollout's images again, and recomputing the detector for them
-    would cost more than the rest of the update.
+    The detector is frozen and deterministic, so its output for an image is memoised
+    (:class:`FrozenMemo`, at most ``memo_size`` outputs).
     """
 
     def __init__(
@@ -233,8 +302,7 @@ class SegmenterFeatures(BaseFeaturesExtractor):
             n_flat = self.head(torch.zeros(1, 1, h // 4, w // 4)).shape[1]
         self.linear = nn.Sequential(nn.Linear(n_flat, image_features), nn.ReLU())
         self.altitude = _AltitudeScale(float(observation_space["altitude"].high[0]))
-        self._memo: dict[bytes, torch.Tensor] = {}  # 16-byte digest -> (H/4, W/4)
-        self._memo_size = int(memo_size)
+        self.memo = FrozenMemo(memo_size * (h // 4) * (w // 4) * 4)  # float32 outputs
 
     def load_detector(self, path: str | Path) -> dict:
         """Copy the weights of the segmenter file ``path`` into the frozen detector; returns
@@ -248,30 +316,17 @@ class SegmenterFeatures(BaseFeaturesExtractor):
                 f"{self.detector.arch}"
             )
         self.detector.load_state_dict(net.state_dict())
-        self._memo.clear()
+        self.memo.clear()
         return meta
 
     def safe_probability(self, image: torch.Tensor, altitude: torch.Tensor) -> torch.Tensor:
         """The detector's safe probability per cell ``(B, 1, H/4, W/4)``, memoised by a
         digest of each image's and altitude's bytes."""
-        import hashlib
 
-        img, alt = image.numpy(), altitude.numpy()
-        keys = [
-            hashlib.blake2b(img[i].tobytes() + alt[i].tobytes(), digest_size=16).digest()
-            for i in range(img.shape[0])
-        ]
-        out: list[torch.Tensor | None] = [self._memo.get(k) for k in keys]
-        missing = [i for i, v in enumerate(out) if v is None]
-        if missing:
-            idx = torch.as_tensor(missing)
-            with torch.no_grad():
-                p = torch.sigmoid(self.detector(image[idx], altitude[idx]))
-            if len(self._memo) + len(missing) > self._memo_size:
-                self._memo.clear()
-            for j, i in enumerate(missing):
-                out[i] = self._memo[keys[i]] = p[j]
-        return torch.stack(out)[:, None]
+        def compute(idx: torch.Tensor) -> torch.Tensor:
+            return torch.sigmoid(self.detector(image[idx], altitude[idx]))
+
+        return self.memo((image, altitude), compute)[:, None]
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         image, altitude = observations["image"], observations["altitude"]
