@@ -173,6 +173,28 @@ def test_cli_trains_and_explicit_learned_evaluates(tmp_path, capsys):
     assert summary["agent"] == "explicit-learned" and summary["episodes"] == 4
 
 
+def test_cli_arch_sets_the_detector_shape_and_refuses_unknown_fields(tmp_path, capsys):
+    from safeland.cli import main
+
+    seg = tmp_path / "wide.pt"
+    argv = ["train-segmenter", "--scene", "checkerboard", "--out", str(seg), "--steps", "2",
+            "--batch-size", "8", "--no-progress", "--arch", "stem=8", "--arch",
+            "dilations=1,2"]  # fmt: skip
+    assert main(argv) == 0
+    net, _ = load_segmenter(seg)
+    assert net.arch.stem == 8 and net.arch.dilations == (1, 2) and net.arch.width == 32
+    for bad, message in (
+        ("ceiling=3", "no field 'ceiling'"),
+        ("depth=3", "no field 'depth'"),
+        ("stem=0", "stem must be an integer in"),
+        ("stem", "FIELD=VALUE"),
+    ):
+        code = main(["train-segmenter", "--scene", "checkerboard", "--out",
+                     str(tmp_path / "x.pt"), "--arch", bad])  # fmt: skip
+        assert code == 2 and message in capsys.readouterr().err
+        assert not (tmp_path / "x.pt").exists()
+
+
 def _obs_space():
     from safeland.envs import LandingEnv
 

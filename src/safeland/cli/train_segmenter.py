@@ -31,12 +31,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="env config field for camera, motion and scene settings, e.g. "
         "camera__width=32 (repeatable)",
     )
+    parser.add_argument(
+        "--arch",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="detector shape (SegmenterArch): stem, width or dilations, e.g. stem=32 or "
+        "dilations=1,2,4,8,1 (repeatable; default stem=16 width=32 dilations=1,2,4,8)",
+    )
     parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
     parser.add_argument("--no-progress", action="store_true", help="no progress line")
 
 
 def run(args: argparse.Namespace) -> int:
-    from safeland.cli._assignments import parse_env_overrides
+    from safeland.cli._assignments import parse_assignments, parse_env_overrides
     from safeland.config import EnvConfig
     from safeland.sim.scenes.make import SceneCollection
     from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
@@ -61,10 +69,13 @@ def run(args: argparse.Namespace) -> int:
     if args.batch_size is not None:
         changes["batch_size"] = args.batch_size
     training = SegmenterTraining(**changes)
+    shape = parse_assignments(args.arch, SegmenterArch(), "--arch", "FIELD=VALUE (e.g. stem=32)",
+                              exclude=("ceiling",))  # fmt: skip
     train_set = parse_scene_set(args.scene)
     if args.eval_scene is not None:
         check_disjoint(train_set, args.eval_scene)
     config = EnvConfig().replace(**parse_env_overrides(args.env))
+    arch = SegmenterArch(ceiling=float(config.motion.ceiling), **shape)  # checked before work
     scene_config = config.scene
     scenes = SceneCollection(train_set, scene_config)
     print(f"safeland train-segmenter: generating {len(scenes)} scenes", file=sys.stderr)
@@ -73,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         materialised,
         camera=config.camera,
         motion=config.motion,
-        arch=SegmenterArch(ceiling=float(config.motion.ceiling)),
+        arch=arch,
         training=training,
         seed=args.seed,
         progress=not args.no_progress,
