@@ -100,6 +100,32 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _proc(pid: str, name: str) -> bytes:
+    try:
+        return (Path("/proc") / pid / name).read_bytes()
+    except OSError:
+        return b""
+
+
+def _children(parent: int, command: str) -> set[str]:
+    """Process ids of ``parent``'s children running ``command``."""
+    found = set()
+    for entry in Path("/proc").iterdir():
+        stat = _proc(entry.name, "stat").decode(errors="replace")
+        if entry.name.isdigit() and stat:
+            fields = stat.rpartition(")")[2].split()
+            if fields[1] == str(parent) and f"({command})" in stat:
+                found.add(entry.name)
+    return found
+
+
+def _workers_of(raylets: set[str]) -> set[int]:
+    """Ray worker processes of the raylets ``raylets`` (their ``RAY_RAYLET_PID``)."""
+    marks = {f"RAY_RAYLET_PID={r}".encode() for r in raylets}
+    return {int(e.name) for e in Path("/proc").iterdir() if e.name.isdigit()
+            and marks & set(_proc(e.name, "environ").split(b"\0"))}  # fmt: skip
+
+
 @pytest.mark.slow
 def test_resume_after_the_driver_was_killed_keeps_finished_trials(tmp_path):
     import safeland
@@ -114,32 +140,36 @@ def test_resume_after_the_driver_was_killed_keeps_finished_trials(tmp_path):
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and driver.poll() is None:
         rows = _reported(out)
-        done = {n for n, r in rows.items() if any(x.get("finished") for x in r)}
-        midway = {n for n, r in rows.items() if n not in done
-                  and any(x.get("num_timesteps", 0) >= 512 for x in r)}  # fmt: skip
-        if done and midway:
-            break
+        steps = {n: max((x.get("num_timesteps", 0) for x in r), default=0) for n, r in rows.items()}
+        finished = any(x.get("finished") for r in rows.values() for x in r)
+        if finished and any(512 <= n < 8192 for n in steps.values()):
+            break  # one trial finished, another past its first checkpoint
         time.sleep(0.05)
-    os.killpg(driver.pid, signal.SIGKILL)  # the driver and the local Ray it started
+    # The driver, the local Ray it started and that Ray's workers (which would otherwise go on
+    # for up to a minute and might finish a run): a machine that lost its power.
+    raylets = _children(driver.pid, "raylet")
+    os.killpg(driver.pid, signal.SIGKILL)
+    assert raylets
+    for pid in _workers_of(raylets):  # each its own process group
+        os.kill(pid, signal.SIGKILL)
     driver.wait()
-    assert done and midway, "the sweep was not caught between a finished and a running trial"
-    pids = {x["pid"] for r in _reported(out).values() for x in r}
-    deadline = time.monotonic() + 120
-    while any(_alive(p) for p in pids) and time.monotonic() < deadline:
-        time.sleep(0.5)  # the trials' workers end once their Ray is gone
     where = SweepDir(out)
     trials = {t.name: t for t in where.read().trials}
-    models = {n: (where.run_dir(trials[n]) / "model.zip").stat().st_mtime_ns for n in done}
+    runs = {n: where.run_dir(t) for n, t in trials.items()}
+    done = {n for n, r in runs.items() if (r / "model.zip").is_file()}
+    interrupted = {n for n, r in runs.items() if n not in done and (r / "checkpoint.zip").is_file()}
+    assert done and interrupted, "the sweep was not caught between a finished and a running run"
+    models = {n: (runs[n] / "model.zip").stat().st_mtime_ns for n in done}
     outcome = run_sweep(spec, out, num_cpus=2, resume=True, verbose=0)
     assert outcome.failed == {} and set(outcome.results) == set(trials)
-    for name, trial in trials.items():
-        record = json.loads((where.run_dir(trial) / "run.json").read_text())
+    for name, run_dir in runs.items():
+        record = json.loads((run_dir / "run.json").read_text())
         assert record["finished"]["num_timesteps"] == 8192
         starts = [s["start_steps"] for s in record["segments"]]
         if name in done:  # never recomputed
             assert starts == [0]
-            assert (where.run_dir(trial) / "model.zip").stat().st_mtime_ns == models[name]
-        if name in midway:  # continued from its checkpoint
+            assert (run_dir / "model.zip").stat().st_mtime_ns == models[name]
+        if name in interrupted:  # continued from its checkpoint
             assert len(starts) == 2 and starts[1] >= 512
     assert "2/2" in (out / "table.md").read_text()
 

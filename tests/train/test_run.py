@@ -221,3 +221,19 @@ def test_a_run_with_the_geofence_observation_trains_and_evaluates(tmp_path):
     plain = EnvConfig().replace(task__max_steps=20)
     result = evaluate(agent, plain, EvaluationConfig(episodes=2, num_envs=2), progress=False)
     assert result.num_episodes == 2 and result.config.task.observe_geofence
+
+
+def test_a_run_stopped_before_its_model_file_finishes_on_resume(tmp_path):
+    # model.zip is written last: without it the run resumes from its final checkpoint,
+    # trains no step and writes it (a sweep's trial killed in that moment, issue 15)
+    out = tmp_path / "run"
+    train(TINY, out, total_steps=128, progress=False)
+    (out / "model.zip").unlink()
+    result = train(TINY, out, resume=True, progress=False)
+    record = json.loads((out / "run.json").read_text())
+    assert result.num_timesteps == 128 and (out / "model.zip").is_file()
+    assert [(s["start_steps"], s["end_steps"]) for s in record["segments"]] == [
+        (0, 128),
+        (128, 128),
+    ]
+    assert record["finished"]["num_timesteps"] == 128

@@ -663,9 +663,11 @@ def train(
         checkpoint, segment = _learn(model, plan, out, resume, progress, on_progress, on_checkpoint)
         wall, steps = time.perf_counter() - t0, int(model.num_timesteps)
         checkpoint.save()
-        atomic_save(model.save, out / MODEL)
         sps = _finish(plan.record, segment, steps, wall, time.process_time() - cpu0)
         _write_json(out / RUN_FILE, plan.record)
+        # model.zip last: it marks the run complete, so a run stopped before it resumes from
+        # its final checkpoint (no steps left) and finishes its record then
+        atomic_save(model.save, out / MODEL)
     finally:
         env.close()
     return TrainResult(out, out / MODEL, steps, wall, sps, plan.encoder)

@@ -554,8 +554,9 @@ def run_trial(
     trial.train_job(run_dir).run(progress=progress, on_checkpoint=on_checkpoint)
     summary = evaluate_trial(trial, run_dir, eval_dir)
     record = json.loads((run_dir / "run.json").read_text())
+    finished = record.get("finished") or {}
     return {
-        "num_timesteps": record["finished"]["num_timesteps"],
+        "num_timesteps": finished.get("num_timesteps", record.get("checkpoint_steps")),
         "successes": summary["successes"],
         "episodes": summary["episodes"],
         "success_rate": summary["success_rate"],
