@@ -102,3 +102,22 @@ def test_default_workers_fit_the_cores_at_the_presets_threads(monkeypatch):
     assert default_workers(TINY) == 8
     assert default_workers(TINY.replace(torch_threads=2)) == 4
     assert default_workers(TINY.replace(torch_threads=16, numba_threads=16)) == 1
+
+
+def test_a_run_stopped_before_its_first_checkpoint_starts_again(tmp_path):
+    job = tiny_job(tmp_path / "run", steps=64)
+    run_jobs([job], 1, False)
+    for name in ("model.zip", "checkpoint.zip", "checkpoint.json"):
+        (job.out / name).unlink(missing_ok=True)  # as if killed before its first checkpoint
+    job.run(progress=False)
+    assert job.finished()
+    record = json.loads((job.out / "run.json").read_text())
+    assert len(record["segments"]) == 1 and record["finished"]["num_timesteps"] == 64
+    # a folder holding anything else is not cleared: train() refuses it, naming --resume
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "run.json").write_text("{}")
+    (other / "notes.txt").write_text("mine")
+    with pytest.raises(FileExistsError):
+        tiny_job(other).run(progress=False)
+    assert (other / "notes.txt").read_text() == "mine"

@@ -25,7 +25,7 @@ from typing import Any
 from safeland.config import EnvConfig, RewardConfig
 from safeland.train.presets import TrainPreset
 
-__all__ = ["TrainJob", "run_jobs", "default_workers", "available_cores"]
+__all__ = ["TrainJob", "run_jobs", "default_workers", "available_cores", "clear_unstarted_run"]
 
 _MODEL, _CHECKPOINT, _RUN = "model.zip", "checkpoint.zip", "run.json"
 
@@ -74,6 +74,7 @@ class TrainJob:
 
         out = Path(self.out)
         if not self.finished():
+            clear_unstarted_run(out)
             train(
                 self.preset,
                 out,
@@ -89,6 +90,26 @@ class TrainJob:
                 on_checkpoint=on_checkpoint,
             )
         return out
+
+
+_UNSTARTED_ENTRIES = {_RUN, "tb"}
+"""What a run directory holds when its run stopped before its first checkpoint."""
+
+
+def clear_unstarted_run(run_dir: str | Path) -> bool:
+    """Remove ``run_dir`` when it holds a run stopped before its first checkpoint (its
+    ``run.json`` and TensorBoard logs only: nothing to resume from, nothing to keep), so the
+    run starts again; returns whether it did. Any other content is left for
+    :func:`~safeland.train.run.train` to judge."""
+    import shutil
+
+    run_dir = Path(run_dir)
+    if not (run_dir / _RUN).is_file() or (run_dir / _CHECKPOINT).exists():
+        return False
+    if not {p.name for p in run_dir.iterdir()} <= _UNSTARTED_ENTRIES:
+        return False
+    shutil.rmtree(run_dir)
+    return True
 
 
 def available_cores() -> int:

@@ -136,11 +136,11 @@ def _restore_checkpoint(run_dir: Path) -> None:
 
     if (run_dir / "model.zip").is_file():
         return
+    from safeland.train.jobs import clear_unstarted_run
+
     checkpoint = tune.get_checkpoint()
-    begun = (run_dir / "run.json").is_file() and not (run_dir / "checkpoint.zip").is_file()
     if checkpoint is None:
-        if begun:
-            shutil.rmtree(run_dir)
+        clear_unstarted_run(run_dir)
         return
     from safeland.train.callbacks import atomic_save
 
