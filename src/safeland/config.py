@@ -32,12 +32,18 @@ __all__ = [
     "SceneConfig",
     "CameraConfig",
     "MotionConfig",
+    "DynamicsConfig",
+    "WindConfig",
+    "WIND_PRESETS",
+    "wind_preset",
+    "FlareConfig",
     "TaskConfig",
     "RewardConfig",
     "EnvConfig",
     "REWARD_PRESETS",
     "reward_preset",
     "ACTION_FRAMES",
+    "ACTION_SPACES",
     "MAX_MODEL_BYTES",
     "MAX_RECORDED_STEPS",
     "MAX_ROLLOUT_BYTES",
@@ -188,6 +194,9 @@ def from_mapping(cls: type, data: Any, label: str | None = None) -> Any:
 
 
 ACTION_FRAMES = ("body", "world")
+ACTION_SPACES = ("lattice", "continuous")
+"""``lattice``: the thesis's ``Discrete(27)`` moves; ``continuous``: velocity set-points
+flown through :class:`DynamicsConfig` (the thesis's future work, 6.2)."""
 
 MAX_RECORDED_STEPS = 20_000_000
 """Most steps one evaluation records (episodes x ``TaskConfig.max_steps``, at 88 bytes a
@@ -418,10 +427,20 @@ class MotionConfig:
     yaw_integer_degrees: bool = True
     """Reset yaw as a uniform integer number of degrees in [0, 360) as the thesis's code does;
     ``False`` draws it uniform in [0, 2 pi)."""
+    action_space: str = "lattice"
+    """``lattice``: ``Discrete(27)`` moves of :attr:`step` (thesis 3.4); ``continuous``:
+    ``Box(-1, 1, (4,))`` body-frame velocity set-points and a yaw rate, flown by the dynamics
+    of :class:`DynamicsConfig` (thesis 6.2's future work). One of :data:`ACTION_SPACES`."""
 
     def __post_init__(self) -> None:
         check_fields(self)
         require(self.step > 0, "MotionConfig.step", "> 0 metres", self.step)
+        require(
+            self.action_space in ACTION_SPACES,
+            "MotionConfig.action_space",
+            f"one of {ACTION_SPACES}",
+            self.action_space,
+        )
         require(
             self.action_frame in ACTION_FRAMES,
             "MotionConfig.action_frame",
@@ -454,6 +473,180 @@ class MotionConfig:
 
 
 @dataclass(frozen=True)
+class DynamicsConfig:
+    """Flight dynamics of the continuous task (``MotionConfig.action_space="continuous"``).
+
+    An action ``a`` in ``[-1, 1]^4`` is a set-point held for one control period: body-frame
+    velocity ``(a0, a1) * max_horizontal_speed`` (image right, image up), vertical velocity
+    ``a2 * max_vertical_speed`` and yaw rate ``a3 * max_yaw_rate_deg``. A velocity
+    controller tracks it as a first-order lag of :attr:`time_constant`, its acceleration
+    limited to :attr:`max_horizontal_acceleration` (norm of x, y) and
+    :attr:`max_vertical_acceleration`, against a linear drag on the air-relative velocity
+    (:attr:`drag`, wind from :class:`WindConfig`); :mod:`safeland.sim.dynamics` integrates it
+    exactly over :attr:`substeps` fixed sub-steps of each period. The camera is
+    gimbal-stabilised (straight down, roll and pitch never show), so the image model of the
+    lattice task stays valid. The thesis has no dynamics (its moves teleport, thesis 3.4);
+    the values are the project's, sources named per field.
+    """
+
+    control_rate: float = 10.0
+    """Control steps per second, Hz (one env step is one control period, 0.1 s; a common
+    rate of velocity commands to a multicopter autopilot's offboard interface)."""
+    substeps: int = 10
+    """Fixed integration sub-steps per control period (10: 10 ms each, under a tenth of
+    :attr:`time_constant`)."""
+    max_horizontal_speed: float = 3.0
+    """Horizontal speed of a full set-point, m/s (the project's choice: fast enough to cross
+    the 30 m flight area in 10 s, slow enough for a 64-pixel camera to follow the ground)."""
+    max_vertical_speed: float = 2.0
+    """Vertical speed of a full set-point, m/s (the project's choice: 25 m of altitude in
+    12.5 s, the lattice's 0.2 m per step at 10 Hz)."""
+    max_yaw_rate_deg: float = 90.0
+    """Yaw rate of a full set-point, degrees per second (the project's choice)."""
+    time_constant: float = 0.3
+    """Time constant of the velocity response, seconds (the project's choice: the order of
+    a small multicopter's closed velocity loop)."""
+    yaw_time_constant: float = 0.1
+    """Time constant of the yaw-rate response, seconds (the project's choice)."""
+    max_horizontal_acceleration: float = 5.0
+    """Largest horizontal acceleration, m/s^2, norm over x and y (the order of PX4's
+    multicopter limit ``MPC_ACC_HOR_MAX``, mc_pos_control parameters)."""
+    max_vertical_acceleration: float = 4.0
+    """Largest vertical acceleration, m/s^2, up or down (the order of PX4's
+    ``MPC_ACC_UP_MAX``)."""
+    drag: float = 0.3
+    """Linear drag coefficient per unit mass on the air-relative velocity, 1/s (the order of
+    the rotor-drag coefficients identified for small quadrotors, Faessler, Franchi and
+    Scaramuzza, RA-L 2018). With wind ``w`` and no acceleration limit hit, the velocity
+    settles at ``(v_set + time_constant * drag * w) / (1 + time_constant * drag)``."""
+    stationary_threshold: float = 0.05
+    """Under early termination (thesis 5.3), an action whose components are all below this
+    in magnitude counts as the stationary "trigger"."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        positive = ("control_rate", "max_horizontal_speed", "max_vertical_speed",
+                    "max_yaw_rate_deg", "time_constant", "yaw_time_constant",
+                    "max_horizontal_acceleration", "max_vertical_acceleration")  # fmt: skip
+        for name in positive:
+            require(getattr(self, name) > 0, f"DynamicsConfig.{name}", "> 0", getattr(self, name))
+        require(
+            1 <= self.substeps <= 1000,
+            "DynamicsConfig.substeps",
+            "an integer in [1, 1000]",
+            self.substeps,
+        )
+        require(self.drag >= 0, "DynamicsConfig.drag", ">= 0 (1/s)", self.drag)
+        require(
+            0 <= self.stationary_threshold < 1,
+            "DynamicsConfig.stationary_threshold",
+            "in [0, 1)",
+            self.stationary_threshold,
+        )
+
+    @property
+    def period(self) -> float:
+        """One control period, seconds."""
+        return 1.0 / self.control_rate
+
+
+@dataclass(frozen=True)
+class WindConfig:
+    """Wind of the continuous task: a steady component plus Ornstein-Uhlenbeck gusts, all
+    off (0) by default; :data:`WIND_PRESETS` names settings.
+
+    Each episode draws a steady horizontal wind, speed uniform in ``[0, max_steady_speed]``
+    and direction uniform, from its env's generator after the pose, and a key for its gusts.
+    Each gust component is a stationary Ornstein-Uhlenbeck process of correlation time
+    :attr:`gust_time_constant` (the exponential autocorrelation of the Dryden model's
+    simplest form), stepped exactly once per control period from normals that depend only on
+    the key and the step (so the vector env equals single envs). Wind acts through
+    :attr:`DynamicsConfig.drag`; the lattice task has none.
+    """
+
+    name: str = "calm"
+    """Preset name this config came from (informational)."""
+    max_steady_speed: float = 0.0
+    """Largest steady horizontal wind speed an episode draws, m/s."""
+    gust_std: float = 0.0
+    """Standard deviation of each horizontal gust component, m/s (MIL-F-8785C's low-altitude
+    turbulence has sigma_w = 0.1 W20, W20 the wind at 20 ft: 0.5 m/s for a 5 m/s wind)."""
+    vertical_gust_std: float = 0.0
+    """Standard deviation of the vertical gust component, m/s."""
+    gust_time_constant: float = 2.0
+    """Correlation time of the gusts, seconds (the project's choice: the order of L / V of
+    the Dryden model for a 10 m scale at 5 m/s)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        for name in ("max_steady_speed", "gust_std", "vertical_gust_std"):
+            value = getattr(self, name)
+            require(0.0 <= value <= 30.0, f"WindConfig.{name}", "in [0, 30] m/s", value)
+        require(
+            self.gust_time_constant > 0,
+            "WindConfig.gust_time_constant",
+            "> 0 seconds",
+            self.gust_time_constant,
+        )
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any wind blows."""
+        return any(v > 0 for v in (self.max_steady_speed, self.gust_std, self.vertical_gust_std))
+
+
+WIND_PRESETS: dict[str, WindConfig] = {
+    "calm": WindConfig(),
+    # A light breeze: up to 3 m/s steady, 0.5 m/s gusts (MIL-F-8785C light turbulence,
+    # sigma = 0.1 W20 at W20 = 5 m/s), a third of that vertically.
+    "breeze": WindConfig(
+        name="breeze",
+        max_steady_speed=3.0,
+        gust_std=0.5,
+        vertical_gust_std=0.15,
+        gust_time_constant=2.0,
+    ),
+}
+"""Wind settings by name: ``calm`` (the default, no wind) and ``breeze``."""
+
+
+def wind_preset(name: str) -> WindConfig:
+    """The wind setting called ``name``; raises :class:`ConfigError` naming the allowed ones."""
+    try:
+        return WIND_PRESETS[name]
+    except KeyError:
+        raise ConfigError(
+            f"wind preset must be one of {sorted(WIND_PRESETS)}, got {name!r}"
+        ) from None
+
+
+@dataclass(frozen=True)
+class FlareConfig:
+    """The scripted descent of the continuous baselines (``just-land``, ``explicit-lsd``):
+    full descent, then a flare to a soft touchdown (the project's choice, sized for the
+    default :class:`DynamicsConfig` and touchdown limits)."""
+
+    descent_speed: float = 2.0
+    """Descent speed above the flare, m/s."""
+    flare_altitude: float = 2.0
+    """Altitude below which the descent slows to :attr:`flare_speed`, metres (a first-order
+    lag of 0.3 s slows from 2 to 0.55 m/s within 1 s and about 1 m)."""
+    flare_speed: float = 0.5
+    """Descent speed below the flare altitude, m/s (half the 1 m/s touchdown limit)."""
+    position_gain: float = 1.0
+    """explicit-lsd: horizontal speed set-point per metre of offset to the target, 1/s."""
+    flare_horizontal_speed: float = 0.3
+    """explicit-lsd: largest horizontal set-point below the flare altitude, m/s (under the
+    0.5 m/s touchdown limit)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            require(value > 0, f"FlareConfig.{f.name}", "> 0", value)
+
+
+@dataclass(frozen=True)
 class TaskConfig:
     """Episode rules: touchdown, success, time limit, early termination (thesis 5.3), and
     what the MAV observes besides its camera image and altitude."""
@@ -472,9 +665,21 @@ class TaskConfig:
     """Add ``geofence`` to the observation: x and y normalised to the flight area's walls
     (in [-1, 1]) and the heading (cos yaw, sin yaw), as GPS, a compass and a geofence tell a
     MAV. Not in the thesis, whose observation is the image and the altitude."""
+    max_touchdown_vertical_speed: float = 1.0
+    """Continuous task: a touchdown descending faster than this, m/s, is a ``crash``
+    whatever the ground (the project's choice; PX4's default landing speed
+    ``MPC_LAND_SPEED`` is 0.7 m/s)."""
+    max_touchdown_horizontal_speed: float = 0.5
+    """Continuous task: a touchdown moving sideways faster than this, m/s, is a ``crash``
+    (the project's choice: skids tip a multicopter over)."""
+    observe_vertical_speed: bool = False
+    """Continuous task: add ``vertical_speed`` (m/s, up positive) to the observation, as a
+    barometer or an IMU gives it. Not in the thesis."""
 
     def __post_init__(self) -> None:
         check_fields(self)
+        for name in ("max_touchdown_vertical_speed", "max_touchdown_horizontal_speed"):
+            require(getattr(self, name) > 0, f"TaskConfig.{name}", "> 0 m/s", getattr(self, name))
         require(
             self.touchdown_height > 0,
             "TaskConfig.touchdown_height",
@@ -532,6 +737,14 @@ class RewardConfig:
     """Whether the thesis trained this configuration with early termination (thesis 5.3).
     Training switches :attr:`TaskConfig.early_termination` on from it; evaluation turns it
     off unless :attr:`EvaluationConfig.early_termination` keeps it."""
+    c_touchdown: float = 0.0
+    """Continuous task (not in the thesis): scale of the touchdown-speed penalty, paid at
+    touchdown, ``(v_z / v_z,max)^2 + (v_h / v_h,max)^2`` with the limits of
+    :class:`TaskConfig` (:func:`~safeland.sim.rewards.touchdown_speed_penalty`)."""
+    c_smooth: float = 0.0
+    """Continuous task (not in the thesis): scale of the action-smoothness penalty, paid every
+    step, ``||a_t - a_(t-1)||^2`` of the normalised actions
+    (:func:`~safeland.sim.rewards.action_smoothness_penalty`)."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -542,6 +755,8 @@ class RewardConfig:
             "collision_penalty",
             "timeout_penalty",
             "early_stop_penalty",
+            "c_touchdown",
+            "c_smooth",
         ):
             require(
                 getattr(self, name) >= 0,
@@ -577,9 +792,25 @@ REWARD_PRESETS: dict[str, RewardConfig] = {
         timeout_penalty=10.0,
         early_stop_penalty=10.0,
     ),
+    # The project's reward for the continuous task (not in the thesis): ``fast`` plus a
+    # touchdown-speed and an action-smoothness term (train/incentives.py: a descent with a
+    # soft flare pays most).
+    "continuous": RewardConfig(
+        name="continuous",
+        c_fov=0.02,
+        c_height=0.06,
+        c_step=0.0,
+        landed_reward=10.0,
+        unsafe_landing_penalty=10.0,
+        collision_penalty=10.0,
+        timeout_penalty=10.0,
+        early_stop_penalty=10.0,
+        c_touchdown=1.0,
+        c_smooth=0.01,
+    ),
 }
-"""The four reward configurations of thesis ch. 5 (5.2.1, 5.2.2, 5.3) and the project's
-``fast`` reward, by name."""
+"""The four reward configurations of thesis ch. 5 (5.2.1, 5.2.2, 5.3), the project's
+``fast`` reward and its ``continuous`` reward, by name."""
 
 
 def reward_preset(name: str) -> RewardConfig:
@@ -636,15 +867,35 @@ class EnvConfig:
     task: TaskConfig = field(default_factory=TaskConfig)
     reward: RewardConfig = field(default_factory=lambda: REWARD_PRESETS["early-termination"])
     randomize: RandomizationConfig = field(default_factory=RandomizationConfig)
+    dynamics: DynamicsConfig = field(default_factory=DynamicsConfig)
+    wind: WindConfig = field(default_factory=WindConfig)
 
     def __post_init__(self) -> None:
         check_fields(self)
+        continuous = self.motion.action_space == "continuous"
+        require(
+            continuous or not self.task.observe_vertical_speed,
+            "TaskConfig.observe_vertical_speed",
+            'false unless MotionConfig.action_space is "continuous" (lattice moves have no speed)',
+            self.task.observe_vertical_speed,
+        )
+        require(
+            continuous or not self.wind.enabled,
+            "WindConfig (wind on)",
+            'off unless MotionConfig.action_space is "continuous" (lattice moves feel no wind)',
+            self.wind.name,
+        )
+
+    @property
+    def continuous(self) -> bool:
+        """Whether this is the continuous-control task (``motion.action_space``)."""
+        return self.motion.action_space == "continuous"
 
     def replace(self, **changes: Any) -> EnvConfig:
         """A copy with fields changed; nested fields by ``section__field=value``.
 
         ``cfg.replace(camera__fov_deg=60, reward="fov-height-100-300")`` changes the camera's
-        field of view and swaps the reward preset by name.
+        field of view and swaps the reward preset by name; ``wind="breeze"`` swaps the wind.
         """
         top: dict[str, Any] = {}
         nested: dict[str, dict[str, Any]] = {}
@@ -656,6 +907,8 @@ class EnvConfig:
                 top[key] = value
         if isinstance(top.get("reward"), str):
             top["reward"] = reward_preset(top["reward"])
+        if isinstance(top.get("wind"), str):
+            top["wind"] = wind_preset(top["wind"])
         sections = [f.name for f in dataclasses.fields(self)]
         for section, subs in nested.items():
             if section not in sections:

@@ -49,6 +49,22 @@ class Backend(abc.ABC):
         A move that hits a wall or the ceiling stops there and reports a collision.
         """
 
+    def fly(
+        self, delta: np.ndarray, yaw: np.ndarray, setpoint: np.ndarray, duration: float
+    ) -> np.ndarray:
+        """One control period of the continuous task: move every MAV by the world-frame
+        ``delta`` ``(N, 3)`` the dynamics integrated (swept as :meth:`move`) and turn it to
+        ``yaw`` ``(N,)``; return ``collided`` ``(N,)``.
+
+        ``setpoint`` ``(N, 4)`` is the period's command (body-frame vx, vy, vz in m/s, yaw
+        rate in rad/s) and ``duration`` its length in seconds, for an engine that flies the
+        command itself; the default moves, then sets the yaw with :meth:`set_poses`.
+        """
+        collided = self.move(delta)
+        position, _ = self.poses()
+        self.set_poses(np.arange(self.num_envs), np.array(position), np.asarray(yaw))
+        return collided
+
     @abc.abstractmethod
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
         """Current positions ``(N, 3)`` and yaws ``(N,)`` (copies or read-only views)."""

@@ -17,6 +17,7 @@ from safeland.backends.base import Backend
 from safeland.backends.builtin import BuiltinBackend
 from safeland.config import ConfigError, EnvConfig
 from safeland.sim.camera import clear_beyond_walls, landable_fraction
+from safeland.sim.dynamics import ACTION_DIM, integrate_period, velocity_setpoints
 from safeland.sim.motion import (
     NUM_ACTIONS,
     STATIONARY_ACTION,
@@ -25,11 +26,23 @@ from safeland.sim.motion import (
     lattice_delta,
     sample_reset_pose,
 )
-from safeland.sim.randomization import randomize_images, sample_episode_randomization
-from safeland.sim.rewards import reward_terms
+from safeland.sim.randomization import (
+    counter_normals,
+    randomize_images,
+    sample_episode_randomization,
+)
+from safeland.sim.rewards import continuous_terms, reward_terms
 from safeland.sim.scene import Scene
 from safeland.sim.scenes.make import make_scenes
-from safeland.sim.task import OUTCOME_NAMES, TERMINAL_OUTCOMES, Outcome, classify_outcome
+from safeland.sim.task import (
+    OUTCOME_NAMES,
+    TERMINAL_OUTCOMES,
+    TOUCHDOWN_OUTCOMES,
+    Outcome,
+    classify_outcome,
+    touchdown_too_fast,
+)
+from safeland.sim.wind import gust_std, ou_decay, ou_step, sample_episode_wind
 
 __all__ = [
     "LandingCore",
@@ -38,6 +51,8 @@ __all__ = [
     "make_backend",
     "resolve_config",
     "STEP_INFO_KEYS",
+    "CONTINUOUS_INFO_KEYS",
+    "VERTICAL_SPEED_BOUND",
 ]
 
 STEP_INFO_KEYS = (
@@ -55,7 +70,17 @@ STEP_INFO_KEYS = (
 )
 """Keys every step's ``info`` carries (arrays in the vector env)."""
 
+CONTINUOUS_INFO_KEYS = ("reward_touchdown", "reward_smoothness", "velocity", "wind")
+"""Keys a continuous-task step's ``info`` carries besides :data:`STEP_INFO_KEYS`: the two
+terms of :func:`~safeland.sim.rewards.continuous_terms`, the velocity ``(3,)`` m/s after the
+step and the wind ``(3,)`` m/s it flew in (world frame, z up)."""
+
+VERTICAL_SPEED_BOUND = 2.0
+"""The ``vertical_speed`` observation is clipped to this many times
+``DynamicsConfig.max_vertical_speed`` (gusts and drag may push past the set-point limit)."""
+
 _TERMINAL_CODES = np.array([int(o) for o in TERMINAL_OUTCOMES])
+_TOUCHDOWN_CODES = np.array([int(o) for o in TOUCHDOWN_OUTCOMES])
 
 
 def resolve_config(
@@ -119,16 +144,19 @@ def build_core(
     scene: Scene | Sequence[Scene] | None = None,
     backend_kwargs: dict[str, Any] | None = None,
     observe_safe_mask: bool = False,
+    action_space: str | None = None,
     **overrides: Any,
 ) -> LandingCore:
     """The core behind :class:`LandingEnv` (N = 1) and :class:`LandingVectorEnv` (N > 1),
     from the keyword arguments both take (see :class:`~safeland.envs.LandingEnv`).
 
-    Checks ``num_envs``, resolves the config (:func:`resolve_config`) and builds the backend
-    (:func:`make_backend`).
+    Checks ``num_envs``, resolves the config (:func:`resolve_config`; ``action_space`` is
+    ``motion__action_space``) and builds the backend (:func:`make_backend`).
     """
     if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    if action_space is not None:
+        overrides["motion__action_space"] = action_space
     cfg = resolve_config(config, reward, **overrides)
     cfg.camera.check_batch(int(num_envs))  # before any buffer is allocated
     engine = make_backend(backend, cfg, int(num_envs), scene=scene, **(backend_kwargs or {}))
@@ -156,6 +184,12 @@ class LandingCore:
     for each env at each reset from that env's generator, before its pose. With domain
     randomisation on (``config.randomize``) each episode also draws its exposure, colour and
     blur after the pose, and every rendered image is randomised before it is observed.
+
+    In the continuous task (``config.motion.action_space == "continuous"``) the core also
+    holds each MAV's velocity ``(N, 3)`` and yaw rate ``(N,)`` (zero at reset), its last
+    action, and with wind on its steady wind and gusts, drawn at reset after the pose and
+    the randomisation from the env's generator; with ``task.observe_vertical_speed`` the
+    observation holds ``vertical_speed`` ``(N, 1)`` float32 m/s.
     """
 
     def __init__(self, config: EnvConfig, backend: Backend, observe_safe_mask: bool = False):
@@ -188,6 +222,22 @@ class LandingCore:
             self._gain = np.ones((n, 3), dtype=np.float32)
             self._blur = np.zeros(n, dtype=np.float64)
             self._noise_key = np.zeros(n, dtype=np.uint64)
+        self.continuous = config.continuous
+        """Whether actions are continuous set-points (else lattice moves)."""
+        self.velocity = np.zeros((n, 3))
+        """World-frame velocity of each MAV, m/s (continuous task; zero for lattice moves)."""
+        self.yaw_rate = np.zeros(n)
+        self.last_action = np.zeros((n, ACTION_DIM))
+        self.wind = np.zeros((n, 3))
+        """Wind each MAV flew in during the last step (or at reset), m/s."""
+        self.vertical_speed = np.zeros((n, 1), dtype=np.float32)
+        self._wind = config.wind if (self.continuous and config.wind.enabled) else None
+        if self._wind is not None:
+            self._steady = np.zeros((n, 3))
+            self._gust = np.zeros((n, 3))
+            self._gust_key = np.zeros(n, dtype=np.uint64)
+            self._gust_std = gust_std(self._wind)
+            self._gust_decay = ou_decay(config.dynamics.period, self._wind.gust_time_constant)
 
     def _refresh_walls(self) -> None:
         walls = self.backend.walls()
@@ -232,6 +282,9 @@ class LandingCore:
             self.safe_view[index] = rows
         self.landable[sel] = landable_fraction(rows)
         self.altitude[sel, 0] = position[sel, 2]
+        if self.config.task.observe_vertical_speed:
+            bound = VERTICAL_SPEED_BOUND * self.config.dynamics.max_vertical_speed
+            self.vertical_speed[sel, 0] = np.clip(self.velocity[sel, 2], -bound, bound)
         if self.config.task.observe_geofence:
             self.geofence[sel, :2] = np.clip(geofence_position(position[sel], walls), -1.0, 1.0)
             self.geofence[sel, 2] = np.cos(yaw[sel])
@@ -243,6 +296,8 @@ class LandingCore:
         obs = {"image": self.image[sel].copy(), "altitude": self.altitude[sel].copy()}
         if self.config.task.observe_geofence:
             obs["geofence"] = self.geofence[sel].copy()
+        if self.config.task.observe_vertical_speed:
+            obs["vertical_speed"] = self.vertical_speed[sel].copy()
         if self.observe_safe_mask:
             obs["safe_mask"] = self.safe_view[sel].copy()
         return obs
@@ -277,9 +332,18 @@ class LandingCore:
                 self._gain[i], self._blur[i], self._noise_key[i] = sample_episode_randomization(
                     rngs[i], self._randomize
                 )
+            if self._wind is not None:
+                self._steady[i], self._gust_key[i] = sample_episode_wind(rngs[i], self._wind)
         self.backend.set_poses(index, position, yaw)
         self.steps[index] = 0
         self.triggers[index] = 0
+        self.velocity[index] = 0.0
+        self.yaw_rate[index] = 0.0
+        self.last_action[index] = 0.0
+        if self._wind is not None:  # the stationary gust state, normals of step 0
+            normals = counter_normals(self._gust_key[index], np.zeros(index.size, np.int64), 3)
+            self._gust[index] = self._gust_std * normals
+            self.wind[index] = self._steady[index] + self._gust[index]
         self._observe(None if index.size == self.num_envs else index)
 
     def _reset_scenes(
@@ -318,7 +382,10 @@ class LandingCore:
 
     # -- step --------------------------------------------------------------------------
     def check_actions(self, actions: Any) -> np.ndarray:
-        """Actions as an ``(N,)`` int64 array; raises ValueError naming the allowed range."""
+        """Actions as an ``(N,)`` int64 array (lattice) or an ``(N, 4)`` float64 array in
+        ``[-1, 1]`` (continuous); raises ValueError naming the allowed range."""
+        if self.continuous:
+            return self._check_continuous(actions)
         a = np.asarray(actions)
         if a.shape not in ((self.num_envs,), ()) or (a.shape == () and self.num_envs != 1):
             raise ValueError(
@@ -339,22 +406,65 @@ class LandingCore:
             raise ValueError(f"action must be an integer in [0, {NUM_ACTIONS}), got {actions!r}")
         return a
 
+    def _check_continuous(self, actions: Any) -> np.ndarray:
+        n, shape = self.num_envs, (self.num_envs, ACTION_DIM)
+        allowed = f"finite numbers in [-1, 1] of shape {shape}"
+        try:
+            a = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be {allowed}, got {actions!r}") from None
+        if a.shape not in (shape, (ACTION_DIM,)) or (a.ndim == 1 and n != 1):
+            raise ValueError(f"action must be {allowed}, got shape {a.shape}")
+        if not np.all(np.isfinite(a) & (np.abs(a) <= 1.0)):
+            raise ValueError(f"action must be {allowed}, got {actions!r}")
+        return a.reshape(shape)
+
+    def _fly(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One control period of continuous set-points: wind, dynamics, the backend's move.
+        Returns ``(collided, trigger)``, each ``(N,)`` bool."""
+        dyn = self.config.dynamics
+        _, yaw = self.backend.poses()
+        v_set, rate_set = velocity_setpoints(actions, yaw, dyn)
+        if self._wind is not None:
+            normals = counter_normals(self._gust_key, self.steps + 1, 3)
+            self._gust = ou_step(self._gust, normals, self._gust_decay, self._gust_std)
+            self.wind[:] = self._steady + self._gust
+        delta, self.velocity, self.yaw_rate, dyaw = integrate_period(
+            self.velocity, self.yaw_rate, v_set, rate_set, self.wind, dyn
+        )
+        setpoint = np.empty_like(actions)
+        setpoint[:, :2] = actions[:, :2] * dyn.max_horizontal_speed
+        setpoint[:, 2] = v_set[:, 2]
+        setpoint[:, 3] = rate_set
+        new_yaw = np.mod(yaw + dyaw, 2.0 * np.pi)
+        collided = self.backend.fly(delta, new_yaw, setpoint, dyn.period)
+        trigger = np.all(np.abs(actions) < dyn.stationary_threshold, axis=1)
+        return collided, trigger
+
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-        """Advance every env one lattice move.
+        """Advance every env one lattice move, or one control period of continuous set-points.
 
         Returns ``reward`` ``(N,)``, ``terminated`` ``(N,)``, ``truncated`` ``(N,)`` and the
-        step ``info`` as a dict of ``(N, ...)`` arrays with :data:`STEP_INFO_KEYS`.
+        step ``info`` as a dict of ``(N, ...)`` arrays with :data:`STEP_INFO_KEYS` (and
+        :data:`CONTINUOUS_INFO_KEYS` in the continuous task).
         """
         cfg = self.config
-        position, yaw = self.backend.poses()
-        delta = lattice_delta(actions, yaw, cfg.motion.step, cfg.motion.action_frame)
-        collided = self.backend.move(delta)
+        if self.continuous:
+            collided, trigger = self._fly(actions)
+        else:
+            position, yaw = self.backend.poses()
+            delta = lattice_delta(actions, yaw, cfg.motion.step, cfg.motion.action_frame)
+            collided = self.backend.move(delta)
+            trigger = actions == STATIONARY_ACTION
         self.steps += 1
-        self.triggers += actions == STATIONARY_ACTION
+        self.triggers += trigger
         self._observe()
         position, yaw = self.backend.poses()
         z = position[:, 2]
-        outcome = classify_outcome(z, collided, self.landable, self.steps, self.triggers, cfg.task)
+        too_fast = touchdown_too_fast(self.velocity, cfg.task) if self.continuous else None
+        outcome = classify_outcome(
+            z, collided, self.landable, self.steps, self.triggers, cfg.task, too_fast
+        )
         terms = reward_terms(self.landable, z, self.steps, outcome, cfg.reward)
         terminated = np.isin(outcome, _TERMINAL_CODES)
         truncated = outcome == Outcome.TIMEOUT
@@ -371,4 +481,13 @@ class LandingCore:
             "is_success": outcome == Outcome.SUCCESS,
             "scene": self.scene_name.copy(),
         }
-        return terms["reward"], terminated, truncated, info
+        reward = terms["reward"]
+        if self.continuous:
+            touchdown = np.isin(outcome, _TOUCHDOWN_CODES)
+            extra = continuous_terms(
+                self.velocity, touchdown, actions, self.last_action, cfg.reward, cfg.task
+            )
+            self.last_action[:] = actions
+            reward = reward + extra["reward_touchdown"] + extra["reward_smoothness"]
+            info.update(extra, velocity=self.velocity.copy(), wind=self.wind.copy())
+        return reward, terminated, truncated, info

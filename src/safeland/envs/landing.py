@@ -9,8 +9,9 @@ import numpy as np
 from gymnasium import spaces
 
 from safeland.config import EnvConfig
-from safeland.envs.core import build_core, check_render_mode
+from safeland.envs.core import VERTICAL_SPEED_BOUND, build_core, check_render_mode
 from safeland.envs.render import render_frames
+from safeland.sim.dynamics import ACTION_DIM
 from safeland.sim.motion import NUM_ACTIONS
 
 __all__ = ["LandingEnv", "observation_space", "action_space"]
@@ -18,7 +19,8 @@ __all__ = ["LandingEnv", "observation_space", "action_space"]
 
 def observation_space(config: EnvConfig, observe_safe_mask: bool = False) -> spaces.Dict:
     """``Dict(image=Box(uint8, (3, H, W)), altitude=Box(float32, (1,)))`` of one MAV, plus
-    ``geofence=Box(float32, (4,))`` with ``config.task.observe_geofence`` and
+    ``geofence=Box(float32, (4,))`` with ``config.task.observe_geofence``,
+    ``vertical_speed=Box(float32, (1,))`` with ``config.task.observe_vertical_speed`` and
     ``safe_mask=Box(float32, (H, W))`` with ``observe_safe_mask``."""
     cam = config.camera
     entries = {
@@ -30,14 +32,23 @@ def observation_space(config: EnvConfig, observe_safe_mask: bool = False) -> spa
     if config.task.observe_geofence:
         # x, y normalised to the flight area's walls, then cos(yaw), sin(yaw): all in [-1, 1].
         entries["geofence"] = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+    if config.task.observe_vertical_speed:
+        # Vertical speed in m/s, up positive, clipped to twice the set-point limit.
+        bound = VERTICAL_SPEED_BOUND * config.dynamics.max_vertical_speed
+        entries["vertical_speed"] = spaces.Box(-bound, bound, (1,), dtype=np.float32)
     if observe_safe_mask:
         # Ground-truth safe fraction of each pixel, in [0, 1] (privileged; baselines only).
         entries["safe_mask"] = spaces.Box(0.0, 1.0, (cam.height, cam.width), dtype=np.float32)
     return spaces.Dict(entries)
 
 
-def action_space() -> spaces.Discrete:
-    """``Discrete(27)``: the 3 x 3 x 3 lattice of moves (see :mod:`safeland.sim.motion`)."""
+def action_space(config: EnvConfig | None = None) -> spaces.Discrete | spaces.Box:
+    """``Discrete(27)``: the 3 x 3 x 3 lattice of moves (see :mod:`safeland.sim.motion`); in
+    the continuous task (``config.motion.action_space``) ``Box(-1, 1, (4,), float32)``:
+    body-frame vx, vy, vz set-points and a yaw rate, each a fraction of its limit
+    (:mod:`safeland.sim.dynamics`)."""
+    if config is not None and config.continuous:
+        return spaces.Box(-1.0, 1.0, (ACTION_DIM,), dtype=np.float32)
     return spaces.Discrete(NUM_ACTIONS)
 
 
@@ -57,11 +68,20 @@ class LandingEnv(gym.Env):
     x is image right and y image up; ``motion__action_frame="world"`` moves along world axes
     as the thesis's code does. 13 is stationary, 12 is straight down. No action turns.
 
+    With ``action_space="continuous"`` (``motion.action_space``): ``Box(-1, 1, (4,),
+    float32)``, set-points held for one 0.1 s control period: body-frame velocity (image
+    right, image up) times 3 m/s, vertical velocity times 2 m/s and yaw rate times 90 deg/s,
+    tracked by a first-order velocity loop with acceleration limits and linear drag, in wind
+    when ``wind`` is on (:mod:`safeland.sim.dynamics`, :mod:`safeland.sim.wind`). The camera
+    is gimbal-stabilised and keeps looking straight down.
+
     ## Observation Space
     ``Dict(image=Box(0, 255, (3, H, W), uint8), altitude=Box(0, ceiling, (1,), float32))``:
     the camera image (64 x 64, 90 degree FOV by default), channel-first, and z in metres.
     With ``task__observe_geofence=True`` also ``geofence=Box(-1, 1, (4,), float32)``: x and y
-    normalised to the flight area's walls and the heading (cos yaw, sin yaw).
+    normalised to the flight area's walls and the heading (cos yaw, sin yaw). In the
+    continuous task, with ``task__observe_vertical_speed=True``, also
+    ``vertical_speed=Box(-4, 4, (1,), float32)`` in m/s.
 
     ## Rewards
     Thesis eq. 4.4 / 5.5 with one of four named presets (default ``early-termination``):
@@ -80,7 +100,9 @@ class LandingEnv(gym.Env):
     ``terminated`` on touchdown (z < 0.6 m: success if l > 0.8, else an unsafe landing), on a
     collision with a wall or the ceiling (ground beyond the walls cannot be reached and counts
     as unsafe in l), and, with early termination on, at the third
-    stationary action. ``truncated`` at the 300-step time limit.
+    stationary action. ``truncated`` at the 300-step time limit. In the continuous task a
+    touchdown faster than 1 m/s down or 0.5 m/s sideways is a ``crash`` whatever the ground
+    (precedence: collision, crash, touchdown, early stop, time limit).
 
     ## Arguments
     ``config`` (an :class:`~safeland.config.EnvConfig`), ``render_mode`` (``"rgb_array"``),
@@ -88,17 +110,20 @@ class LandingEnv(gym.Env):
     :class:`~safeland.config.RewardConfig`), ``backend`` (``"builtin"``, another registered
     backend name, or a :class:`~safeland.backends.base.Backend`), ``scene`` (a
     :class:`~safeland.sim.scene.Scene` or a sequence of them to fly over), ``backend_kwargs``,
-    ``observe_safe_mask`` (add the privileged ``safe_mask`` to the observation), and any
+    ``observe_safe_mask`` (add the privileged ``safe_mask`` to the observation),
+    ``action_space`` (``"lattice"`` or ``"continuous"``), and any
     ``section__field=value`` override, e.g. ``camera__width=32`` or
     ``task__early_termination=True``.
 
     ## Info
     ``reward_fov``, ``reward_height``, ``reward_step``, ``reward_landed``,
     ``landable_fraction``, ``position``, ``yaw``, ``steps``, ``outcome`` (``running``,
-    ``success``, ``unsafe-landing``, ``collision``, ``timeout``, ``early-stop``), ``is_success``.
+    ``success``, ``unsafe-landing``, ``collision``, ``timeout``, ``early-stop``, ``crash``),
+    ``is_success``; in the continuous task also ``reward_touchdown``, ``reward_smoothness``,
+    ``velocity`` and ``wind``.
 
     ## Version History
-    * v0: first release.
+    * v0: first release; the continuous task (``safeland/*Continuous-v0``) added beside it.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -110,7 +135,7 @@ class LandingEnv(gym.Env):
         self.core = build_core(1, config, **options)
         self.config, self.backend = self.core.config, self.core.backend
         self.observation_space = observation_space(self.config, self.core.observe_safe_mask)
-        self.action_space = action_space()
+        self.action_space = action_space(self.config)
         self._track: list[np.ndarray] = []
 
     def reset(

@@ -53,7 +53,7 @@ class LandingVectorEnv(gym.vector.VectorEnv):
         self.num_envs = self.core.num_envs
         self.config, self.backend = self.core.config, self.core.backend
         self.single_observation_space = observation_space(self.config, self.core.observe_safe_mask)
-        self.single_action_space = action_space()
+        self.single_action_space = action_space(self.config)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._rngs: list[np.random.Generator] | None = None

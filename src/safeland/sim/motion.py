@@ -20,6 +20,7 @@ __all__ = [
     "STATIONARY_ACTION",
     "DOWN_ACTION",
     "action_index",
+    "body_to_world",
     "lattice_delta",
     "apply_move",
     "probe_collides",
@@ -47,6 +48,13 @@ STATIONARY_ACTION = action_index(0, 0, 0)
 DOWN_ACTION = action_index(0, 0, -1)
 
 
+def body_to_world(bx: np.ndarray, by: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Body-frame horizontal vectors (x image right, y image up) turned by ``yaw`` (rad,
+    counter-clockwise from world +x) into world x, y, each ``(N,)``."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return c * bx - s * by, s * bx + c * by
+
+
 def lattice_delta(
     actions: np.ndarray, yaw: np.ndarray, step: float, frame: str = "body"
 ) -> np.ndarray:
@@ -57,10 +65,7 @@ def lattice_delta(
     """
     unit = LATTICE[np.asarray(actions, dtype=np.int64)].astype(np.float64)
     if frame == "body":
-        c, s = np.cos(yaw), np.sin(yaw)
-        bx, by = unit[:, 0].copy(), unit[:, 1].copy()
-        unit[:, 0] = c * bx - s * by
-        unit[:, 1] = s * bx + c * by
+        unit[:, 0], unit[:, 1] = body_to_world(unit[:, 0].copy(), unit[:, 1].copy(), yaw)
     elif frame != "world":
         raise ValueError(f"frame must be 'body' or 'world', got {frame!r}")
     return unit * step

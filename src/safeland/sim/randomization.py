@@ -16,7 +16,12 @@ import numpy as np
 
 from safeland.config import RandomizationConfig
 
-__all__ = ["sample_episode_randomization", "randomize_images", "gaussian_kernel"]
+__all__ = [
+    "sample_episode_randomization",
+    "randomize_images",
+    "gaussian_kernel",
+    "counter_normals",
+]
 
 
 def sample_episode_randomization(
@@ -49,6 +54,31 @@ def _splitmix64(x):
     x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
     return x ^ (x >> np.uint64(31))
+
+
+@numba.njit(cache=True)
+def _counter_normals_kernel(key, counter, out):
+    inv32 = 1.0 / 4294967296.0
+    two_pi = 2.0 * math.pi
+    k, d = out.shape
+    for j in range(k):
+        seed = _splitmix64(key[j] ^ (np.uint64(counter[j]) * np.uint64(0xD1B54A32D192ED03)))
+        for c in range(d):
+            bits = _splitmix64(seed ^ (np.uint64(c + 1) * np.uint64(0x9E3779B97F4A7C15)))
+            u1 = (np.float64(bits >> np.uint64(32)) + 0.5) * inv32
+            u2 = (np.float64(bits & np.uint64(0xFFFFFFFF)) + 0.5) * inv32
+            out[j, c] = math.sqrt(-2.0 * math.log(u1)) * math.cos(two_pi * u2)
+
+
+def counter_normals(key: np.ndarray, counter: np.ndarray, count: int) -> np.ndarray:
+    """Standard normals ``(K, count)`` that depend only on ``key[j]`` and ``counter[j]``
+    (a counter-based generator: splitmix64 and Box-Muller, as the image noise draws), so that
+    a batch and its rows drawn one by one agree bit for bit."""
+    key = np.ascontiguousarray(key, dtype=np.uint64).reshape(-1)
+    counter = np.ascontiguousarray(counter, dtype=np.int64).reshape(-1)
+    out = np.empty((key.size, int(count)), dtype=np.float64)
+    _counter_normals_kernel(key, counter, out)
+    return out
 
 
 @numba.njit(cache=True, parallel=True)
