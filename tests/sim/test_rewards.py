@@ -47,7 +47,9 @@ def test_step_penalty_eq_4_3():
 def test_has_landed_values_of_the_thesis_code():
     cfg = reward_preset("early-termination")
     got = has_landed(np.array([int(o) for o in Outcome]), cfg)
-    np.testing.assert_array_equal(got, [0, 500, -500, -500, -500, -500])
+    # running, success, unsafe-landing, collision, timeout, early-stop, and the continuous
+    # task's crash (paid as a collision)
+    np.testing.assert_array_equal(got, [0, 500, -500, -500, -500, -500, -500])
 
 
 def test_total_reward_eq_5_5():

@@ -9,15 +9,21 @@ from typing import Any
 from safeland.agents.base import Agent
 from safeland.agents.baselines import (
     NON_CLIMBING_ACTIONS,
+    ContinuousRandomAgent,
+    FlareLandAgent,
     JustLandAgent,
     RandomAgent,
     RandomDownAgent,
 )
-from safeland.agents.explicit_lsd import ExplicitLSDAgent
+from safeland.agents.explicit_lsd import ContinuousExplicitLSDAgent, ExplicitLSDAgent
 from safeland.config import EnvConfig
 
 __all__ = [
     "AGENTS",
+    "CONTINUOUS_AGENTS",
+    "ContinuousExplicitLSDAgent",
+    "ContinuousRandomAgent",
+    "FlareLandAgent",
     "Agent",
     "ExplicitLSDAgent",
     "JustLandAgent",
@@ -35,19 +41,34 @@ AGENTS: dict[str, type[Agent]] = {
 }
 """The built-in agents by name."""
 
+CONTINUOUS_AGENTS: dict[str, type[Agent]] = {
+    "random": ContinuousRandomAgent,
+    "just-land": FlareLandAgent,
+    "explicit-lsd": ContinuousExplicitLSDAgent,
+}
+"""The built-in agents of the continuous task (``motion.action_space="continuous"``), by the
+names of their lattice counterparts."""
+
 
 def make_agent(
     spec: str | Path, config: EnvConfig | None = None, algorithm: str | None = None
 ) -> Any:
-    """The agent ``spec`` names: a key of :data:`AGENTS`, the path of a saved SB3 ``.zip``,
-    or ``explicit-learned:FILE.pt`` (the explicit-lsd planner on the segmenter ``FILE.pt``).
+    """The agent ``spec`` names: a key of :data:`AGENTS` (of :data:`CONTINUOUS_AGENTS` when
+    ``config`` is the continuous task), the path of a saved SB3 ``.zip``, or
+    ``explicit-learned:FILE.pt`` (the explicit-lsd planner on the segmenter ``FILE.pt``).
 
     Raises ValueError naming the allowed names, FileNotFoundError for a missing model file.
     """
     config = config or EnvConfig()
     text = str(spec)
-    if text in AGENTS:
-        return AGENTS[text].from_config(config)
+    builtin = CONTINUOUS_AGENTS if config.continuous else AGENTS
+    if text in builtin:
+        return builtin[text].from_config(config)
+    if config.continuous and text in AGENTS:
+        raise ValueError(
+            f"agent {text!r} has no continuous-control version; the continuous task's agents "
+            f"are {sorted(CONTINUOUS_AGENTS)} or a saved model (.zip)"
+        )
     if text.startswith("explicit-learned:"):
         from safeland.agents.explicit_learned import ExplicitLearnedAgent
 

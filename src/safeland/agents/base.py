@@ -7,7 +7,8 @@ evaluation runs heuristics and trained policies through the same loop.
 
 Observations are the env's dicts, batched (``image`` ``(N, 3, H, W)``, ``altitude``
 ``(N, 1)``, optionally ``safe_mask`` ``(N, H, W)``) or single (no leading axis); actions come
-back as ``(N,)`` int64, or a 0-d array for a single observation, as SB3 returns them.
+back as ``(N,)`` int64, or a 0-d array for a single observation, as SB3 returns them; in the
+continuous task as ``(N, 4)`` float32 (``(4,)`` for a single observation).
 
 :class:`AgentProtocol` is what the evaluation asks of an agent beyond ``predict``;
 :func:`as_agent` gives a bare predictor (a raw SB3 model) the rest, with defaults.
@@ -100,6 +101,9 @@ class Agent:
     switches :attr:`~safeland.config.TaskConfig.observe_geofence` on."""
     observation_space: Any = None
     """Heuristics take any observation that has the keys they read."""
+    continuous: bool = False
+    """Whether :meth:`act` returns continuous set-points ``(n, 4)`` (the continuous task)
+    instead of lattice actions ``(n,)``."""
 
     def __init__(self, seed: int | None = None):
         self._default_rng = np.random.default_rng(seed)
@@ -123,7 +127,8 @@ class Agent:
         return self._rngs
 
     def act(self, observation: dict[str, np.ndarray], n: int) -> np.ndarray:
-        """Actions ``(n,)`` int64 for a batched observation."""
+        """Actions ``(n,)`` int64 (``(n, 4)`` in [-1, 1] for a continuous agent) for a
+        batched observation."""
         raise NotImplementedError
 
     def predict(
@@ -137,6 +142,9 @@ class Agent:
         n, batched = batch_size(observation)
         if not batched:
             observation = {k: np.asarray(v)[None] for k, v in observation.items()}
+        if self.continuous:
+            actions = np.asarray(self.act(observation, n), dtype=np.float32).reshape(n, -1)
+            return (actions if batched else actions[0]), state
         actions = np.asarray(self.act(observation, n), dtype=np.int64).reshape(n)
         return (actions if batched else actions[0].reshape(())), state
 

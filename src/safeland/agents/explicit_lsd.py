@@ -11,6 +11,10 @@ In the ``world`` action frame (the thesis's code) a move is along world axes whi
 turns with the yaw, so the planner must know its heading to turn an image offset into a
 move: it then reads the heading from the ``geofence`` observation (cos yaw, sin yaw, as a
 compass gives it; ``needs_geofence``), which the evaluation switches on for it.
+
+In the continuous task (:class:`ContinuousExplicitLSDAgent`) the same planner drives a
+velocity controller: a horizontal set-point proportional to the target's offset, the
+descent of JustLand with its flare (:func:`~safeland.agents.baselines.flare_descent`).
 """
 
 from __future__ import annotations
@@ -18,10 +22,12 @@ from __future__ import annotations
 import numpy as np
 
 from safeland.agents.base import Agent
-from safeland.config import CameraConfig, EnvConfig, MotionConfig
+from safeland.agents.baselines import flare_descent
+from safeland.config import CameraConfig, DynamicsConfig, EnvConfig, FlareConfig, MotionConfig
 from safeland.sim.distance import distance_to_unsafe
+from safeland.sim.dynamics import ACTION_DIM
 
-__all__ = ["ExplicitLSDAgent", "landing_target"]
+__all__ = ["ExplicitLSDAgent", "ContinuousExplicitLSDAgent", "landing_target"]
 
 
 def landing_target(safe: np.ndarray, tie_pixels: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -84,7 +90,10 @@ class ExplicitLSDAgent(Agent):
     def from_config(cls, config: EnvConfig, seed: int | None = None) -> ExplicitLSDAgent:
         return cls(camera=config.camera, motion=config.motion, seed=seed)
 
-    def act(self, observation, n):
+    def _plan(self, observation, n):
+        """``(bx, by, z, pixel, seen, central)`` per frame: the target's body-frame offset in
+        metres (x image right, y image up), the altitude, metres per pixel, whether any safe
+        pixel shows, and whether the target lies in the central half of the view."""
         if "safe_mask" not in observation:
             raise ValueError(
                 "explicit-lsd needs observation['safe_mask']: build the env with "
@@ -98,12 +107,16 @@ class ExplicitLSDAgent(Agent):
         pixel = 2.0 * z * self.camera.half_tan / w  # metres per pixel at altitude z
         bx = np.where(seen, (col + 0.5 - w / 2.0) * pixel, 0.0)  # body x: image right
         by = np.where(seen, (h / 2.0 - (row + 0.5)) * pixel, 0.0)  # body y: image up
+        central = np.hypot(bx, by) <= 0.5 * z * self.camera.half_tan
+        return bx, by, z, pixel, seen, central
+
+    def act(self, observation, n):
+        bx, by, z, pixel, seen, central = self._plan(observation, n)
         mx, my = self._in_action_frame(observation, bx, by)
         # Offsets under half a step, or under one pixel (the target's resolution), are reached.
         dead = np.maximum(self.motion.step / 2.0, pixel)
         dx = np.where(np.abs(mx) > dead, np.sign(mx), 0).astype(np.int64)
         dy = np.where(np.abs(my) > dead, np.sign(my), 0).astype(np.int64)
-        central = np.hypot(bx, by) <= 0.5 * z * self.camera.half_tan
         can_climb = z + self.motion.step < self.motion.top
         dz = np.where(seen, np.where(central, -1, 0), np.where(can_climb, 1, 0)).astype(np.int64)
         return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)
@@ -121,3 +134,51 @@ class ExplicitLSDAgent(Agent):
         fence = np.asarray(observation["geofence"], dtype=np.float64).reshape(len(bx), 4)
         c, s = fence[:, 2], fence[:, 3]
         return c * bx - s * by, s * bx + c * by
+
+
+class ContinuousExplicitLSDAgent(ExplicitLSDAgent):
+    """explicit-lsd in the continuous task: the same target (:meth:`ExplicitLSDAgent._plan`),
+    flown to by a velocity controller.
+
+    Horizontal set-point ``position_gain`` x the target's body-frame offset, its norm capped
+    at the horizontal speed limit, and at ``flare_horizontal_speed`` below the flare altitude
+    (so the touchdown stays under the sideways limit); the descent of JustLand with its flare
+    while the target lies in the central half of the view, else hold altitude; a view with
+    no safe pixel makes it climb at full speed, up to the ceiling. No yaw.
+    """
+
+    continuous = True
+
+    def __init__(
+        self,
+        camera: CameraConfig | None = None,
+        motion: MotionConfig | None = None,
+        dynamics: DynamicsConfig | None = None,
+        flare: FlareConfig | None = None,
+        safe_level: float = 0.5,
+        seed: int | None = None,
+    ):
+        super().__init__(camera, motion, safe_level, seed)
+        self.dynamics = dynamics or DynamicsConfig()
+        self.flare = flare or FlareConfig()
+        self.world_frame = False  # set-points are body-frame: no heading needed
+        self.needs_geofence = False
+
+    @classmethod
+    def from_config(cls, config: EnvConfig, seed: int | None = None) -> ContinuousExplicitLSDAgent:
+        return cls(camera=config.camera, motion=config.motion, dynamics=config.dynamics, seed=seed)
+
+    def act(self, observation, n):
+        bx, by, z, _, seen, central = self._plan(observation, n)
+        dyn, flare = self.dynamics, self.flare
+        vx, vy = flare.position_gain * bx, flare.position_gain * by
+        cap = np.where(z > flare.flare_altitude, dyn.max_horizontal_speed,
+                       flare.flare_horizontal_speed)  # fmt: skip
+        scale = np.minimum(1.0, cap / np.maximum(np.hypot(vx, vy), 1e-12))
+        climb = np.where(z + dyn.max_vertical_speed * dyn.period < self.motion.top, 1.0, 0.0)
+        descend = np.where(central, flare_descent(z, dyn, flare), 0.0)
+        actions = np.zeros((n, ACTION_DIM))
+        actions[:, 0] = vx * scale / dyn.max_horizontal_speed
+        actions[:, 1] = vy * scale / dyn.max_horizontal_speed
+        actions[:, 2] = np.where(seen, descend, climb)
+        return actions

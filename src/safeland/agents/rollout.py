@@ -15,7 +15,14 @@ import numpy as np
 from safeland.agents.base import AgentProtocol
 from safeland.envs import LandingVectorEnv
 
-__all__ = ["STEP_FIELDS", "FlownBatch", "fly_batch", "observation_keys"]
+__all__ = [
+    "STEP_FIELDS",
+    "VELOCITY_FIELDS",
+    "FlownBatch",
+    "fly_batch",
+    "observation_keys",
+    "step_fields",
+]
 
 STEP_FIELDS = (
     "action",
@@ -31,7 +38,18 @@ STEP_FIELDS = (
     "yaw",
 )
 """Per-step trajectory columns: the action taken, the reward and its terms, and the state after
-the move (l of the new view, position in metres, yaw in radians)."""
+the move (l of the new view, position in metres, yaw in radians). In the continuous task
+``action`` holds the ``(4,)`` set-point of each step."""
+
+VELOCITY_FIELDS = ("vx", "vy", "vz")
+"""Per-step columns the continuous task adds: the world-frame velocity after the step, m/s
+(at an episode's last step of a touchdown, its touchdown velocity)."""
+
+
+def step_fields(continuous: bool) -> tuple[str, ...]:
+    """The per-step columns of a task: :data:`STEP_FIELDS`, and :data:`VELOCITY_FIELDS` for
+    the continuous one."""
+    return STEP_FIELDS + VELOCITY_FIELDS if continuous else STEP_FIELDS
 
 
 @dataclass
@@ -39,8 +57,8 @@ class FlownBatch:
     """The episodes of a batch's slots, each recorded until it ended."""
 
     steps: dict[str, np.ndarray]
-    """:data:`STEP_FIELDS` -> ``(max_steps, batch)``; slot ``j``'s episode is rows
-    ``:length[j]`` of column ``j``."""
+    """:func:`step_fields` -> ``(max_steps, batch)`` (``action`` ``(max_steps, batch, 4)``
+    in the continuous task); slot ``j``'s episode is rows ``:length[j]`` of column ``j``."""
     length: np.ndarray
     """``(batch,)`` steps of each slot's episode (0 for an idle slot)."""
     outcome: np.ndarray
@@ -79,6 +97,8 @@ def _record_step(buf: dict[str, np.ndarray], t: int, actions, reward, info) -> N
     buf["landable_fraction"][t] = info["landable_fraction"]
     buf["x"][t], buf["y"][t], buf["z"][t] = info["position"].T
     buf["yaw"][t] = info["yaw"]
+    if "vx" in buf:
+        buf["vx"][t], buf["vy"][t], buf["vz"][t] = info["velocity"].T
 
 
 def fly_batch(
@@ -94,8 +114,10 @@ def fly_batch(
     episodes of slots ``0 .. active - 1`` have ended; the other slots idle along. ``keys``
     are the observation keys the agent gets; ``on_end(k)`` hears of ``k`` episodes ending."""
     batch, max_steps = env.num_envs, env.config.task.max_steps
-    buf = {f: np.zeros((max_steps, batch)) for f in STEP_FIELDS}
-    buf["action"] = np.zeros((max_steps, batch), dtype=np.int64)
+    buf = {f: np.zeros((max_steps, batch)) for f in step_fields(env.config.continuous)}
+    shape = tuple(env.single_action_space.shape or ())
+    dtype = np.float64 if shape else np.int64
+    buf["action"] = np.zeros((max_steps, batch, *shape), dtype=dtype)
     running = np.arange(batch) < active
     length = np.zeros(batch, dtype=np.int64)
     outcome = np.empty(batch, dtype=object)
@@ -107,7 +129,7 @@ def fly_batch(
             episode_start=episode_start,
             deterministic=deterministic,
         )
-        actions = np.asarray(actions).reshape(batch)
+        actions = np.asarray(actions).reshape(batch, *shape)
         obs, reward, terminated, truncated, info = env.step(actions)
         _record_step(buf, t, actions, reward, info)
         ended = (terminated | truncated) & running

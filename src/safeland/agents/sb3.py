@@ -48,6 +48,10 @@ class SB3Agent:
             observation, state=state, episode_start=episode_start, deterministic=deterministic
         )
         n, batched = batch_size(observation)
+        shape = tuple(getattr(self.model.action_space, "shape", ()) or ())
+        if shape:  # a Box: the continuous task's set-points
+            actions = np.asarray(actions, dtype=np.float32)
+            return (actions.reshape(n, *shape) if batched else actions.reshape(shape)), state
         actions = np.asarray(actions, dtype=np.int64)
         return (actions.reshape(n) if batched else actions.reshape(())), state
 

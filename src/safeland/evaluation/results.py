@@ -27,7 +27,13 @@ from typing import Any
 import numpy as np
 
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig, from_mapping
-from safeland.evaluation.runner import EPISODE_FIELDS, OUTCOMES, STEP_FIELDS, EvaluationResult
+from safeland.evaluation.runner import (
+    EPISODE_FIELDS,
+    OUTCOMES,
+    STEP_FIELDS,
+    VELOCITY_FIELDS,
+    EvaluationResult,
+)
 
 __all__ = [
     "RESULT_FILES",
@@ -177,7 +183,7 @@ def write_result_files(result: EvaluationResult, out: Path) -> None:
         columns = [result.episodes[f] for f in EPISODE_FIELDS]
         for row in zip(*columns, strict=True):
             writer.writerow([_csv_cell(v) for v in row])
-    arrays = {f: result.steps[f] for f in STEP_FIELDS}
+    arrays = {f: result.steps[f] for f in STEP_FIELDS + VELOCITY_FIELDS if f in result.steps}
     arrays["offsets"] = result.offsets
     arrays.update({f"episode/{f}": result.episodes[f] for f in EPISODE_FIELDS})
     with open(out / "trajectories.npz", "wb") as fh:
@@ -220,6 +226,7 @@ def _read_trajectories(path: Path) -> tuple[dict, np.ndarray, dict]:
     try:
         with np.load(path, allow_pickle=False) as data:
             steps = {f: np.asarray(data[f]) for f in STEP_FIELDS}
+            steps.update({f: np.asarray(data[f]) for f in VELOCITY_FIELDS if f in data.files})
             offsets = np.asarray(data["offsets"])
             episodes = {f: np.asarray(data[f"episode/{f}"]) for f in EPISODE_FIELDS}
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
@@ -271,30 +278,38 @@ def read_result(directory: str | Path) -> EvaluationResult:
     )
 
 
-_COLUMNS = (
-    ("agent", "agent", "{}"),
-    ("episodes", "episodes", "{}"),
-    ("successes", "successes", "{}"),
-    ("success_rate", "success rate", "{:.2f}"),
-    ("ci95", "95 % CI (Wilson)", "[{:.2f}, {:.2f}]"),
-    *((f"outcomes.{o}", o, "{}") for o in OUTCOMES[1:]),
-    ("mean_steps", "mean steps", "{:.1f}"),
-    ("mean_return", "mean return", "{:.1f}"),
-)
+def _outcomes_of(summaries: Sequence[dict[str, Any]]) -> tuple[str, ...]:
+    """:data:`OUTCOMES` that any of ``summaries`` counts (a lattice summary has no
+    ``crash``)."""
+    return tuple(o for o in OUTCOMES if any(o in s["outcomes"] for s in summaries))
+
+
+def _columns(summaries: Sequence[dict[str, Any]]) -> tuple[tuple[str, str, str], ...]:
+    return (
+        ("agent", "agent", "{}"),
+        ("episodes", "episodes", "{}"),
+        ("successes", "successes", "{}"),
+        ("success_rate", "success rate", "{:.2f}"),
+        ("ci95", "95 % CI (Wilson)", "[{:.2f}, {:.2f}]"),
+        *((f"outcomes.{o}", o, "{}") for o in _outcomes_of(summaries)[1:]),
+        ("mean_steps", "mean steps", "{:.1f}"),
+        ("mean_return", "mean return", "{:.1f}"),
+    )
 
 
 def _cell(summary: dict[str, Any], key: str, fmt: str) -> str:
     value: Any = summary
     for part in key.split("."):
-        value = value[part]
+        value = value.get(part, 0) if key.startswith("outcomes.") else value[part]
     return fmt.format(*value) if isinstance(value, list) else fmt.format(value)
 
 
 def markdown_table(summaries: Sequence[dict[str, Any]]) -> str:
     """One Markdown row per summary: successes, rate, Wilson interval, outcomes, means."""
-    head = "| " + " | ".join(title for _, title, _ in _COLUMNS) + " |"
-    rule = "|" + "|".join("---" for _ in _COLUMNS) + "|"
-    body = ["| " + " | ".join(_cell(s, k, f) for k, _, f in _COLUMNS) + " |" for s in summaries]
+    columns = _columns(summaries)
+    head = "| " + " | ".join(title for _, title, _ in columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
+    body = ["| " + " | ".join(_cell(s, k, f) for k, _, f in columns) + " |" for s in summaries]
     return "\n".join([head, rule, *body]) + "\n"
 
 
@@ -320,11 +335,13 @@ def write_table(summaries: Sequence[dict[str, Any]], out: str | Path, stem: str)
     _write_text(js, json.dumps(_json_ready(list(summaries)), indent=2) + "\n")
     with open(cs, "w", newline="") as fh:
         writer = csv.writer(fh)
+        outcomes = _outcomes_of(summaries)
         writer.writerow(["agent", "episodes", "successes", "success_rate", "ci95_low", "ci95_high"]
-                        + list(OUTCOMES) + ["mean_steps", "mean_return"])  # fmt: skip
+                        + list(outcomes) + ["mean_steps", "mean_return"])  # fmt: skip
         for s in summaries:
             writer.writerow(
                 [s["agent"], s["episodes"], s["successes"], s["success_rate"], *s["ci95"]]
-                + [s["outcomes"][o] for o in OUTCOMES] + [s["mean_steps"], s["mean_return"]]
+                + [s["outcomes"].get(o, 0) for o in outcomes]
+                + [s["mean_steps"], s["mean_return"]]
             )  # fmt: skip
     return [md, cs, js]

@@ -22,7 +22,14 @@ from typing import Any
 import numpy as np
 
 from safeland.agents.base import AgentProtocol, Predictor, as_agent, config_for
-from safeland.agents.rollout import STEP_FIELDS, FlownBatch, fly_batch, observation_keys
+from safeland.agents.rollout import (
+    STEP_FIELDS,
+    VELOCITY_FIELDS,
+    FlownBatch,
+    fly_batch,
+    observation_keys,
+    step_fields,
+)
 from safeland.backends.base import Backend
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.envs import LandingVectorEnv
@@ -30,7 +37,7 @@ from safeland.evaluation.geometry import ClearanceMap
 from safeland.evaluation.seeds import evaluation_seeds
 from safeland.evaluation.stats import wilson_interval
 from safeland.sim.scenes.spec import parse_scene_name
-from safeland.sim.task import OUTCOME_NAMES, Outcome
+from safeland.sim.task import OUTCOME_NAMES, TOUCHDOWN_OUTCOMES
 
 __all__ = [
     "EvaluationResult",
@@ -41,11 +48,15 @@ __all__ = [
     "scene_family",
     "OUTCOMES",
     "STEP_FIELDS",
+    "VELOCITY_FIELDS",
     "EPISODE_FIELDS",
+    "touchdown_speeds",
+    "outcome_names",
 ]
 
 OUTCOMES = tuple(str(n) for n in OUTCOME_NAMES[1:])
-"""Outcomes an episode can end with: success, unsafe-landing, collision, timeout, early-stop."""
+"""Outcomes an episode can end with: success, unsafe-landing, collision, timeout, early-stop,
+crash (the continuous task's too-fast touchdown)."""
 
 EPISODE_FIELDS = (
     "episode",
@@ -69,7 +80,39 @@ scene set each episode's seed draws it). The touchdown point (and its clearance,
 in metres to the nearest unsafe ground, 0 on unsafe ground) is NaN for episodes that did not
 touch down."""
 
-_TOUCHDOWN = (str(OUTCOME_NAMES[Outcome.SUCCESS]), str(OUTCOME_NAMES[Outcome.UNSAFE_LANDING]))
+
+def outcome_names(config: EnvConfig) -> tuple[str, ...]:
+    """The outcomes an episode of ``config``'s task can end with: :data:`OUTCOMES`, without
+    ``crash`` for the lattice task (its moves have no speed)."""
+    return OUTCOMES if config.continuous else tuple(o for o in OUTCOMES if o != "crash")
+
+
+_TOUCHDOWN = tuple(str(OUTCOME_NAMES[o]) for o in TOUCHDOWN_OUTCOMES)
+
+
+def touchdown_speeds(
+    steps: dict[str, np.ndarray], offsets: np.ndarray, outcome: np.ndarray
+) -> dict[str, Any] | None:
+    """Descent and horizontal speeds (m/s) at the touchdowns of a continuous-task
+    evaluation: their median and 95th percentile over the episodes that ended on the ground
+    (success, unsafe landing or crash), read from each one's last step; None without
+    velocity columns (the lattice task) or without a touchdown."""
+    if "vz" not in steps:
+        return None
+    last = np.asarray(offsets[1:], dtype=np.int64) - 1
+    ground = np.isin(outcome, _TOUCHDOWN) & (last >= 0)
+    if not ground.any():
+        return None
+    rows = last[ground]
+    down = np.maximum(-steps["vz"][rows], 0.0)
+    side = np.hypot(steps["vx"][rows], steps["vy"][rows])
+    return {
+        "touchdowns": int(ground.sum()),
+        "vertical_median": float(np.median(down)),
+        "vertical_p95": float(np.percentile(down, 95)),
+        "horizontal_median": float(np.median(side)),
+        "horizontal_p95": float(np.percentile(side, 95)),
+    }
 
 
 def scene_family(name: str) -> str:
@@ -112,7 +155,8 @@ class EvaluationResult:
     episodes: dict[str, np.ndarray]
     """:data:`EPISODE_FIELDS` -> ``(E,)`` arrays (``outcome`` holds strings)."""
     steps: dict[str, np.ndarray]
-    """:data:`STEP_FIELDS` -> arrays of all episodes' steps, concatenated in episode order."""
+    """:data:`STEP_FIELDS` (and in the continuous task :data:`VELOCITY_FIELDS`) -> arrays of
+    all episodes' steps, concatenated in episode order."""
     offsets: np.ndarray = field(repr=False)
     """``(E + 1,)``: episode ``k``'s steps are rows ``offsets[k]:offsets[k + 1]``."""
     elapsed_s: float = float("nan")
@@ -158,7 +202,7 @@ class EvaluationResult:
             "successes": successes,
             "success_rate": successes / n,
             "ci95": [lo, hi],
-            "outcomes": {name: int(np.sum(outcome == name)) for name in OUTCOMES},
+            "outcomes": {name: int(np.sum(outcome == name)) for name in outcome_names(self.config)},
             "mean_steps": float(np.mean(self.episodes["steps"])),
             "mean_return": float(np.mean(self.episodes["return"])),
             "mean_final_landable_fraction": float(
@@ -173,6 +217,11 @@ class EvaluationResult:
             "deterministic": self.evaluation.deterministic,
             "early_termination": bool(self.config.task.early_termination),
             "safeland_version": __version__,
+            **(
+                {"touchdown_speed": touchdown_speeds(self.steps, self.offsets, outcome)}
+                if self.config.continuous
+                else {}
+            ),
         }
 
 
@@ -227,7 +276,8 @@ class _Run:
         self.keys = observation_keys(agent, env)
         self.clearances: dict[str, ClearanceMap] = {}
         self.rows: dict[str, list] = {f: [] for f in EPISODE_FIELDS}
-        self.step_rows: dict[str, list[np.ndarray]] = {f: [] for f in STEP_FIELDS}
+        self.fields = step_fields(env.config.continuous)
+        self.step_rows: dict[str, list[np.ndarray]] = {f: [] for f in self.fields}
 
     def clearance_of(self, j: int) -> ClearanceMap | None:
         """The clearance map of slot ``j``'s scene (None for engine backends)."""
@@ -254,7 +304,7 @@ class _Run:
     def _record(self, k: int, seed: int, start: dict, j: int, flown: FlownBatch,
                 clearance: ClearanceMap | None) -> None:  # fmt: skip
         """Episode ``k``'s rows, from slot ``j`` of its wave's ``start`` info and ``flown``."""
-        for f in STEP_FIELDS:
+        for f in self.fields:
             self.step_rows[f].append(flown.column(f, j))
         last = int(flown.length[j]) - 1
         landed = flown.outcome[j] in _TOUCHDOWN
