@@ -16,6 +16,12 @@ rate:
 - ``hover``: the same lander, but it stops just above the touchdown height and bobs there
   (down, up, ...) until the time limit, never triggering early termination.
 
+In the continuous task (``config.motion.action_space="continuous"``) the table flies
+:data:`CONTINUOUS_SCRIPTED_POLICIES` instead: ``hover`` (the zero set-point until the time
+limit), ``wall`` (full speed along body +x), ``dive`` (full descent, no flare: a crash),
+``just-land`` (full descent with a flare), ``explicit-lsd`` (the velocity controller towards
+the planner's target, with the flare) and ``lsd-dive`` (the same without the flare).
+
 The episodes fly through the evaluation's episode loop
 (:func:`~safeland.agents.rollout.fly_batch`), with agents built for the config in use. Needs
 only numpy, the envs and the agents.
@@ -29,16 +35,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from safeland.agents.base import Agent, config_for
-from safeland.agents.baselines import JustLandAgent
-from safeland.agents.explicit_lsd import ExplicitLSDAgent
+from safeland.agents.baselines import FlareLandAgent, JustLandAgent
+from safeland.agents.explicit_lsd import ContinuousExplicitLSDAgent, ExplicitLSDAgent
 from safeland.agents.rollout import fly_batch
-from safeland.config import REWARD_PRESETS, EnvConfig, Protocol
+from safeland.config import REWARD_PRESETS, EnvConfig, FlareConfig, Protocol
 from safeland.envs.vector import LandingVectorEnv
 from safeland.sim.motion import DOWN_ACTION, STATIONARY_ACTION, action_index, sample_reset_pose
 from safeland.train.run import training_env_config
 
 __all__ = [
     "SCRIPTED_POLICIES",
+    "CONTINUOUS_SCRIPTED_POLICIES",
+    "scripted_policies",
     "HoverAgent",
     "IncentiveRow",
     "fixed_starts",
@@ -105,6 +113,45 @@ SCRIPTED_POLICIES: dict[str, Callable[[EnvConfig], Agent]] = {
 config the episodes fly in (the landers' camera and motion are the config's)."""
 
 
+class _ConstantSetpoint(Agent):
+    """The same continuous set-point every step."""
+
+    continuous = True
+
+    def __init__(self, name: str, action: tuple[float, float, float, float]):
+        super().__init__()
+        self.name, self.action = name, np.asarray(action, dtype=np.float64)
+
+    def act(self, observation, n):
+        return np.tile(self.action, (n, 1))
+
+
+def _no_flare(config: EnvConfig) -> FlareConfig:
+    """A "flare" that keeps the full descent speed to the ground."""
+    speed = FlareConfig().descent_speed
+    return FlareConfig(descent_speed=speed, flare_speed=speed)
+
+
+CONTINUOUS_SCRIPTED_POLICIES: dict[str, Callable[[EnvConfig], Agent]] = {
+    "hover": lambda cfg: _ConstantSetpoint("hover", (0.0, 0.0, 0.0, 0.0)),
+    "wall": lambda cfg: _ConstantSetpoint("wall", (1.0, 0.0, 0.0, 0.0)),
+    "dive": lambda cfg: FlareLandAgent(cfg.dynamics, _no_flare(cfg)),
+    "just-land": FlareLandAgent.from_config,
+    "explicit-lsd": ContinuousExplicitLSDAgent.from_config,
+    "lsd-dive": lambda cfg: ContinuousExplicitLSDAgent(
+        cfg.camera, cfg.motion, cfg.dynamics, _no_flare(cfg)
+    ),
+}
+"""The scripted policies of the continuous task's incentive table, by name."""
+
+
+def scripted_policies(config: EnvConfig | None) -> dict[str, Callable[[EnvConfig], Agent]]:
+    """:data:`CONTINUOUS_SCRIPTED_POLICIES` for the continuous task, else
+    :data:`SCRIPTED_POLICIES`."""
+    continuous = config is not None and config.continuous
+    return CONTINUOUS_SCRIPTED_POLICIES if continuous else SCRIPTED_POLICIES
+
+
 @dataclass(frozen=True)
 class IncentiveRow:
     """One policy under one reward preset, over the fixed starts."""
@@ -140,7 +187,7 @@ def run_policy(
         cfg = protocol.env_config(reward, config)
     else:
         cfg = training_env_config(config, reward)
-    agent = SCRIPTED_POLICIES[policy](cfg)
+    agent = scripted_policies(cfg)[policy](cfg)
     cfg = config_for(agent, cfg)
     n = len(starts)
     env = LandingVectorEnv(n, config=cfg, observe_safe_mask=True)
@@ -169,10 +216,11 @@ def incentive_table(
     fixed starts drawn with ``seed``, in each preset's training conditions under
     ``protocol`` (default: the project's env rules)."""
     rewards = list(REWARD_PRESETS) if rewards is None else rewards
-    policies = list(SCRIPTED_POLICIES) if policies is None else policies
+    known = scripted_policies(config)
+    policies = list(known) if policies is None else policies
     for name in policies:
-        if name not in SCRIPTED_POLICIES:
-            raise ValueError(f"policy must be one of {sorted(SCRIPTED_POLICIES)}, got {name!r}")
+        if name not in known:
+            raise ValueError(f"policy must be one of {sorted(known)}, got {name!r}")
     motion_from = protocol.env_config(rewards[0], config) if protocol is not None else config
     starts = fixed_starts(n_starts, seed, motion_from)
     rows = []
