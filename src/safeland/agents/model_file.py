@@ -100,11 +100,15 @@ def algorithm_of(model: ModelFile) -> str:
     data = model.data
     if "clip_range" in data:
         return "PPO"
+    if "target_entropy" in data:
+        return "SAC"
     if "target_update_interval" in data:
         return "DQN"
     if "n_steps" in data:
         return "A2C"
-    raise model.fail("data", "holds no PPO, A2C or DQN settings (clip_range, n_steps, ...)")
+    raise model.fail(
+        "data", "holds no PPO, SAC, A2C or DQN settings (clip_range, target_entropy, ...)"
+    )
 
 
 # --- rebuilding the :serialized: entries -------------------------------------------------
@@ -146,11 +150,43 @@ def _observation_space(model: ModelFile, entry: dict) -> Any:
     return spaces.Dict(boxes)
 
 
+_MAX_ACTION_DIMS = 64
+"""Most components of a continuous (``Box``) action space a model may declare."""
+
+
+def _bounds(text: Any, size: int) -> np.ndarray | None:
+    """The finite numbers of a Box bound's readable text ``"[-1. -1.]"``, or None."""
+    if not isinstance(text, str) or not (text.startswith("[") and text.endswith("]")):
+        return None
+    try:
+        values = np.array([float(v) for v in text[1:-1].split()])
+    except ValueError:
+        return None
+    return values if values.size == size and np.all(np.isfinite(values)) else None
+
+
 def _action_space(model: ModelFile, entry: dict) -> Any:
+    """``Discrete(n)`` of the lattice task, or the continuous task's bounded ``Box`` from
+    its readable shape, dtype and bounds."""
     from gymnasium import spaces
 
-    if "spaces.discrete.Discrete" not in str(entry.get(":type:")):
-        raise model.fail("action_space", f"is a {entry.get(':type:')}, not Discrete")
+    kind = str(entry.get(":type:"))
+    if "spaces.box.Box" in kind:
+        shape = entry.get("_shape")
+        ok_shape = (
+            isinstance(shape, list) and len(shape) == 1 and isinstance(shape[0], int)
+            and 1 <= shape[0] <= _MAX_ACTION_DIMS
+        )  # fmt: skip
+        if not ok_shape or entry.get("dtype") not in ("float32", "float64"):
+            raise model.fail("action_space", f"is a Box safeland does not rebuild: {shape!r}, "
+                             f"{entry.get('dtype')!r} (a 1-D float Box)")  # fmt: skip
+        low, high = _bounds(entry.get("low"), shape[0]), _bounds(entry.get("high"), shape[0])
+        if low is None or high is None or np.any(low >= high):
+            raise model.fail("action_space", "has no readable finite bounds low < high")
+        dtype = np.dtype(entry["dtype"])
+        return spaces.Box(low.astype(dtype), high.astype(dtype), (shape[0],), dtype=dtype)
+    if "spaces.discrete.Discrete" not in kind:
+        raise model.fail("action_space", f"is a {entry.get(':type:')}, not Discrete or Box")
     try:
         return spaces.Discrete(int(entry["n"]), start=int(entry.get("start", 0)))
     except (KeyError, TypeError, ValueError):
@@ -253,7 +289,8 @@ _NOT_FOR_PREDICTION = (
 _PREDICTION_SIZES = {"n_envs": 1, "n_steps": 2, "batch_size": 2, "buffer_size": 1}
 """Sizes of the training buffers SB3 allocates when it builds a model, replaced when the
 model is only to predict (a file cannot make it allocate a buffer of its choosing; a
-training load takes them from the run's preset instead)."""
+training load takes them from the run's preset instead). ``n_steps`` only for on-policy
+algorithms (PPO, A2C)."""
 _SCHEDULES = ("learning_rate", "lr_schedule", "clip_range", "clip_range_vf",
               "exploration_schedule")  # fmt: skip
 
@@ -268,7 +305,12 @@ def custom_objects(model: ModelFile, algo_cls: type, for_training: bool) -> dict
         "policy_kwargs": lambda e: _policy_kwargs(model, e),
         "policy_class": lambda e: _policy_class(model, algo_cls, e),
     }
-    out: dict[str, Any] = {} if for_training else dict(_PREDICTION_SIZES)
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+
+    # An off-policy algorithm's n_steps are n-step returns, not a buffer size: left as saved.
+    sizes = {k: v for k, v in _PREDICTION_SIZES.items()
+             if k != "n_steps" or issubclass(algo_cls, OnPolicyAlgorithm)}  # fmt: skip
+    out: dict[str, Any] = {} if for_training else sizes
     for key, entry in model.data.items():
         if key == "policy_kwargs" and isinstance(entry, dict):
             out[key] = _policy_kwargs(model, entry)  # pickled or plain: sizes checked
@@ -281,8 +323,11 @@ def custom_objects(model: ModelFile, algo_cls: type, for_training: bool) -> dict
             out[key] = _schedule(model, key, entry, for_training)
         elif key in _NOT_FOR_PREDICTION:
             out[key] = None
-        elif key == "train_freq" and not for_training:
-            out[key] = 4  # DQN's training frequency: prediction never reads it
+        elif key == "train_freq":
+            # DQN's and SAC's training frequency (pickled without readable fields):
+            # prediction never reads it; a training load passes the run's own as a keyword
+            # (safeland's resume does), which SB3 applies over this placeholder.
+            out[key] = 4 if not for_training else 1
         else:
             raise model.fail(key, "is a pickled object that safeland does not rebuild")
     return out

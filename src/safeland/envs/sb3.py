@@ -57,7 +57,8 @@ class SB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions).reshape(self.num_envs)
+        shape = tuple(self.action_space.shape or ())  # (4,) for the continuous task
+        self._actions = np.asarray(actions).reshape(self.num_envs, *shape)
 
     def step_wait(self):
         obs, reward, terminated, truncated, info = self.venv.step(self._actions)

@@ -29,6 +29,8 @@ from safeland.sim.task import OUTCOME_NAMES
 __all__ = ["ProgressBar", "RewardTermsLogger", "AtomicCheckpoint", "atomic_save", "REWARD_TERMS"]
 
 REWARD_TERMS = ("reward_fov", "reward_height", "reward_step", "reward_landed")
+CONTINUOUS_REWARD_TERMS = ("reward_touchdown", "reward_smoothness")
+"""The continuous task's terms, logged beside :data:`REWARD_TERMS` there."""
 
 
 def _landing_env(vec_env: Any) -> Any:
@@ -85,17 +87,20 @@ class RewardTermsLogger(BaseCallback):
     def _on_training_start(self) -> None:
         self._env = _landing_env(self.training_env)
         n = self.training_env.num_envs
-        self._sums = {k: np.zeros(n) for k in REWARD_TERMS}
-        self._finished: dict[str, list[float]] = {k: [] for k in REWARD_TERMS}
+        config = getattr(getattr(self._env, "venv", None), "config", None)
+        continuous = bool(getattr(config, "continuous", False))
+        self._terms = REWARD_TERMS + (CONTINUOUS_REWARD_TERMS if continuous else ())
+        self._sums = {k: np.zeros(n) for k in self._terms}
+        self._finished: dict[str, list[float]] = {k: [] for k in self._terms}
         self._outcomes: list[str] = []
 
     def _on_step(self) -> bool:
         info = self._env.step_info
         dones = self.locals["dones"]
-        for k in REWARD_TERMS:
+        for k in self._terms:
             self._sums[k] += info[k]
         for i in np.flatnonzero(dones):
-            for k in REWARD_TERMS:
+            for k in self._terms:
                 self._finished[k].append(float(self._sums[k][i]))
                 self._sums[k][i] = 0.0
             self._outcomes.append(str(info["outcome"][i]))
@@ -104,7 +109,7 @@ class RewardTermsLogger(BaseCallback):
     def _on_rollout_end(self) -> None:
         if not self._outcomes:
             return
-        for k in REWARD_TERMS:
+        for k in self._terms:
             self.logger.record(f"rollout/ep_{k}_mean", float(np.mean(self._finished[k])))
             self._finished[k].clear()
         outcomes = np.array(self._outcomes)

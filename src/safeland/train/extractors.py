@@ -6,7 +6,9 @@ PPO is customised through ``policy_kwargs`` only. SB3 has already divided the ui
 space's upper bound (the ceiling), so both inputs lie in [0, 1], or with
 ``altitude_input="centimetres"`` unscaled in centimetres, as the thesis's code fed it. When
 the space holds ``geofence`` (``task.observe_geofence``: position in the flight area and
-heading, already in [-1, 1]), its four values are appended after the altitude.
+heading, already in [-1, 1]), its four values are appended after the altitude; when it holds
+``vertical_speed`` (the continuous task's ``task.observe_vertical_speed``), that is appended
+last, divided by its bound into [-1, 1].
 
 - :class:`SmallCNN`: the project's trainable image encoder, a three-layer strided CNN; what
   the ``fast`` preset uses, and the ``thesis`` preset's fallback when MobileNetV2 is missing.
@@ -73,13 +75,26 @@ def _geofence_dim(observation_space: spaces.Dict) -> int:
     return 0 if space is None else int(space.shape[0])
 
 
+def _speed_scale(observation_space: spaces.Dict) -> float | None:
+    """1 / the bound of the ``vertical_speed`` entry of the observation space, None without
+    one."""
+    space = observation_space.spaces.get("vertical_speed")
+    return None if space is None else 1.0 / float(space.high[0])
+
+
 def _scalars(
-    altitude: _AltitudeScale, observations: dict[str, torch.Tensor], geofence: bool
+    altitude: _AltitudeScale,
+    observations: dict[str, torch.Tensor],
+    geofence: bool,
+    speed_scale: float | None = None,
 ) -> list[torch.Tensor]:
-    """The scaled altitude, then (with ``geofence``) the geofence observation."""
+    """The scaled altitude, then (with ``geofence``) the geofence observation, then (with a
+    ``speed_scale``) the vertical speed times it."""
     out = [altitude(observations["altitude"])]
     if geofence:
         out.append(observations["geofence"])
+    if speed_scale is not None:
+        out.append(observations["vertical_speed"] * speed_scale)
     return out
 
 
@@ -100,9 +115,11 @@ class SmallCNN(BaseFeaturesExtractor):
     ):
         image_space = observation_space["image"]
         c, h, w = image_space.shape
-        extra = 1 + _geofence_dim(observation_space)
+        speed_scale = _speed_scale(observation_space)
+        extra = 1 + _geofence_dim(observation_space) + (speed_scale is not None)
         super().__init__(observation_space, features_dim=image_features + extra)
-        self.geofence = extra > 1
+        self.geofence = "geofence" in observation_space.spaces
+        self.speed_scale = speed_scale
         c1, c2, c3 = channels
         self.cnn = nn.Sequential(
             nn.Conv2d(c, c1, kernel_size=8, stride=4),
@@ -121,7 +138,9 @@ class SmallCNN(BaseFeaturesExtractor):
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         image = self.linear(self.cnn(observations["image"]))
-        return torch.cat([image, *_scalars(self.altitude, observations, self.geofence)], dim=1)
+        return torch.cat(
+            [image, *_scalars(self.altitude, observations, self.geofence, self.speed_scale)], dim=1
+        )
 
 
 def mobilenet_unavailable_reason(weights_path: str | Path | None) -> str | None:
@@ -158,9 +177,11 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         sha256_prefix: str | None = IMAGENET_SHA256_PREFIX,
     ):
         net = load_mobilenet_v2(weights_path, sha256_prefix)
-        extra = 1 + _geofence_dim(observation_space)
+        speed_scale = _speed_scale(observation_space)
+        extra = 1 + _geofence_dim(observation_space) + (speed_scale is not None)
         super().__init__(observation_space, features_dim=extra + math.prod(FEATURES_SHAPE))
-        self.geofence = extra > 1
+        self.geofence = "geofence" in observation_space.spaces
+        self.speed_scale = speed_scale
         self.features = net.features
         for p in self.features.parameters():
             p.requires_grad_(False)
@@ -177,7 +198,8 @@ class MobileNetV2Features(BaseFeaturesExtractor):
         with torch.no_grad():
             f = self.features(preprocess(observations["image"]))
         return torch.cat(
-            [*_scalars(self.altitude, observations, self.geofence), f.flatten(1)], dim=1
+            [*_scalars(self.altitude, observations, self.geofence, self.speed_scale), f.flatten(1)],
+            dim=1,
         )
 
 
@@ -213,9 +235,11 @@ class SegmenterFeatures(BaseFeaturesExtractor):
         if "dilations" in fields:
             fields["dilations"] = tuple(fields["dilations"])
         c, h, w = observation_space["image"].shape
-        extra = 1 + _geofence_dim(observation_space)
+        speed_scale = _speed_scale(observation_space)
+        extra = 1 + _geofence_dim(observation_space) + (speed_scale is not None)
         super().__init__(observation_space, features_dim=image_features + extra)
-        self.geofence = extra > 1
+        self.geofence = "geofence" in observation_space.spaces
+        self.speed_scale = speed_scale
         self.detector = SafeGroundNet(SegmenterArch(**fields))
         for p in self.detector.parameters():
             p.requires_grad_(False)
@@ -281,4 +305,7 @@ class SegmenterFeatures(BaseFeaturesExtractor):
         else:
             p = self.safe_probability(image, altitude)
         features = self.linear(self.head(p))
-        return torch.cat([features, *_scalars(self.altitude, observations, self.geofence)], dim=1)
+        return torch.cat(
+            [features, *_scalars(self.altitude, observations, self.geofence, self.speed_scale)],
+            dim=1,
+        )

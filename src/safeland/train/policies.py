@@ -8,7 +8,8 @@ the choices the thesis's code makes (``agents/ppo_agent/model.py``) available as
 - ``thesis_quirks``: the actor's two evident bugs, see
   :attr:`~safeland.train.presets.TrainPreset.thesis_quirks`.
 
-Everything else, the loss included, is SB3's PPO; this module only builds the networks.
+Everything else, the loss included, is SB3's PPO; this module only builds the networks. On
+continuous actions (the continuous task) the actor is SB3's Gaussian, the quirks do not apply.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 import torch
-from stable_baselines3.common.distributions import Distribution
+from stable_baselines3.common.distributions import CategoricalDistribution, Distribution
 from stable_baselines3.common.policies import MultiInputActorCriticPolicy
 from stable_baselines3.common.torch_layers import MlpExtractor
 from torch import nn
@@ -69,6 +70,8 @@ class LandingPolicy(MultiInputActorCriticPolicy):
                 module.apply(thesis_init)
 
     def _get_action_dist_from_latent(self, latent_pi: torch.Tensor) -> Distribution:
+        if not isinstance(self.action_dist, CategoricalDistribution):
+            return super()._get_action_dist_from_latent(latent_pi)  # continuous: SB3's Gaussian
         logits = self.action_net(latent_pi)
         if self.thesis_quirks:
             logits = torch.relu(logits)  # model.py: nn.ReLU() before nn.LogSoftmax

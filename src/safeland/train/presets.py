@@ -1,5 +1,7 @@
 """Training presets: the thesis's PPO setup (appendix A), the network and loss of the thesis's
-code (``thesis-code``) and the project's ``fast`` setup (why each value: docs/presets.md).
+code (``thesis-code``), the project's ``fast`` setup (why each value: docs/presets.md), and
+for the continuous task ``fast-continuous`` (PPO with a Gaussian policy) and ``sac-continuous``
+(SAC).
 
 A preset is a frozen :class:`TrainPreset`; :data:`TRAIN_PRESETS` holds them by name and
 :func:`train_preset` looks one up, naming the allowed names when it is unknown. The reward is
@@ -18,6 +20,7 @@ from typing import Any
 from safeland.config import REWARD_PRESETS, ConfigError, check_fields, replace_fields, require
 
 __all__ = [
+    "ALGORITHMS",
     "TrainPreset",
     "TRAIN_PRESETS",
     "train_preset",
@@ -37,11 +40,15 @@ NO_CLIPPING = 1e12
 """``max_grad_norm`` that never clips (the thesis's ``PPOagent.py`` clips no gradient); a
 finite stand-in for infinity, which configs refuse."""
 ALTITUDE_INPUTS = ("fraction", "centimetres")
+ALGORITHMS = ("PPO", "SAC")
+"""Stable-Baselines3 algorithms a preset trains with."""
 
 
 @dataclass(frozen=True)
 class TrainPreset:
-    """Everything PPO training needs besides the env config, the reward and the seed."""
+    """Everything training needs besides the env config, the reward and the seed (PPO's
+    fields; SAC reads ``num_envs``, ``total_steps``, ``batch_size``, ``learning_rate``,
+    ``gamma``, ``ent_coef`` unless ``auto``-tuned, the networks and the SAC fields)."""
 
     name: str
     """Preset name (``thesis`` or ``fast``)."""
@@ -123,6 +130,28 @@ class TrainPreset:
     updates the LogSoftmax over the batch axis (``dim=0`` of a minibatch), so each update's
     log-probabilities are normalised across the minibatch's states instead of the actions.
     Rollouts and tests see one state at a time there, which the batch-axis bug leaves right."""
+    algorithm: str = "PPO"
+    """Stable-Baselines3 algorithm, one of :data:`ALGORITHMS`; SAC needs the continuous task."""
+    env: tuple[tuple[str, Any], ...] = ()
+    """``(section__field, value)`` overrides of :meth:`~safeland.config.EnvConfig.replace`
+    the preset trains with, on top of the given config (``fast-continuous``: the continuous
+    task with the vertical speed observed)."""
+    log_std_init: float = 0.0
+    """PPO on continuous actions: initial log standard deviation of the Gaussian policy
+    (SB3's 0)."""
+    buffer_size: int = 30_000
+    """SAC: replay buffer size in transitions (a 64 x 64 image is 12 kB, stored twice)."""
+    learning_starts: int = 2_000
+    """SAC: env steps of random actions before the first update."""
+    tau: float = 0.005
+    """SAC: soft update coefficient of the target networks."""
+    train_freq: int = 1
+    """SAC: update every this many vector-env steps."""
+    gradient_steps: int = 1
+    """SAC: gradient steps per update."""
+    sac_auto_entropy: bool = True
+    """SAC: tune the entropy coefficient automatically (SB3's ``ent_coef="auto"``) instead
+    of :attr:`ent_coef`."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -148,6 +177,11 @@ class TrainPreset:
             ("altitude_input", self.altitude_input in ALTITUDE_INPUTS,
              f"one of {ALTITUDE_INPUTS}"),
             ("max_grad_norm", self.max_grad_norm > 0, "> 0"),
+            ("algorithm", self.algorithm in ALGORITHMS, f"one of {ALGORITHMS}"),
+            *((n, getattr(self, n) >= 1, "an integer >= 1")
+              for n in ("buffer_size", "train_freq", "gradient_steps")),
+            ("learning_starts", self.learning_starts >= 0, "an integer >= 0"),
+            ("tau", 0 < self.tau <= 1, "in (0, 1]"),
         ]  # fmt: skip
         for name, ok, allowed in checks:
             require(ok, f"TrainPreset.{name}", allowed, getattr(self, name))
@@ -232,6 +266,37 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
         checkpoint_every=100_000,
     ),
 }
+
+_CONTINUOUS_ENV = (("motion__action_space", "continuous"), ("task__observe_vertical_speed", True))
+
+# The continuous task (the project's, not the thesis's): ``fast`` with a Gaussian policy,
+# its initial standard deviation 0.6 of the [-1, 1] set-points, no entropy bonus (a Gaussian's
+# entropy has no floor), the continuous reward, and a larger budget.
+TRAIN_PRESETS["fast-continuous"] = dataclasses.replace(
+    TRAIN_PRESETS["fast"],
+    name="fast-continuous",
+    reward="continuous",
+    env=_CONTINUOUS_ENV,
+    total_steps=500_000,
+    learning_rate=3e-4,
+    ent_coef=0.0,
+    log_std_init=-0.5,
+)
+# SAC on the continuous task: 16 envs, one gradient step of 256 samples per 16 env steps,
+# the entropy coefficient tuned automatically.
+TRAIN_PRESETS["sac-continuous"] = dataclasses.replace(
+    TRAIN_PRESETS["fast-continuous"],
+    name="sac-continuous",
+    algorithm="SAC",
+    num_envs=16,
+    total_steps=200_000,
+    n_steps=16,
+    batch_size=256,
+    learning_rate=3e-4,
+    gamma=0.99,
+    log_std_init=0.0,
+    checkpoint_every=50_000,
+)
 """Training presets by name."""
 
 

@@ -1,10 +1,10 @@
-"""Train PPO (Stable-Baselines3) on the landing task into a run directory, and resume it.
+"""Train PPO or SAC (Stable-Baselines3) on the landing task into a run directory, and resume it.
 
 A run directory holds::
 
     run.json          preset, full env config, seed, versions, git commit, encoder, progress
     checkpoint.zip    the latest checkpoint (written atomically), checkpoint.json its steps
-    model.zip         the final model: a plain SB3 PPO zip (PPO.load reads it)
+    model.zip         the final model: a plain SB3 zip (PPO.load, or SAC.load, reads it)
     tb/               TensorBoard logs (success rate, each reward term, outcomes, losses)
 
 :func:`train` starts a run or, with ``resume=True``, continues one from its last checkpoint,
@@ -118,12 +118,17 @@ def git_commit(path: Path | None = None) -> dict[str, Any]:
     return {"commit": commit, "dirty": bool(dirty)}
 
 
-def training_env_config(config: EnvConfig | None, reward: str | RewardConfig) -> EnvConfig:
-    """The env config training uses: ``config`` with reward ``reward`` (a preset name or a
+def training_env_config(
+    config: EnvConfig | None, reward: str | RewardConfig, env: tuple = ()
+) -> EnvConfig:
+    """The env config training uses: ``config`` with a preset's ``env`` overrides
+    (:attr:`~safeland.train.presets.TrainPreset.env`), reward ``reward`` (a preset name or a
     :class:`RewardConfig`) and early termination on exactly when the thesis trained that
     reward with it (thesis 5.3)."""
     rc = reward if isinstance(reward, RewardConfig) else reward_preset(reward)
     base = config if config is not None else EnvConfig()
+    if env:
+        base = base.replace(**dict(env))
     return base.replace(reward=rc, task__early_termination=rc.train_with_early_termination)
 
 
@@ -214,7 +219,15 @@ def policy_kwargs(
     if encoder != "segmenter":
         extractor_kwargs["altitude_input"] = preset.altitude_input
     critic = preset.critic_activation
-    return {
+    if preset.algorithm == "SAC":  # SB3's SAC MultiInputPolicy: actor and twin critics
+        return {
+            "features_extractor_class": extractor,
+            "features_extractor_kwargs": extractor_kwargs,
+            "net_arch": {"pi": list(preset.pi_layers), "qf": list(preset.vf_layers)},
+            "activation_fn": getattr(nn, _ACTIVATIONS[preset.activation]),
+            "share_features_extractor": preset.share_features_extractor,
+        }
+    kwargs = {
         "features_extractor_class": extractor,
         "features_extractor_kwargs": extractor_kwargs,
         "net_arch": {"pi": list(preset.pi_layers), "vf": list(preset.vf_layers)},
@@ -224,6 +237,9 @@ def policy_kwargs(
         "thesis_quirks": preset.thesis_quirks,
         "share_features_extractor": preset.share_features_extractor or encoder == "mobilenet-v2",
     }
+    if preset.log_std_init != 0.0:  # a Gaussian policy's (SB3's default 0 is left out)
+        kwargs["log_std_init"] = preset.log_std_init
+    return kwargs
 
 
 def build_model(
@@ -235,7 +251,8 @@ def build_model(
     mobilenet_weights: str | None = None,
     segmenter: str | None = None,
 ):
-    """An SB3 ``PPO`` with ``preset``'s hyperparameters on ``env`` (no fork of SB3).
+    """An SB3 ``PPO`` (or ``SAC``, :attr:`TrainPreset.algorithm`) with ``preset``'s
+    hyperparameters on ``env`` (no fork of SB3).
 
     With encoder ``segmenter``, the detector's weights are copied from the file
     ``segmenter`` into every :class:`~safeland.train.extractors.SegmenterFeatures`."""
@@ -255,6 +272,9 @@ def build_model(
         if preset.lr_schedule == "linear"
         else preset.learning_rate
     )
+    if preset.algorithm == "SAC":
+        return _build_sac(preset, env, seed, tensorboard_log, learning_rate,
+                          policy_kwargs(preset, encoder, mobilenet_weights, arch))  # fmt: skip
     model = PPO(
         LandingPolicy,
         env,
@@ -284,6 +304,37 @@ def build_model(
     return model
 
 
+def _build_sac(preset: TrainPreset, env: Any, seed: int, tensorboard_log: str | None,
+               learning_rate: Any, kwargs: dict) -> Any:  # fmt: skip
+    """SB3's ``SAC`` with ``preset``'s fields on the continuous task's ``env``."""
+    from gymnasium import spaces
+    from stable_baselines3 import SAC
+
+    if not isinstance(env.action_space, spaces.Box):
+        raise ConfigError(
+            f"TrainPreset.algorithm 'SAC' needs the continuous task (continuous actions), got "
+            f"{env.action_space}: set motion__action_space=continuous"
+        )
+    return SAC(
+        "MultiInputPolicy",
+        env,
+        learning_rate=learning_rate,
+        buffer_size=preset.buffer_size,
+        learning_starts=preset.learning_starts,
+        batch_size=preset.batch_size,
+        tau=preset.tau,
+        gamma=preset.gamma,
+        train_freq=preset.train_freq,
+        gradient_steps=preset.gradient_steps,
+        ent_coef="auto" if preset.sac_auto_entropy else preset.ent_coef,
+        policy_kwargs=kwargs,
+        tensorboard_log=tensorboard_log,
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
 def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
     """The PPO model of the SB3 zip at ``path``, loaded without unpickling anything
     (:mod:`safeland.agents.model_file`); raises :class:`CheckpointError` naming ``path`` and
@@ -294,9 +345,15 @@ def load_checkpoint(path: Path, env: Any = None, **kwargs: Any):
 
 
 def _load_zip(
-    path: str | Path, env: Any = None, what: str = "checkpoint", training: bool = True, **kwargs
+    path: str | Path,
+    env: Any = None,
+    what: str = "checkpoint",
+    training: bool = True,
+    algorithm: str = "PPO",
+    **kwargs,
 ) -> tuple[Any, str]:
-    """``(PPO model, SHA-256 of the bytes it was loaded from)`` of the zip at ``path``."""
+    """``(model, SHA-256 of the bytes it was loaded from)`` of the ``algorithm`` zip at
+    ``path``."""
     from safeland.agents.model_file import ModelFileError, load_model, read_model_file
 
     path = Path(path)
@@ -304,7 +361,7 @@ def _load_zip(
         raise CheckpointError(f"{what} {str(path)!r} does not exist")
     try:
         model_file = read_model_file(path)
-        model = load_model(model_file, "PPO", env, for_training=training, **kwargs)
+        model = load_model(model_file, algorithm, env, for_training=training, **kwargs)
         return model, model_file.sha256
     except ModelFileError as exc:
         raise CheckpointError(str(exc)) from None
@@ -319,7 +376,7 @@ def initialise_from(model: Any, path: str | Path) -> dict[str, Any]:
     """
     path = Path(path)
     source, sha256 = _load_zip(
-        path, what="--init-from model file"
+        path, what="--init-from model file", algorithm=type(model).__name__
     )  # validates the file, naming it; hashed before loading
     theirs = source.policy.state_dict()
     ours = model.policy.state_dict()
@@ -488,7 +545,7 @@ def _new_plan(
     :func:`check_new_run_dir`)."""
     check_new_run_dir(out)
     reward = reward if reward is not None else preset.reward
-    env_config = training_env_config(config, reward)
+    env_config = training_env_config(config, reward, preset.env)
     budget = int(total_steps if total_steps is not None else preset.total_steps)
     if budget < 1:
         raise ValueError(f"--total-steps must be >= 1, got {budget}")
@@ -539,8 +596,13 @@ def _open_model(plan: _Plan, env: Any, out: Path, resume: bool, init_from: str |
     record is written only now, so that a failed start writes nothing."""
     tb = str(out / "tb")
     if resume:
-        sizes = {"n_steps": plan.preset.n_steps, "batch_size": plan.preset.batch_size}
-        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb, **sizes)
+        if plan.preset.algorithm == "SAC":
+            sizes = {"batch_size": plan.preset.batch_size, "buffer_size": plan.preset.buffer_size,
+                     "train_freq": plan.preset.train_freq}  # fmt: skip
+        else:
+            sizes = {"n_steps": plan.preset.n_steps, "batch_size": plan.preset.batch_size}
+        model = load_checkpoint(out / CHECKPOINT, env=env, tensorboard_log=tb,
+                                algorithm=plan.preset.algorithm, **sizes)  # fmt: skip
     else:
         model = build_model(plan.preset, env, plan.seed, tb, plan.encoder, plan.mobilenet_weights,
                             plan.segmenter)  # fmt: skip
@@ -576,7 +638,7 @@ def _learn(model: Any, plan: _Plan, out: Path, resume: bool, progress: bool):
         total_timesteps=max(plan.budget - segment["start_steps"], 0),
         callback=callbacks,
         reset_num_timesteps=not resume,
-        tb_log_name="PPO",
+        tb_log_name=plan.preset.algorithm,
         progress_bar=False,
     )
     return checkpoint, segment
