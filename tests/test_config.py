@@ -139,3 +139,20 @@ def test_replace_and_from_mapping_name_unknown_and_missing_fields():
     with pytest.raises(ConfigError, match="TrainPreset lacks field"):
         from_mapping(TrainPreset, {"name": "x"})
     assert from_mapping(EnvConfig, {"task": {"max_steps": 7}}).task.max_steps == 7
+
+
+def test_records_without_the_continuous_sections_load_with_their_defaults():
+    from safeland.config import DynamicsConfig, WindConfig
+
+    old = EnvConfig().to_dict()
+    del old["dynamics"], old["wind"]
+    for section in ("motion", "task", "reward"):
+        for name in ("action_space", "max_touchdown_vertical_speed",
+                     "max_touchdown_horizontal_speed", "observe_vertical_speed",
+                     "c_touchdown", "c_smooth"):  # fmt: skip
+            old[section].pop(name, None)
+    cfg = EnvConfig.from_dict(old)
+    assert cfg == EnvConfig() and not cfg.continuous
+    assert cfg.dynamics == DynamicsConfig() and cfg.wind == WindConfig()
+    windy = EnvConfig().replace(motion__action_space="continuous", wind="breeze")
+    assert EnvConfig.from_dict(windy.to_dict()) == windy

@@ -145,3 +145,15 @@ def test_unrebuildable_entries_are_named(run_dir, tmp_path, change, entry):
             zout.writestr(name, blob)
     with pytest.raises(ModelFileError, match=f"odd.zip.*entry '{entry}'"):
         load_model(read_model_file(path))
+
+
+def test_a_continuous_model_is_rebuilt_and_its_payload_never_run(tmp_path):
+    out = tmp_path / "run"
+    preset = train_preset("fast-continuous").replace(**parse_hp_overrides(TINY_HP))
+    train(preset, out, seed=0, total_steps=64, progress=False)
+    marker = tmp_path / "pwned"
+    evil = _poison(out / "model.zip", tmp_path / "evil.zip", marker, "action_space")
+    model = load_model(read_model_file(evil))
+    assert not marker.exists()
+    assert model.action_space.shape == (4,) and float(model.action_space.low[0]) == -1.0
+    assert "vertical_speed" in model.observation_space.spaces

@@ -71,3 +71,28 @@ def test_existing_directory_is_never_overwritten_silently(result, tmp_path):
 def test_reading_a_non_result_directory_names_the_file(tmp_path):
     with pytest.raises(FileNotFoundError, match="summary.json.*not an evaluation directory"):
         read_result(tmp_path)
+
+
+def test_a_continuous_result_round_trips_with_its_velocities(tmp_path):
+    from safeland.agents import FlareLandAgent
+    from safeland.evaluation.runner import VELOCITY_FIELDS
+
+    cfg = EnvConfig().replace(motion__action_space="continuous", wind="breeze",
+                              reward="continuous")  # fmt: skip
+    res = evaluate(FlareLandAgent(), cfg, EvaluationConfig(episodes=4, num_envs=2),
+                   progress=False)  # fmt: skip
+    assert res.steps["action"].shape == (len(res.steps["z"]), 4)
+    out = write_result(res, tmp_path / "run")
+    back = read_result(out)
+    for f in STEP_FIELDS + VELOCITY_FIELDS:
+        assert back.steps[f].tobytes() == res.steps[f].tobytes()
+    summary = read_summary(out)
+    speeds = summary["touchdown_speed"]
+    down = [-res.trajectory(k)["vz"][-1] for k in range(4)]
+    assert speeds["touchdowns"] == 4 and speeds["vertical_median"] == pytest.approx(
+        float(np.median(down))
+    )
+    assert "| crash |" in markdown_table([summary]) and "| crash |" not in markdown_table(
+        [res.summary() | {"outcomes": {k: v for k, v in summary["outcomes"].items()
+                                       if k != "crash"}}]
+    )  # fmt: skip

@@ -3,13 +3,16 @@ import math
 import numpy as np
 import pytest
 
-from safeland.config import reward_preset
+from safeland.config import TaskConfig, reward_preset
 from safeland.sim.rewards import (
+    action_smoothness_penalty,
+    continuous_terms,
     fov_reward,
     has_landed,
     height_penalty,
     reward_terms,
     step_penalty,
+    touchdown_speed_penalty,
 )
 from safeland.sim.task import Outcome
 
@@ -68,3 +71,32 @@ def test_total_reward_eq_5_5():
     h1 = -300 * math.tanh(25 / 30)  # -204.68
     assert terms["reward"][1] == pytest.approx(fov1 + h1 - 40)
     assert terms["reward_height"][1] == pytest.approx(-204.6785, abs=1e-3)
+
+
+def test_crash_pays_the_collision_penalty():
+    cfg = reward_preset("continuous")
+    assert has_landed(np.array([Outcome.CRASH]), cfg)[0] == -cfg.collision_penalty
+
+
+def test_touchdown_speed_penalty_by_hand():
+    v = np.array([[0.3, 0.4, -0.5], [0.0, 0.0, 1.0], [3.0, 0.0, -2.0]])
+    got = touchdown_speed_penalty(v, np.array([True, True, False]), TaskConfig())
+    # (0.5 / 1)^2 + (0.5 / 0.5)^2; climbing pays no descent; no touchdown pays nothing
+    np.testing.assert_allclose(got, [0.25 + 1.0, 0.0, 0.0])
+
+
+def test_action_smoothness_penalty_by_hand():
+    a = np.array([[1.0, 0.0, -1.0, 0.5], [0.0, 0.0, 0.0, 0.0]])
+    prev = np.array([[0.0, 0.0, -1.0, -0.5], [0.0, 0.0, 0.0, 0.0]])
+    np.testing.assert_allclose(action_smoothness_penalty(a, prev), [2.0, 0.0])
+
+
+def test_continuous_terms_are_weighted_and_negative():
+    cfg = reward_preset("continuous")
+    v = np.array([[0.0, 0.0, -2.0]])
+    a, prev = np.array([[1.0, 1.0, 1.0, 1.0]]), np.zeros((1, 4))
+    terms = continuous_terms(v, np.array([True]), a, prev, cfg, TaskConfig())
+    assert terms["reward_touchdown"][0] == -cfg.c_touchdown * 4.0
+    assert terms["reward_smoothness"][0] == -cfg.c_smooth * 4.0
+    zero = continuous_terms(v, np.array([True]), a, prev, reward_preset("fast"), TaskConfig())
+    assert zero["reward_touchdown"][0] == 0.0 and zero["reward_smoothness"][0] == 0.0

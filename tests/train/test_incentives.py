@@ -55,3 +55,20 @@ def test_world_frame_landers_observe_their_heading():
         assert SCRIPTED_POLICIES[name](world).needs_geofence, name
     *_, outcome = run_policy("explicit-lsd", "fast", starts, config=world)
     assert outcome.tolist() == ["success", "success"]
+
+
+def test_continuous_reward_pays_a_descent_with_a_soft_flare_most():
+    from safeland.train.incentives import CONTINUOUS_SCRIPTED_POLICIES
+
+    for wind in ("calm", "breeze"):
+        cfg = EnvConfig().replace(motion__action_space="continuous", wind=wind)
+        rows = incentive_table(rewards=["continuous"], n_starts=8, seed=7, config=cfg)
+        assert {r.policy for r in rows} == set(CONTINUOUS_SCRIPTED_POLICIES)
+        by = {r.policy: r for r in rows}
+        best = max(rows, key=lambda r: r.mean_return)
+        assert best.policy == "explicit-lsd" and best.success_rate == 1.0
+        assert max(rows, key=lambda r: r.mean_discounted_return).policy == "explicit-lsd"
+        # the same lander without its flare crashes, and pays less than a flared JustLand
+        assert by["lsd-dive"].outcomes == {"crash": 8} and by["dive"].success_rate == 0.0
+        assert by["just-land"].mean_return > by["dive"].mean_return
+        assert by["explicit-lsd"].mean_return > by["lsd-dive"].mean_return

@@ -221,3 +221,48 @@ def test_a_run_with_the_geofence_observation_trains_and_evaluates(tmp_path):
     plain = EnvConfig().replace(task__max_steps=20)
     result = evaluate(agent, plain, EvaluationConfig(episodes=2, num_envs=2), progress=False)
     assert result.num_episodes == 2 and result.config.task.observe_geofence
+
+
+def _tiny_continuous(name):
+    return train_preset(name).replace(
+        num_envs=4, n_steps=16, batch_size=32, n_epochs=1, cnn_channels=(4, 8, 8),
+        image_features=16, pi_layers=(16,), vf_layers=(16,), checkpoint_every=64,
+        torch_threads=1, numba_threads=1, learning_starts=16, buffer_size=256,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("name, algo", [("fast-continuous", "PPO"), ("sac-continuous", "SAC")])
+def test_continuous_presets_train_load_and_evaluate_in_wind(tmp_path, name, algo):
+    from safeland.agents.sb3 import load_sb3_agent
+    from safeland.config import EnvConfig, EvaluationConfig
+    from safeland.evaluation import evaluate
+
+    cfg = EnvConfig().replace(wind="breeze", motion__action_space="continuous")
+    out = tmp_path / "run"
+    train(_tiny_continuous(name), out, seed=2, total_steps=128, config=cfg, progress=False)
+    record = json.loads((out / "run.json").read_text())
+    assert record["preset"]["algorithm"] == algo and record["reward"] == "continuous"
+    env = EnvConfig.from_dict(record["env_config"])
+    assert env.continuous and env.task.observe_vertical_speed and env.wind.name == "breeze"
+    agent = load_sb3_agent(str(out / "model.zip"))  # through model_file: nothing unpickled
+    assert type(agent.model).__name__ == algo and agent.model.action_space.shape == (4,)
+    result = evaluate(agent, env.replace(task__max_steps=15),
+                      EvaluationConfig(episodes=2, num_envs=2), progress=False)  # fmt: skip
+    assert result.steps["action"].shape[1:] == (4,)
+    assert "touchdown_speed" in result.summary() and "crash" in result.summary()["outcomes"]
+
+
+def test_sac_run_resumes(tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    preset = _tiny_continuous("sac-continuous")
+    train(preset, out, seed=0, total_steps=64, progress=False)
+    result = train(preset, out, total_steps=128, resume=True, progress=False)
+    assert result.num_timesteps == 128
+
+
+def test_sac_needs_the_continuous_task(tmp_path):
+    from safeland.config import ConfigError
+
+    preset = _tiny_continuous("sac-continuous").replace(env=())
+    with pytest.raises(ConfigError, match="SAC.*continuous"):
+        train(preset, tmp_path / "run", total_steps=64, progress=False)
