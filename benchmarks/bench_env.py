@@ -4,7 +4,9 @@ Prints frames/s of ``safeland.sim.camera.render`` and steps/s of ``LandingVector
 actions, autoresets included) at 64 x 64 for batch 1, 16 and 256, then PyBullet's
 TinyRenderer rendering the same checkerboard texture at 64 x 64 from the same poses, with the
 ratio. Also reports the numba kernels' first-call time with a cold cache (compilation) and
-with a warm cache (loading), each measured in a fresh interpreter.
+with a warm cache (loading), each measured in a fresh interpreter, and the continuous task
+(``action_space="continuous"``, random set-points, the ``breeze`` wind) at batch 256 beside
+the lattice env in the same run, as a ratio.
 
     python benchmarks/bench_env.py [--seconds 2] [--skip-peer]
 """
@@ -68,12 +70,27 @@ def bench_renderer(seconds: float) -> dict[int, float]:
     return out
 
 
-def bench_env(seconds: float) -> dict[int, float]:
+CONTINUOUS_BATCH = 256
+
+
+def continuous_config() -> EnvConfig:
+    """The continuous task in the ``breeze`` wind (dynamics and gusts both run)."""
+    return EnvConfig().replace(motion__action_space="continuous", wind="breeze")
+
+
+def bench_env(seconds: float, batches=BATCHES, config: EnvConfig | None = None) -> dict[int, float]:
+    """Env steps/s (all sub-envs) of ``LandingVectorEnv`` under random actions: lattice
+    moves, or continuous set-points for a continuous ``config``."""
+    config = config or EnvConfig()
     out = {}
-    for n in BATCHES:
-        venv = LandingVectorEnv(n)
+    for n in batches:
+        venv = LandingVectorEnv(n, config)
         venv.reset(seed=0)
-        actions = np.random.default_rng(0).integers(0, 27, (1024, n))
+        rng = np.random.default_rng(0)
+        if config.continuous:
+            actions = rng.uniform(-1.0, 1.0, (1024, n, 4)).astype(np.float32)
+        else:
+            actions = rng.integers(0, 27, (1024, n))
         k = [0]
 
         def step(venv=venv, actions=actions, k=k):
@@ -209,9 +226,16 @@ def main() -> int:
     )
     r = bench_renderer(args.seconds)
     e = bench_env(args.seconds)
+    c = bench_env(args.seconds, (CONTINUOUS_BATCH,), continuous_config())[CONTINUOUS_BATCH]
+    e_again = bench_env(args.seconds, (CONTINUOUS_BATCH,))[CONTINUOUS_BATCH]
     print(f"{'batch':>6} {'renderer frames/s':>18} {'env steps/s':>12}")
     for n in BATCHES:
         print(f"{n:>6} {r[n]:>18,.0f} {e[n]:>12,.0f}")
+    lattice = max(e[CONTINUOUS_BATCH], e_again)
+    print(
+        f"continuous (breeze wind) at batch {CONTINUOUS_BATCH}: {c:,.0f} env steps/s, "
+        f"{c / lattice:.2f}x the lattice env's {lattice:,.0f} (best of two lattice runs)"
+    )
     if not args.skip_peer:
         try:
             fps, diff = bench_peer(args.seconds)
