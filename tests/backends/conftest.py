@@ -11,7 +11,8 @@ from safeland.sim.motion import DOWN_ACTION
 
 def _compare_episode(env: LandingEnv, ref: LandingEnv, seed: int, actions, pose=None) -> list:
     """Step ``env`` and the built-in ``ref`` with the same seed and actions until either ends;
-    assert equal observations, rewards and outcomes at every step; return the outcomes."""
+    assert equal observations, rewards and outcomes at every step; return the outcomes.
+    Lattice actions are integers, continuous ones ``(4,)`` arrays."""
     options = {"pose": pose} if pose is not None else None
     obs, info = env.reset(seed=seed, options=options)
     obs_ref, info_ref = ref.reset(seed=seed, options=options)
@@ -20,8 +21,9 @@ def _compare_episode(env: LandingEnv, ref: LandingEnv, seed: int, actions, pose=
     np.testing.assert_allclose(info["position"], info_ref["position"], rtol=0, atol=1e-9)
     outcomes = []
     for step, action in enumerate(actions):
-        obs, reward, term, trunc, info = env.step(int(action))
-        obs_ref, reward_ref, term_ref, trunc_ref, info_ref = ref.step(int(action))
+        action = np.asarray(action) if np.ndim(action) else int(action)
+        obs, reward, term, trunc, info = env.step(action)
+        obs_ref, reward_ref, term_ref, trunc_ref, info_ref = ref.step(action)
         where = f"seed {seed}, step {step}"
         assert np.array_equal(obs["image"], obs_ref["image"]), where
         np.testing.assert_allclose(obs["altitude"], obs_ref["altitude"], atol=1e-6, err_msg=where)
@@ -59,3 +61,15 @@ def random_actions():
 def _warm_render_kernel():
     """Load the numba render kernel once, so no first reply of a test waits for it."""
     LandingEnv().reset(seed=0)
+
+
+def _continuous_actions(seed: int, n: int = 300) -> np.ndarray:
+    """Random set-points ``(n, 4)``, descending on average, for the continuous task."""
+    actions = np.random.default_rng(seed).uniform(-1.0, 1.0, size=(n, 4)).astype(np.float32)
+    actions[:, 2] = np.minimum(actions[:, 2], 0.0) * 0.4  # soft enough to land, not crash
+    return actions
+
+
+@pytest.fixture
+def continuous_actions():
+    return _continuous_actions

@@ -127,3 +127,52 @@ def test_decode_uncompressed_rejects_wrong_sizes():
     Response.width = 3
     with pytest.raises(ValueError, match="expected 18 bytes, got 12"):
         decode_uncompressed(Response())
+
+
+def _continuous(wind="breeze"):
+    return EnvConfig().replace(motion__action_space="continuous", wind=wind)
+
+
+def test_continuous_episodes_in_pose_mode_equal_builtin(server, compare_episode,
+                                                        continuous_actions):  # fmt: skip
+    cfg = _continuous()
+    env = LandingEnv(cfg, backend="airsim", backend_kwargs=options(server))
+    ref = LandingEnv(cfg)
+    outcomes = compare_episode(env, ref, 5, continuous_actions(2))
+    east = np.tile(np.float32([1.0, 0.0, 0.0, 0.3]), (30, 1))
+    outcomes += compare_episode(env, ref, 0, east, pose=(13.0, 0.0, 9.0, 0.0))
+    assert outcomes[1] == "collision" and len(outcomes) == 2
+    env.close()
+
+
+def test_velocity_mode_flies_the_set_point_for_one_period_while_unpaused(server):
+    cfg = _continuous("calm")
+    env = LandingEnv(cfg, backend="airsim",
+                     backend_kwargs=options(server, continuous_control="velocity"))  # fmt: skip
+    env.reset(options={"pose": (1.0, 2.0, 10.0, 0.0)})
+    server.calls.clear()
+    # image right (body +x) at 1.5 m/s and down at 1 m/s, turning at 45 deg/s
+    _, _, _, _, info = env.step(np.float32([0.5, 0.0, -0.5, 0.5]))
+    assert server.calls[:3] == ["simPause", "moveByVelocityBodyFrame", "simPause"]
+    assert server.paused
+    np.testing.assert_allclose(info["position"], [1.0 + 0.15, 2.0, 10.0 - 0.1], atol=1e-9)
+    np.testing.assert_allclose(info["velocity"], [1.5, 0.0, -1.0], atol=1e-9)
+    assert info["yaw"] == pytest.approx(np.radians(4.5), abs=1e-9)
+    for _ in range(60):  # east at full speed: into the wall at x = 15
+        _, _, term, _, info = env.step(np.float32([1.0, 0.0, 0.0, 0.0]))
+        if term:
+            break
+    assert info["outcome"] == "collision"
+    env.close()
+
+
+def test_velocity_mode_too_fast_touchdown_is_a_crash(server):
+    env = LandingEnv(_continuous("calm"), backend="airsim",
+                     backend_kwargs=options(server, continuous_control="velocity"))  # fmt: skip
+    env.reset(options={"pose": (2.5, 2.5, 3.0, 0.0)})
+    for _ in range(40):
+        _, _, term, _, info = env.step(np.float32([0.0, 0.0, -1.0, 0.0]))
+        if term:
+            break
+    assert info["outcome"] == "crash" and -info["velocity"][2] == pytest.approx(2.0)
+    env.close()

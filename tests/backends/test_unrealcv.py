@@ -299,3 +299,22 @@ def test_launch_refuses_a_bad_binary_before_writing(tmp_path, case):
             check_binary(str(binary))
     assert victim.read_text() == "precious"
     assert not (tmp_path / "unrealcv.ini").exists() or case == "ini-symlink"
+
+
+def test_continuous_episodes_fly_the_integrated_pose_with_moveto(server, compare_episode,
+                                                                 continuous_actions):  # fmt: skip
+    """The continuous task in wind: each control period sends the pose safeland's dynamics
+    integrated as moveto, then the heading; episodes equal the built-in backend's."""
+    cfg = EnvConfig().replace(motion__action_space="continuous", wind="breeze")
+    env, ref = pair(server, cfg)
+    outcomes = compare_episode(env, ref, 5, continuous_actions(1))
+    east = np.tile(np.float32([1.0, 0.0, 0.0, 0.3]), (30, 1))  # turning, into the east wall
+    outcomes += compare_episode(env, ref, 0, east, pose=(13.0, 0.0, 9.0, 0.0))
+    flare = [np.float32([0, 0, -1.0 if z > 2 else -0.25, 0]) for z in np.linspace(3, 0, 40)]
+    outcomes += compare_episode(env, ref, 0, flare, pose=(-12.5, -12.5, 3.0, 0.3))
+    assert outcomes[1] == "collision" and len(outcomes) == 3
+    server.requests.clear()
+    env.step(np.zeros(4, dtype=np.float32))
+    verbs = [r.split(" ")[1] for r in server.requests if r.startswith("vset")]
+    assert verbs[:2] == ["/camera/0/moveto", "/camera/0/rotation"]
+    env.close()

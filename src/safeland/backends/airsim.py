@@ -90,6 +90,15 @@ def _move_to(client: Any, ned: tuple, velocity: float, yaw_mode: Any, vehicle: s
     future.get()  # join() would swallow a timeout; get() raises it
 
 
+def _move_by_velocity(client: Any, body: tuple, duration: float, yaw_mode: Any,
+                      vehicle: str) -> None:  # fmt: skip
+    forward, right, down = body
+    future = client.moveByVelocityBodyFrameAsync(
+        forward, right, down, duration, yaw_mode=yaw_mode, vehicle_name=vehicle
+    )
+    future.get()
+
+
 def _fetch_images(client: Any, requests: list, vehicle: str, bgr: bool) -> tuple:
     responses = client.simGetImages(requests, vehicle)
     if len(responses) != 2:
@@ -196,6 +205,7 @@ class AirSimBackend(Backend):
             self.connection.call("simSetSegmentationObjectID", self._set_segmentation_ids)
             self._position = np.zeros((self.num_envs, 3))
             self._yaw = np.zeros(self.num_envs)
+            self._velocity = np.zeros((self.num_envs, 3))
             self._stamp = np.zeros(self.num_envs, dtype=np.int64)
             for i in range(self.num_envs):
                 self._position[i], self._yaw[i] = self._pose(i)
@@ -278,6 +288,42 @@ class AirSimBackend(Backend):
             miss = float(np.linalg.norm(self._position[i] - target))
             collided[i] = new_hit or miss > opts.collision_tolerance
         return collided
+
+    def fly(
+        self, delta: np.ndarray, yaw: np.ndarray, setpoint: np.ndarray, duration: float
+    ) -> np.ndarray:
+        """The continuous task's control period (``AirSimOptions.continuous_control``): the
+        integrated pose (the interface's default), or the set-point flown by AirSim's own
+        controller with ``moveByVelocityBodyFrameAsync`` for ``duration`` seconds, the
+        simulation unpaused only for it. AirSim's body frame is x forward (the image top,
+        safeland's body +y), y right (body +x), z down; its yaw rate turns clockwise, degrees
+        per second. A collision is a new entry of ``simGetCollisionInfo``."""
+        if self.options.continuous_control == "pose":
+            return super().fly(delta, yaw, setpoint, duration)
+        m = self.module
+        collided = np.zeros(self.num_envs, dtype=bool)
+        for i in range(self.num_envs):
+            bx, by, vz, rate = (float(v) for v in setpoint[i])
+            yaw_mode = m.YawMode(is_rate=True, yaw_or_rate=-math.degrees(rate))
+            before = self._position[i].copy()
+            self.connection.call("simPause", lambda c: c.simPause(False))
+            self.connection.call(
+                "moveByVelocityBodyFrameAsync",
+                partial(_move_by_velocity, body=(by, bx, -vz), duration=float(duration),
+                        yaw_mode=yaw_mode, vehicle=self._vehicle(i)),
+            )  # fmt: skip
+            self.connection.call("simPause", lambda c: c.simPause(True))
+            self._position[i], self._yaw[i] = self._pose(i)
+            self._velocity[i] = (self._position[i] - before) / float(duration)
+            hit, stamp = self._collision(i)
+            collided[i] = hit and stamp > self._stamp[i]
+            self._stamp[i] = max(self._stamp[i], stamp)
+        return collided
+
+    def velocities(self) -> np.ndarray | None:
+        """The mean velocity of each vehicle over the last control period, in ``velocity``
+        mode (None in ``pose`` mode)."""
+        return self._velocity if self.options.continuous_control == "velocity" else None
 
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
         return self._position, self._yaw

@@ -65,6 +65,12 @@ class Backend(abc.ABC):
         self.set_poses(np.arange(self.num_envs), np.array(position), np.asarray(yaw))
         return collided
 
+    def velocities(self) -> np.ndarray | None:
+        """World-frame velocities ``(N, 3)`` m/s the engine flew in the last :meth:`fly`,
+        when its own flight controller flew the set-points; None (the default): safeland's
+        dynamics integrated the motion, and their velocity holds."""
+        return None
+
     @abc.abstractmethod
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
         """Current positions ``(N, 3)`` and yaws ``(N,)`` (copies or read-only views)."""

@@ -174,10 +174,23 @@ class AirSimOptions:
     """Per-channel tolerance when matching segmentation colours."""
     bgr: bool = False
     """Whether uncompressed images arrive as BGR (some AirSim builds) rather than RGB."""
+    continuous_control: str = "pose"
+    """The continuous task: ``pose`` flies the pose safeland's dynamics integrated
+    (``moveToPosition``, then the heading by ``simSetVehiclePose``), so episodes equal the
+    built-in backend's; ``velocity`` hands each control period's set-point to AirSim's own
+    flight controller, ``moveByVelocityBodyFrameAsync`` for one period with the simulation
+    unpaused for it and paused again after (``simPause``), and takes position, heading and
+    the period's mean velocity from AirSim."""
 
     def __post_init__(self) -> None:
         check_fields(self)
         require(0 < self.port < 65536, "AirSimOptions.port", "a TCP port in 1..65535", self.port)
+        require(
+            self.continuous_control in ("pose", "velocity"),
+            "AirSimOptions.continuous_control",
+            "one of ('pose', 'velocity')",
+            self.continuous_control,
+        )
         require(
             isinstance(self.timeout, int) and self.timeout >= 1,
             "AirSimOptions.timeout",

@@ -412,6 +412,21 @@ class UnrealCVBackend(Backend):
             collided[i] = miss > self.options.collision_tolerance
         return collided
 
+    def fly(
+        self, delta: np.ndarray, yaw: np.ndarray, setpoint: np.ndarray, duration: float
+    ) -> np.ndarray:
+        """The continuous task's control period: the pose safeland's dynamics integrated,
+        sent as ``moveto`` (swept, a stop short of it a collision, as :meth:`move`) and then
+        the new heading as ``vset /camera/{cam}/rotation`` (pitch -90: the gimbal keeps the
+        camera straight down). ``setpoint`` and ``duration`` are not needed."""
+        collided = self.move(delta)
+        cam = self.options.cam_id
+        for i in range(self.num_envs):
+            rot = world_yaw_to_unreal_rotation(float(yaw[i]))
+            self.connections[i].request(f"vset /camera/{cam}/rotation {_fmt(rot)}", _parse_ok)
+            self._yaw[i] = float(yaw[i])
+        return collided
+
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
         return self._position, self._yaw
 

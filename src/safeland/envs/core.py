@@ -438,6 +438,9 @@ class LandingCore:
         setpoint[:, 3] = rate_set
         new_yaw = np.mod(yaw + dyaw, 2.0 * np.pi)
         collided = self.backend.fly(delta, new_yaw, setpoint, dyn.period)
+        measured = self.backend.velocities()
+        if measured is not None:  # an engine's controller flew the set-point
+            self.velocity = np.array(measured, dtype=np.float64)
         trigger = np.all(np.abs(actions) < dyn.stationary_threshold, axis=1)
         return collided, trigger
 

@@ -75,6 +75,8 @@ class LoopbackAirSim(LoopbackServer):
         self.collision = {"has_collided": False, "time_stamp": 0, "object_name": ""}
         self.api_control = False
         self.armed = False
+        self.paused = False
+        """Whether ``simPause`` paused the simulation (a paused vehicle does not move)."""
         self.calls: list[str] = []
         """Every method called, in order."""
         self._clock = 0
@@ -122,6 +124,28 @@ class LoopbackAirSim(LoopbackServer):
                 "image_type": kind, "annotation_name": "",
             })  # fmt: skip
         return out
+
+    def _move_by_velocity(self, vx: float, vy: float, vz: float, duration: float,
+                          yaw_mode: dict) -> bool:  # fmt: skip
+        """Fly body-frame velocity (x forward, y right, z down; the heading at the call turns
+        it into NED, as AirSim does) for ``duration`` seconds at the yaw rate of ``yaw_mode``
+        (degrees per second, clockwise); stop at the walls (a collision). Nothing moves while
+        the simulation is paused."""
+        if self.paused:
+            return True
+        w, x, y, z = self.orientation
+        psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        c, s = math.cos(psi), math.sin(psi)
+        velocity = np.array([c * vx - s * vy, s * vx + c * vy, vz], dtype=np.float64)
+        target = self.position + velocity * float(duration)
+        self.position = np.clip(target, self._lo, self._hi)
+        if not np.array_equal(self.position, target):
+            self.collision = {"has_collided": True, "time_stamp": self._clock,
+                              "object_name": "Walls"}  # fmt: skip
+        if yaw_mode.get("is_rate", True):
+            psi += math.radians(float(yaw_mode.get("yaw_or_rate", 0.0))) * float(duration)
+            self.orientation = np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)])
+        return True
 
     def dispatch(self, method: str, params: list[Any]) -> Any:
         """The result of one RPC call (raises for unknown methods)."""
@@ -173,6 +197,11 @@ class LoopbackAirSim(LoopbackServer):
                     self.collision = {"has_collided": True, "time_stamp": self._clock,
                                       "object_name": "Walls"}  # fmt: skip
                 return True
+            if method == "simPause":
+                self.paused = bool(params[0])
+                return None
+            if method == "moveByVelocityBodyFrame":
+                return self._move_by_velocity(*params[:4], params[5])
             if method == "simGetCollisionInfo":
                 c = self.collision
                 return {"has_collided": c["has_collided"], "normal": _vec(0, 0, 0),
