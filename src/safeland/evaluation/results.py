@@ -28,8 +28,8 @@ import numpy as np
 
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig, from_mapping
 from safeland.evaluation.runner import (
+    CONTINUOUS_OUTCOMES,
     EPISODE_FIELDS,
-    OUTCOMES,
     STEP_FIELDS,
     VELOCITY_FIELDS,
     EvaluationResult,
@@ -279,9 +279,9 @@ def read_result(directory: str | Path) -> EvaluationResult:
 
 
 def _outcomes_of(summaries: Sequence[dict[str, Any]]) -> tuple[str, ...]:
-    """:data:`OUTCOMES` that any of ``summaries`` counts (a lattice summary has no
-    ``crash``)."""
-    return tuple(o for o in OUTCOMES if any(o in s["outcomes"] for s in summaries))
+    """The outcomes (:data:`~safeland.evaluation.runner.CONTINUOUS_OUTCOMES`) any of
+    ``summaries`` counts (a lattice summary has no ``crash``)."""
+    return tuple(o for o in CONTINUOUS_OUTCOMES if any(o in s["outcomes"] for s in summaries))
 
 
 def _columns(summaries: Sequence[dict[str, Any]]) -> tuple[tuple[str, str, str], ...]:

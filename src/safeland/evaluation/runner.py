@@ -47,6 +47,7 @@ __all__ = [
     "family_summaries",
     "scene_family",
     "OUTCOMES",
+    "CONTINUOUS_OUTCOMES",
     "STEP_FIELDS",
     "VELOCITY_FIELDS",
     "EPISODE_FIELDS",
@@ -54,9 +55,12 @@ __all__ = [
     "outcome_names",
 ]
 
-OUTCOMES = tuple(str(n) for n in OUTCOME_NAMES[1:])
-"""Outcomes an episode can end with: success, unsafe-landing, collision, timeout, early-stop,
-crash (the continuous task's too-fast touchdown)."""
+OUTCOMES = tuple(str(n) for n in OUTCOME_NAMES[1:] if n != "crash")
+"""Outcomes an episode can end with: success, unsafe-landing, collision, timeout, early-stop."""
+
+CONTINUOUS_OUTCOMES = (*OUTCOMES, "crash")
+"""Outcomes an episode of the continuous task can end with: :data:`OUTCOMES` and crash (a
+too-fast touchdown)."""
 
 EPISODE_FIELDS = (
     "episode",
@@ -82,9 +86,10 @@ touch down."""
 
 
 def outcome_names(config: EnvConfig) -> tuple[str, ...]:
-    """The outcomes an episode of ``config``'s task can end with: :data:`OUTCOMES`, without
-    ``crash`` for the lattice task (its moves have no speed)."""
-    return OUTCOMES if config.continuous else tuple(o for o in OUTCOMES if o != "crash")
+    """The outcomes an episode of ``config``'s task can end with: :data:`OUTCOMES`, and
+    :data:`CONTINUOUS_OUTCOMES` for the continuous task (lattice moves have no speed to
+    crash with)."""
+    return CONTINUOUS_OUTCOMES if config.continuous else OUTCOMES
 
 
 _TOUCHDOWN = tuple(str(OUTCOME_NAMES[o]) for o in TOUCHDOWN_OUTCOMES)
