@@ -42,3 +42,15 @@ def test_train_env_overrides_are_recorded_and_checked(tmp_path, capsys):
     assert main(["train", "--out", str(out), "--resume", "--env", "randomize__noise=1"]) == 2
     assert "--env cannot change a run being resumed" in capsys.readouterr().err
     assert not bad.exists()
+
+
+def test_train_the_continuous_preset_in_wind(tmp_path):
+    out = tmp_path / "run"
+    code = main(["train", "--preset", "fast-continuous", "--out", str(out), "--total-steps",
+                 "64", "--no-progress", "--hp", "num_envs=4", "--hp", "n_steps=16",
+                 "--hp", "batch_size=32", "--env", "wind__max_steady_speed=3"])  # fmt: skip
+    assert code == 0
+    record = json.loads((out / "run.json").read_text())
+    assert record["env_config"]["motion"]["action_space"] == "continuous"
+    assert record["env_config"]["wind"]["max_steady_speed"] == 3.0
+    assert record["reward"] == "continuous" and (out / "model.zip").is_file()

@@ -97,7 +97,9 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
         help="sample trained policies' actions instead of taking the most likely one",
     )
     parser.add_argument(
-        "--algo", default=None, help="SB3 algorithm of a .zip agent (default: try PPO, A2C, DQN)"
+        "--algo",
+        default=None,
+        help="SB3 algorithm of a .zip agent (default: read from the file: PPO, SAC, A2C, DQN)",
     )
     parser.add_argument(
         "--overwrite", action="store_true", help="replace the results in an existing --out"

@@ -96,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
         if args.scene is not None:
             parse_scene_set(args.scene)  # raises naming the allowed forms
             changes["scene__name"] = args.scene
-        config = EnvConfig().replace(**changes)
+        # on the preset's own env settings (the continuous task's, which wind needs)
+        config = EnvConfig().replace(**{**dict(preset.env), **changes})
     from safeland.train.run import train
 
     result = train(
