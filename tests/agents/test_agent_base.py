@@ -36,3 +36,22 @@ def test_a_bare_predictor_gets_the_defaults_and_flies_like_the_agent_it_mimics()
 def test_an_object_without_predict_is_refused():
     with pytest.raises(TypeError, match="agent must have SB3's predict"):
         as_agent(object())
+
+
+def test_config_for_switches_to_the_continuous_task_for_its_policies():
+    from gymnasium import spaces
+
+    from safeland.agents.base import config_for
+
+    class Policy:
+        observation_space = spaces.Dict({
+            "altitude": spaces.Box(0, 25, (1,)), "vertical_speed": spaces.Box(-4, 4, (1,))
+        })  # fmt: skip
+
+        def predict(self, observation, state=None, episode_start=None, deterministic=False):
+            raise AssertionError("not called")
+
+    cfg = config_for(PredictorAgent(Policy()), EnvConfig())
+    assert cfg.continuous and cfg.task.observe_vertical_speed
+    plain = type("Plain", (), {"predict": Policy.predict, "observation_space": None})()
+    assert config_for(PredictorAgent(plain), EnvConfig()) == EnvConfig()

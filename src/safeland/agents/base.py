@@ -195,7 +195,15 @@ def as_agent(agent: Predictor) -> AgentProtocol:
 
 def config_for(agent: AgentProtocol, config: EnvConfig) -> EnvConfig:
     """``config`` with the observations ``agent`` reads switched on: ``task.observe_geofence``
-    for an agent that ``needs_geofence`` (explicit-lsd's heading under world-frame moves)."""
+    for an agent that ``needs_geofence`` (explicit-lsd's heading under world-frame moves),
+    and for a trained policy of the continuous task (an agent whose observation space holds
+    ``vertical_speed``, or that is ``continuous``) that task and its observation."""
+    changes: dict[str, Any] = {}
     if agent.needs_geofence and not config.task.observe_geofence:
-        return config.replace(task__observe_geofence=True)
-    return config
+        changes["task__observe_geofence"] = True
+    space = getattr(agent, "observation_space", None)
+    if "vertical_speed" in (getattr(space, "spaces", None) or {}):
+        changes["task__observe_vertical_speed"] = True
+    if changes.get("task__observe_vertical_speed") or getattr(agent, "continuous", False):
+        changes["motion__action_space"] = "continuous"
+    return config.replace(**changes) if changes else config

@@ -36,6 +36,8 @@ class SB3Agent:
         self.observation_keys = tuple(spaces) if isinstance(spaces, dict) else None
         self.needs_geofence = "geofence" in (self.observation_keys or ())
         """A policy trained with ``task.observe_geofence`` is evaluated with it."""
+        self.continuous = bool(getattr(model.action_space, "shape", ()))
+        """A policy of the continuous task (a Box action space) is evaluated in it."""
 
     def seed(self, seeds: Sequence[int]) -> None:
         """Seed SB3's random state (used only by ``deterministic=False``) from the batch."""
