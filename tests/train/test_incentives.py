@@ -72,3 +72,10 @@ def test_continuous_reward_pays_a_descent_with_a_soft_flare_most():
         assert by["lsd-dive"].outcomes == {"crash": 8} and by["dive"].success_rate == 0.0
         assert by["just-land"].mean_return > by["dive"].mean_return
         assert by["explicit-lsd"].mean_return > by["lsd-dive"].mean_return
+
+
+def test_the_lattice_table_leaves_out_the_continuous_reward():
+    from safeland.train.incentives import task_rewards
+
+    assert "continuous" not in task_rewards(None) and "fast" in task_rewards(None)
+    assert "continuous" in task_rewards(EnvConfig().replace(motion__action_space="continuous"))

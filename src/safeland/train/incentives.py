@@ -47,6 +47,7 @@ __all__ = [
     "SCRIPTED_POLICIES",
     "CONTINUOUS_SCRIPTED_POLICIES",
     "scripted_policies",
+    "task_rewards",
     "HoverAgent",
     "IncentiveRow",
     "fixed_starts",
@@ -145,6 +146,15 @@ CONTINUOUS_SCRIPTED_POLICIES: dict[str, Callable[[EnvConfig], Agent]] = {
 """The scripted policies of the continuous task's incentive table, by name."""
 
 
+def task_rewards(config: EnvConfig | None) -> list[str]:
+    """The reward presets whose terms ``config``'s task has: all of them for the continuous
+    task; for the lattice task those without the continuous task's touchdown-speed and
+    smoothness terms."""
+    continuous = config is not None and config.continuous
+    return [name for name, r in REWARD_PRESETS.items()
+            if continuous or (r.c_touchdown == 0 and r.c_smooth == 0)]  # fmt: skip
+
+
 def scripted_policies(config: EnvConfig | None) -> dict[str, Callable[[EnvConfig], Agent]]:
     """:data:`CONTINUOUS_SCRIPTED_POLICIES` for the continuous task, else
     :data:`SCRIPTED_POLICIES`."""
@@ -212,10 +222,10 @@ def incentive_table(
     config: EnvConfig | None = None,
     protocol: Protocol | None = None,
 ) -> list[IncentiveRow]:
-    """Every scripted policy under every reward preset (default: all) from ``n_starts``
-    fixed starts drawn with ``seed``, in each preset's training conditions under
-    ``protocol`` (default: the project's env rules)."""
-    rewards = list(REWARD_PRESETS) if rewards is None else rewards
+    """Every scripted policy under every reward preset (default: all whose terms the task
+    has, :func:`task_rewards`) from ``n_starts`` fixed starts drawn with ``seed``, in each
+    preset's training conditions under ``protocol`` (default: the project's env rules)."""
+    rewards = task_rewards(config) if rewards is None else rewards
     known = scripted_policies(config)
     policies = list(known) if policies is None else policies
     for name in policies:
