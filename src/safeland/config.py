@@ -733,6 +733,9 @@ class RewardConfig:
     """Subtracted when the time limit ends the episode without success."""
     early_stop_penalty: float = 500.0
     """Subtracted when early termination ends the episode."""
+    crash_penalty: float = 500.0
+    """Continuous task: subtracted at a touchdown faster than the limits (a crash; as a
+    failed landing in the thesis's scale)."""
     train_with_early_termination: bool = False
     """Whether the thesis trained this configuration with early termination (thesis 5.3).
     Training switches :attr:`TaskConfig.early_termination` on from it; evaluation turns it
@@ -755,6 +758,7 @@ class RewardConfig:
             "collision_penalty",
             "timeout_penalty",
             "early_stop_penalty",
+            "crash_penalty",
             "c_touchdown",
             "c_smooth",
         ):
@@ -794,7 +798,8 @@ REWARD_PRESETS: dict[str, RewardConfig] = {
     ),
     # The project's reward for the continuous task (not in the thesis): ``fast`` plus a
     # touchdown-speed and an action-smoothness term (train/incentives.py: a descent with a
-    # soft flare pays most).
+    # soft flare pays most). Walls and the ceiling cost 30: at 3 m/s they are seconds away,
+    # and at 10 PPO learnt to end every episode there (README, continuous control).
     "continuous": RewardConfig(
         name="continuous",
         c_fov=0.02,
@@ -802,9 +807,10 @@ REWARD_PRESETS: dict[str, RewardConfig] = {
         c_step=0.0,
         landed_reward=10.0,
         unsafe_landing_penalty=10.0,
-        collision_penalty=10.0,
+        collision_penalty=30.0,
         timeout_penalty=10.0,
         early_stop_penalty=10.0,
+        crash_penalty=10.0,
         c_touchdown=1.0,
         c_smooth=0.01,
     ),

@@ -51,7 +51,7 @@ def test_has_landed_values_of_the_thesis_code():
     cfg = reward_preset("early-termination")
     got = has_landed(np.array([int(o) for o in Outcome]), cfg)
     # running, success, unsafe-landing, collision, timeout, early-stop, and the continuous
-    # task's crash (paid as a collision)
+    # task's crash
     np.testing.assert_array_equal(got, [0, 500, -500, -500, -500, -500, -500])
 
 
@@ -73,9 +73,10 @@ def test_total_reward_eq_5_5():
     assert terms["reward_height"][1] == pytest.approx(-204.6785, abs=1e-3)
 
 
-def test_crash_pays_the_collision_penalty():
+def test_crash_pays_its_own_penalty():
     cfg = reward_preset("continuous")
-    assert has_landed(np.array([Outcome.CRASH]), cfg)[0] == -cfg.collision_penalty
+    assert has_landed(np.array([Outcome.CRASH]), cfg)[0] == -cfg.crash_penalty == -10.0
+    assert has_landed(np.array([Outcome.COLLISION]), cfg)[0] == -30.0
 
 
 def test_touchdown_speed_penalty_by_hand():

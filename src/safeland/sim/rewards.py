@@ -51,9 +51,9 @@ def has_landed(outcome: np.ndarray, config: RewardConfig) -> np.ndarray:
     """Terminal reward hasLanded (thesis 4.2.3) per outcome code, values of the thesis's code.
 
     +landed_reward on success; -unsafe_landing_penalty on an unsafe touchdown;
-    -collision_penalty on a collision and on a crash (a too-fast touchdown of the continuous
-    task); -timeout_penalty at the time limit; -early_stop_penalty when early termination
-    ends the episode; 0 while the episode runs.
+    -collision_penalty on a collision; -crash_penalty on a crash (a too-fast touchdown of
+    the continuous task); -timeout_penalty at the time limit; -early_stop_penalty when early
+    termination ends the episode; 0 while the episode runs.
     """
     table = np.zeros(len(Outcome), dtype=np.float64)
     table[Outcome.SUCCESS] = config.landed_reward
@@ -61,7 +61,7 @@ def has_landed(outcome: np.ndarray, config: RewardConfig) -> np.ndarray:
     table[Outcome.COLLISION] = -config.collision_penalty
     table[Outcome.TIMEOUT] = -config.timeout_penalty
     table[Outcome.EARLY_STOP] = -config.early_stop_penalty
-    table[Outcome.CRASH] = -config.collision_penalty
+    table[Outcome.CRASH] = -config.crash_penalty
     return table[np.asarray(outcome, dtype=np.int64)]
 
 
