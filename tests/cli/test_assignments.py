@@ -76,3 +76,16 @@ def test_parse_hp_overrides_converts_to_the_field_types():
 def test_parse_hp_overrides_rejects_bad_items(item, match):
     with pytest.raises(ConfigError, match=match):
         parse_hp_overrides([item])
+
+
+def test_env_wind_names_a_wind_preset_and_fields_refine_it():
+    from safeland.config import EnvConfig
+
+    changes = parse_env_overrides(
+        ["motion__action_space=continuous", "wind=breeze", "wind__gust_std=0.2"]
+    )
+    cfg = EnvConfig().replace(**changes)
+    assert cfg.wind.name == "breeze" and cfg.wind.max_steady_speed == 3.0
+    assert cfg.wind.gust_std == 0.2
+    with pytest.raises(ConfigError, match=r"--env wind must name a wind preset.*'breeze'"):
+        parse_env_overrides(["wind=gale"])

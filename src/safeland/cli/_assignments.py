@@ -108,13 +108,31 @@ def parse_env_overrides(
     items: list[str] | tuple[str, ...], base: EnvConfig | None = None
 ) -> dict[str, Any]:
     """``--env section__field=VALUE`` items -> keyword arguments of :meth:`EnvConfig.replace`
-    (``base`` default ``EnvConfig()``), e.g. ``scene__cache_size=512``."""
-    return parse_assignments(
-        items,
+    (``base`` default ``EnvConfig()``), e.g. ``scene__cache_size=512``; ``wind=NAME`` names a
+    wind preset (:data:`safeland.config.WIND_PRESETS`), which the env's record then names."""
+    from safeland.config import WIND_PRESETS
+
+    presets: dict[str, Any] = {}
+    fields = []
+    for item in items:
+        key, sep, text = item.partition("=")
+        if key.strip() == "wind" and sep:
+            name = text.strip()
+            if name not in WIND_PRESETS:
+                raise ConfigError(
+                    f"--env wind must name a wind preset, one of {sorted(WIND_PRESETS)}; "
+                    f"got {name!r}"
+                )
+            presets["wind"] = name
+        else:
+            fields.append(item)
+    out = parse_assignments(
+        fields,
         base if base is not None else EnvConfig(),
         "--env",
-        "SECTION__FIELD=VALUE (e.g. scene__cache_size=512)",
+        "SECTION__FIELD=VALUE (e.g. scene__cache_size=512) or wind=PRESET",
     )
+    return {**presets, **out}
 
 
 def parse_hp_overrides(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
