@@ -29,6 +29,7 @@ from typing import Any
 __all__ = [
     "ConfigError",
     "require",
+    "named",
     "SceneConfig",
     "CameraConfig",
     "MotionConfig",
@@ -610,14 +611,18 @@ WIND_PRESETS: dict[str, WindConfig] = {
 """Wind settings by name: ``calm`` (the default, no wind) and ``breeze``."""
 
 
+def named(table: dict[str, Any], name: str, what: str) -> Any:
+    """``table[name]``; raises :class:`ConfigError` "``what`` must be one of [...], got
+    ``name``" when the table has no such entry (the one lookup of every preset table)."""
+    try:
+        return table[name]
+    except KeyError:
+        raise ConfigError(f"{what} must be one of {sorted(table)}, got {name!r}") from None
+
+
 def wind_preset(name: str) -> WindConfig:
     """The wind setting called ``name``; raises :class:`ConfigError` naming the allowed ones."""
-    try:
-        return WIND_PRESETS[name]
-    except KeyError:
-        raise ConfigError(
-            f"wind preset must be one of {sorted(WIND_PRESETS)}, got {name!r}"
-        ) from None
+    return named(WIND_PRESETS, name, "wind preset")
 
 
 @dataclass(frozen=True)
@@ -821,12 +826,7 @@ REWARD_PRESETS: dict[str, RewardConfig] = {
 
 def reward_preset(name: str) -> RewardConfig:
     """The reward configuration called ``name``; raises :class:`ConfigError` if unknown."""
-    try:
-        return REWARD_PRESETS[name]
-    except KeyError:
-        raise ConfigError(
-            f"reward preset must be one of {sorted(REWARD_PRESETS)}, got {name!r}"
-        ) from None
+    return named(REWARD_PRESETS, name, "reward preset")
 
 
 @dataclass(frozen=True)
@@ -1087,7 +1087,4 @@ PROTOCOLS: dict[str, Protocol] = {
 
 def protocol(name: str) -> Protocol:
     """The protocol called ``name``; raises :class:`ConfigError` naming the allowed names."""
-    try:
-        return PROTOCOLS[name]
-    except KeyError:
-        raise ConfigError(f"--protocol must be one of {sorted(PROTOCOLS)}, got {name!r}") from None
+    return named(PROTOCOLS, name, "--protocol")

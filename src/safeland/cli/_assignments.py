@@ -110,7 +110,7 @@ def parse_env_overrides(
     """``--env section__field=VALUE`` items -> keyword arguments of :meth:`EnvConfig.replace`
     (``base`` default ``EnvConfig()``), e.g. ``scene__cache_size=512``; ``wind=NAME`` names a
     wind preset (:data:`safeland.config.WIND_PRESETS`), which the env's record then names."""
-    from safeland.config import WIND_PRESETS
+    from safeland.config import wind_preset
 
     presets: dict[str, Any] = {}
     fields = []
@@ -118,11 +118,10 @@ def parse_env_overrides(
         key, sep, text = item.partition("=")
         if key.strip() == "wind" and sep:
             name = text.strip()
-            if name not in WIND_PRESETS:
-                raise ConfigError(
-                    f"--env wind must name a wind preset, one of {sorted(WIND_PRESETS)}; "
-                    f"got {name!r}"
-                )
+            try:
+                wind_preset(name)
+            except ConfigError as err:
+                raise ConfigError(f"--env wind must name a wind preset: {err}") from None
             presets["wind"] = name
         else:
             fields.append(item)

@@ -17,7 +17,13 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from safeland.config import REWARD_PRESETS, ConfigError, check_fields, replace_fields, require
+from safeland.config import (
+    REWARD_PRESETS,
+    check_fields,
+    named,
+    replace_fields,
+    require,
+)
 
 __all__ = [
     "ALGORITHMS",
@@ -302,9 +308,4 @@ TRAIN_PRESETS["sac-continuous"] = dataclasses.replace(
 
 def train_preset(name: str) -> TrainPreset:
     """The training preset called ``name``; raises ConfigError naming the allowed names."""
-    try:
-        return TRAIN_PRESETS[name]
-    except KeyError:
-        raise ConfigError(
-            f"training preset must be one of {sorted(TRAIN_PRESETS)}, got {name!r}"
-        ) from None
+    return named(TRAIN_PRESETS, name, "training preset")
