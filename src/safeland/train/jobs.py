@@ -24,10 +24,11 @@ from typing import Any
 
 from safeland.config import EnvConfig, RewardConfig
 from safeland.train.presets import TrainPreset
+from safeland.train.run import CHECKPOINT as _CHECKPOINT
+from safeland.train.run import MODEL as _MODEL
+from safeland.train.run import RUN_FILE as _RUN
 
 __all__ = ["TrainJob", "run_jobs", "default_workers", "available_cores", "clear_unstarted_run"]
-
-_MODEL, _CHECKPOINT, _RUN = "model.zip", "checkpoint.zip", "run.json"
 
 
 @dataclass(frozen=True)
@@ -136,10 +137,10 @@ def _init_worker(queue: Any) -> None:
 
 
 def _run_in_worker(job: TrainJob) -> str:
-    name = job.name
+    key = str(job.out)
 
     def report(steps: int) -> None:
-        _QUEUE.put((name, int(steps)))
+        _QUEUE.put((key, int(steps)))
 
     job.run(progress=False, on_progress=report)
     return str(job.out)
@@ -183,7 +184,7 @@ def _run_parallel(jobs: list[TrainJob], workers: int, progress: bool, desc: str)
 
     ctx = mp.get_context("spawn")  # no fork of a process holding torch's thread pools
     queue = ctx.Queue()
-    steps = {j.name: j.steps_done() for j in jobs}
+    steps = {str(j.out): j.steps_done() for j in jobs}  # by run directory: names may repeat
     total = sum(j.total_steps for j in jobs)
     bar = tqdm(total=total, initial=sum(steps.values()), unit="step", desc=desc,
                disable=not progress, dynamic_ncols=True)  # fmt: skip
@@ -202,7 +203,7 @@ def _run_parallel(jobs: list[TrainJob], workers: int, progress: bool, desc: str)
                     bar.close()
                     raise RuntimeError(f"training run {str(job.out)!r} failed: "
                                        f"{f.exception()}") from f.exception()  # fmt: skip
-                steps[job.name] = job.total_steps
+                steps[str(job.out)] = job.total_steps
             _drain(queue, steps)
             finished = sum(f.done() for f in futures)
             wall = time.perf_counter() - started
