@@ -282,3 +282,54 @@ def test_sac_needs_the_continuous_task(tmp_path):
     preset = _tiny_continuous("sac-continuous").replace(env=())
     with pytest.raises(ConfigError, match="SAC.*continuous"):
         train(preset, tmp_path / "run", total_steps=64, progress=False)
+
+
+def test_model_selection_keeps_the_most_successful_policy(tmp_path, monkeypatch):
+    import safeland.evaluation
+
+    scores = iter([1, 3, 2, 3])  # successes at 64, 128, 192 and the end (256)
+    real = safeland.evaluation.evaluate
+
+    def scored(agent, config, evaluation, **kw):
+        result = real(agent, config.replace(task__max_steps=3), evaluation, **kw)
+        wins = next(scores)
+        result.episodes["outcome"][:] = "timeout"
+        result.episodes["outcome"][:wins] = "success"
+        return result
+
+    monkeypatch.setattr(safeland.evaluation, "evaluate", scored)
+    out = tmp_path / "run"
+    preset = TINY.replace(select_every=64, select_episodes=4, select_seed=2)
+    train(preset, out, total_steps=256, progress=False)
+    selection = json.loads((out / "run.json").read_text())["selection"]
+    assert selection["history"] == [[64, 1], [128, 3], [192, 2], [256, 3]]
+    assert selection["best"] == {"steps": 256, "successes": 3, "episodes": 4}  # a tie: later
+    assert selection["seed"] == 2 and selection["model"] == "best.zip"
+    assert load_checkpoint(out / "best.zip").num_timesteps == 256
+
+
+def test_model_selection_leaves_training_unchanged(tmp_path):
+    import torch
+
+    from safeland.config import EnvConfig
+
+    picked = train(TINY.replace(select_every=64, select_episodes=2), tmp_path / "b", seed=4,
+                   config=EnvConfig().replace(task__max_steps=20), total_steps=192,
+                   progress=False)  # fmt: skip
+    ref = train(TINY, tmp_path / "c", seed=4, config=EnvConfig().replace(task__max_steps=20),
+                total_steps=192, progress=False)  # fmt: skip
+    a = load_checkpoint(picked.model_path).policy.state_dict()
+    b = load_checkpoint(ref.model_path).policy.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)  # greedy episodes draw no training randomness
+    assert picked.num_timesteps == ref.num_timesteps == 192
+    assert (tmp_path / "b" / "best.zip").is_file() and not (tmp_path / "c" / "best.zip").exists()
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("select_every", -1), ("select_episodes", 0), ("select_seed", -3)]
+)
+def test_model_selection_fields_are_checked(field, value):
+    from safeland.config import ConfigError
+
+    with pytest.raises(ConfigError, match=f"TrainPreset.{field}"):
+        TINY.replace(**{field: value})

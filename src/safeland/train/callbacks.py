@@ -10,6 +10,9 @@ atomic checkpoints.
 - :class:`AtomicCheckpoint`: after every PPO update that crosses a multiple of ``every``
   env steps, writes ``checkpoint.zip`` through a temporary file and ``os.replace``, so an
   interruption at any moment leaves the previous checkpoint intact.
+- :class:`SelectBest`: model selection, as SB3's ``EvalCallback`` does it: every ``every``
+  env steps and at the end, greedy episodes through the evaluation runner; the policy with
+  the most successes is kept as ``best.zip``.
 """
 
 from __future__ import annotations
@@ -26,7 +29,14 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from safeland.sim.task import OUTCOME_NAMES
 
-__all__ = ["ProgressBar", "RewardTermsLogger", "AtomicCheckpoint", "atomic_save", "REWARD_TERMS"]
+__all__ = [
+    "ProgressBar",
+    "RewardTermsLogger",
+    "AtomicCheckpoint",
+    "SelectBest",
+    "atomic_save",
+    "REWARD_TERMS",
+]
 
 REWARD_TERMS = ("reward_fov", "reward_height", "reward_step", "reward_landed")
 CONTINUOUS_REWARD_TERMS = ("reward_touchdown", "reward_smoothness")
@@ -177,3 +187,70 @@ class AtomicCheckpoint(BaseCallback):
         atomic_save(lambda f: f.write(meta), self.directory / "checkpoint.json")
         if self.on_save is not None:
             self.on_save(steps)
+
+
+class SelectBest(BaseCallback):
+    """Keep the policy that lands most often: after the first update that reaches each
+    multiple of ``every`` env steps (and at :meth:`select`, called at the end), fly
+    ``episodes`` greedy episodes of evaluation seed ``seed`` in ``config`` through
+    :func:`~safeland.evaluation.evaluate` and, when the successes are at least the best so
+    far (the later policy wins a tie: it has trained longer), save it as ``best.zip``
+    atomically. ``state`` is the run record's ``selection`` entry (its ``history`` of
+    ``[steps, successes]`` and its ``best``), updated in place, so a resumed run goes on
+    from the best it had; ``on_select`` is called after each evaluation (the run records it).
+    """
+
+    def __init__(
+        self,
+        directory: Path,
+        config: Any,
+        every: int,
+        episodes: int,
+        seed: int,
+        state: dict,
+        on_select: Callable[[], None] | None = None,
+    ):
+        super().__init__()
+        self.directory = Path(directory)
+        self.config = config
+        self.every, self.episodes, self.seed = int(every), int(episodes), int(seed)
+        self.state = state
+        self.state.setdefault("history", [])
+        self.state.setdefault("best", None)
+        self.on_select = on_select
+        self._next = None
+
+    def _on_training_start(self) -> None:
+        n = self.model.num_timesteps
+        self._next = (n // self.every + 1) * self.every
+
+    def _on_rollout_start(self) -> None:
+        if self.model.num_timesteps >= self._next:
+            self.select()
+            self._next = (self.model.num_timesteps // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        return True
+
+    def select(self) -> int:
+        """Evaluate the policy now; returns its successes."""
+        from safeland.config import EvaluationConfig
+        from safeland.evaluation import evaluate
+
+        steps = int(self.model.num_timesteps)
+        history = self.state["history"]
+        if history and history[-1][0] == steps:
+            return int(history[-1][1])  # this policy was already scored
+        ev = EvaluationConfig(episodes=self.episodes, seed=self.seed)
+        result = evaluate(self.model, self.config, ev, progress=False)
+        wins = int(np.sum(result.episodes["outcome"] == "success"))
+        history.append([steps, wins])
+        best = self.state["best"]
+        if best is None or wins >= best["successes"]:
+            atomic_save(self.model.save, self.directory / "best.zip")
+            self.state["best"] = {"steps": steps, "successes": wins, "episodes": self.episodes}
+        if self.logger is not None:
+            self.logger.record("eval/select_success_rate", wins / self.episodes)
+        if self.on_select is not None:
+            self.on_select()
+        return wins

@@ -158,6 +158,16 @@ class TrainPreset:
     sac_auto_entropy: bool = True
     """SAC: tune the entropy coefficient automatically (SB3's ``ent_coef="auto"``) instead
     of :attr:`ent_coef`."""
+    select_every: int = 0
+    """Model selection (SB3's ``EvalCallback``): after the first update that reaches each
+    multiple of this many env steps, and at the end, fly :attr:`select_episodes` greedy
+    episodes of evaluation seed :attr:`select_seed` in the training config and keep the
+    policy with the most successes (the later one on a tie) as ``best.zip``. 0: off."""
+    select_episodes: int = 50
+    """Episodes of each model-selection evaluation."""
+    select_seed: int = 1
+    """Evaluation seed of the model-selection episodes: not 0, whose episodes the README's
+    evaluations report, so the selected policy is scored on episodes it was not chosen on."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -188,6 +198,9 @@ class TrainPreset:
               for n in ("buffer_size", "train_freq", "gradient_steps")),
             ("learning_starts", self.learning_starts >= 0, "an integer >= 0"),
             ("tau", 0 < self.tau <= 1, "in (0, 1]"),
+            ("select_every", self.select_every >= 0, "an integer >= 0 (0: off)"),
+            ("select_episodes", 1 <= self.select_episodes <= 1000, "an integer in [1, 1000]"),
+            ("select_seed", self.select_seed >= 0, "an integer >= 0"),
         ]  # fmt: skip
         for name, ok, allowed in checks:
             require(ok, f"TrainPreset.{name}", allowed, getattr(self, name))

@@ -5,6 +5,8 @@ A run directory holds::
     run.json          preset, full env config, seed, versions, git commit, encoder, progress
     checkpoint.zip    the latest checkpoint (written atomically), checkpoint.json its steps
     model.zip         the final model: a plain SB3 zip (PPO.load, or SAC.load, reads it)
+    best.zip          with model selection (``--hp select_every=N``): the policy that landed
+                      most often on the selection episodes (``run.json`` ``selection``)
     tb/               TensorBoard logs (success rate, each reward term, outcomes, losses)
 
 :func:`train` starts a run or, with ``resume=True``, continues one from its last checkpoint,
@@ -53,6 +55,8 @@ __all__ = [
 RUN_FILE = "run.json"
 CHECKPOINT = "checkpoint.zip"
 MODEL = "model.zip"
+BEST = "best.zip"
+"""With model selection (``TrainPreset.select_every``): the policy that landed most often."""
 
 
 class CheckpointError(ValueError):
@@ -630,7 +634,12 @@ def _learn(
 ):
     """Learn up to the budget with the logging, checkpoint and progress callbacks; returns
     the checkpoint callback and the segment this call adds to the record."""
-    from safeland.train.callbacks import AtomicCheckpoint, ProgressBar, RewardTermsLogger
+    from safeland.train.callbacks import (
+        AtomicCheckpoint,
+        ProgressBar,
+        RewardTermsLogger,
+        SelectBest,
+    )
 
     record = plan.record
 
@@ -643,6 +652,19 @@ def _learn(
     checkpoint = AtomicCheckpoint(out, plan.preset.checkpoint_every, on_save)
     bar = ProgressBar(plan.budget, not progress, on_progress)
     callbacks = [RewardTermsLogger(), checkpoint, bar]
+    selector = None
+    if plan.preset.select_every:
+        p = plan.preset
+        state = record.setdefault(
+            "selection",
+            {"every": p.select_every, "episodes": p.select_episodes, "seed": p.select_seed,
+             "model": BEST},
+        )  # fmt: skip
+        selector = SelectBest(
+            out, plan.env_config, p.select_every, p.select_episodes, p.select_seed, state,
+            lambda: _write_json(out / RUN_FILE, record),
+        )  # fmt: skip
+        callbacks.append(selector)
     segment = {"start_steps": int(model.num_timesteps), "resumed": resume}
     record["segments"].append(segment)
     _write_json(out / RUN_FILE, record)
@@ -653,6 +675,8 @@ def _learn(
         tb_log_name=plan.preset.algorithm,
         progress_bar=False,
     )
+    if selector is not None:
+        selector.select()  # the final policy is a candidate too
     return checkpoint, segment
 
 
