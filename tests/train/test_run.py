@@ -333,3 +333,44 @@ def test_model_selection_fields_are_checked(field, value):
 
     with pytest.raises(ConfigError, match=f"TrainPreset.{field}"):
         TINY.replace(**{field: value})
+
+
+def test_reward_normalisation_is_saved_in_json_and_restored_on_resume(tmp_path, monkeypatch):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from safeland.train import run as run_module
+
+    out = tmp_path / "run"
+    preset = TINY.replace(normalize_reward=True)
+    train(preset, out, seed=1, total_steps=128, progress=False)
+    stats = json.loads((out / "checkpoint.json").read_text())["reward_normalization"]
+    assert stats["count"] > 100 and stats["var"] > 0 and len(stats["returns"]) == TINY.num_envs
+    restored = {}
+    real = run_module.restore_reward_statistics
+
+    def spy(env, saved, where):
+        assert isinstance(env, VecNormalize) and env.norm_obs is False and env.norm_reward
+        real(env, saved, where)
+        restored.update(mean=float(env.ret_rms.mean), count=float(env.ret_rms.count))
+
+    monkeypatch.setattr(run_module, "restore_reward_statistics", spy)
+    train(preset, out, resume=True, total_steps=192, progress=False)
+    assert restored == {"mean": stats["mean"], "count": stats["count"]}
+
+
+@pytest.mark.parametrize(
+    "stats",
+    [None, {"mean": 0.0, "var": -1.0, "count": 5.0, "returns": [0.0] * 4},
+     {"mean": float("nan"), "var": 1.0, "count": 5.0, "returns": [0.0] * 4},
+     {"mean": 0.0, "var": 1.0, "count": 5.0, "returns": [0.0] * 3}],
+)  # fmt: skip
+def test_bad_reward_statistics_name_the_file(stats):
+    from safeland.config import EnvConfig
+    from safeland.train.run import make_training_env, restore_reward_statistics
+
+    env = make_training_env(EnvConfig(), 4, seed=0, normalize_reward=True)
+    try:
+        with pytest.raises(CheckpointError, match="checkpoint.json.*reward_normalization"):
+            restore_reward_statistics(env, stats, "checkpoint file 'checkpoint.json'")
+    finally:
+        env.close()

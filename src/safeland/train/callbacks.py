@@ -9,7 +9,8 @@ atomic checkpoints.
   logs ``rollout/success_rate`` from ``is_success``).
 - :class:`AtomicCheckpoint`: after every PPO update that crosses a multiple of ``every``
   env steps, writes ``checkpoint.zip`` through a temporary file and ``os.replace``, so an
-  interruption at any moment leaves the previous checkpoint intact.
+  interruption at any moment leaves the previous checkpoint intact (``checkpoint.json``
+  beside it: the step count, and the reward normaliser's statistics when there is one).
 - :class:`SelectBest`: model selection, as SB3's ``EvalCallback`` does it: every ``every``
   env steps and at the end, greedy episodes through the evaluation runner; the policy with
   the most successes is kept as ``best.zip``.
@@ -183,7 +184,13 @@ class AtomicCheckpoint(BaseCallback):
         """Write the checkpoint now."""
         steps = int(self.model.num_timesteps)
         atomic_save(self.model.save, self.directory / "checkpoint.zip")
-        meta = json.dumps({"num_timesteps": steps, "saved_at": time.time()}).encode()
+        doc: dict[str, Any] = {"num_timesteps": steps, "saved_at": time.time()}
+        from safeland.train.run import reward_statistics
+
+        stats = reward_statistics(self.model.get_env())
+        if stats is not None:
+            doc["reward_normalization"] = stats
+        meta = json.dumps(doc).encode()
         atomic_save(lambda f: f.write(meta), self.directory / "checkpoint.json")
         if self.on_save is not None:
             self.on_save(steps)

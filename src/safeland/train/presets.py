@@ -158,6 +158,11 @@ class TrainPreset:
     sac_auto_entropy: bool = True
     """SAC: tune the entropy coefficient automatically (SB3's ``ent_coef="auto"``) instead
     of :attr:`ent_coef`."""
+    normalize_reward: bool = False
+    """Scale training rewards by a running estimate of the discounted return's standard
+    deviation (SB3's ``VecNormalize(norm_obs=False, norm_reward=True)``), so the critic's
+    targets stay near unit scale whatever the terminal rewards; rollouts only: a policy acts
+    the same way without it. Its statistics travel in ``checkpoint.json`` (JSON)."""
     select_every: int = 0
     """Model selection (SB3's ``EvalCallback``): after the first update that reaches each
     multiple of this many env steps, and at the end, fly :attr:`select_episodes` greedy

@@ -138,18 +138,60 @@ def training_env_config(
 
 
 def make_training_env(
-    config: EnvConfig, num_envs: int, seed: int, bootstrap_time_limit: bool = True
+    config: EnvConfig,
+    num_envs: int,
+    seed: int,
+    bootstrap_time_limit: bool = True,
+    normalize_reward: bool = False,
+    gamma: float = 0.99,
 ):
-    """The batched env as an SB3 ``VecEnv`` (with episode statistics), seeded with ``seed``."""
-    from stable_baselines3.common.vec_env import VecMonitor
+    """The batched env as an SB3 ``VecEnv`` (with episode statistics of the raw rewards),
+    seeded with ``seed``; with ``normalize_reward`` its rewards scaled by SB3's
+    ``VecNormalize`` (returns discounted at ``gamma``; observations untouched)."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from safeland.envs.sb3 import SB3VecEnv
     from safeland.envs.vector import LandingVectorEnv
 
     venv = LandingVectorEnv(num_envs, config=config)
     vec = VecMonitor(SB3VecEnv(venv, bootstrap_time_limit=bootstrap_time_limit))
+    if normalize_reward:
+        vec = VecNormalize(vec, norm_obs=False, norm_reward=True, gamma=gamma)
     vec.seed(seed)
     return vec
+
+
+def reward_statistics(env: Any) -> dict[str, Any] | None:
+    """The reward normaliser's state of a training env (JSON numbers), None without one."""
+    if not hasattr(env, "ret_rms"):
+        return None
+    rms = env.ret_rms
+    return {"mean": float(rms.mean), "var": float(rms.var), "count": float(rms.count),
+            "returns": [float(r) for r in env.returns]}  # fmt: skip
+
+
+def restore_reward_statistics(env: Any, stats: Any, where: str) -> None:
+    """Set a training env's reward normaliser from :func:`reward_statistics`' record, every
+    number checked (CheckpointError naming ``where`` for anything else)."""
+    import math
+
+    import numpy as np
+
+    ok = isinstance(stats, dict) and all(
+        isinstance(stats.get(k), (int, float)) and math.isfinite(stats[k])
+        for k in ("mean", "var", "count")
+    )
+    returns = stats.get("returns") if isinstance(stats, dict) else None
+    ok = ok and isinstance(returns, list) and len(returns) == len(env.returns)
+    ok = ok and all(isinstance(r, (int, float)) and math.isfinite(r) for r in returns)
+    if not ok or stats["var"] < 0 or stats["count"] <= 0:
+        raise CheckpointError(
+            f"{where}: 'reward_normalization' must hold finite mean, var >= 0, count > 0 and "
+            f"{len(env.returns)} returns"
+        )
+    env.ret_rms.mean, env.ret_rms.var = float(stats["mean"]), float(stats["var"])
+    env.ret_rms.count = float(stats["count"])
+    env.returns = np.asarray(returns, dtype=np.float64)
 
 
 def resolve_encoder(
@@ -742,8 +784,14 @@ def train(
     _set_threads(plan.preset)
     t0, cpu0 = time.perf_counter(), time.process_time()
     env = make_training_env(
-        plan.env_config, plan.preset.num_envs, plan.seed, plan.preset.bootstrap_time_limit
-    )
+        plan.env_config, plan.preset.num_envs, plan.seed, plan.preset.bootstrap_time_limit,
+        plan.preset.normalize_reward, plan.preset.gamma,
+    )  # fmt: skip
+    if resume and plan.preset.normalize_reward:
+        meta = out / "checkpoint.json"
+        stats = json.loads(meta.read_text()).get("reward_normalization") if meta.is_file() else None
+        if stats is not None:
+            restore_reward_statistics(env, stats, f"checkpoint file {str(meta)!r}")
     try:
         model = _open_model(plan, env, out, resume, init_from)
         checkpoint, segment = _learn(model, plan, out, resume, progress, on_progress, on_checkpoint)
