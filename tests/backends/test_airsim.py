@@ -166,6 +166,35 @@ def test_velocity_mode_flies_the_set_point_for_one_period_while_unpaused(server)
     env.close()
 
 
+def test_velocity_mode_sets_each_periods_wind_in_ned_before_flying(server):
+    env = LandingEnv(_continuous("breeze"), backend="airsim",
+                     backend_kwargs=options(server, continuous_control="velocity"))  # fmt: skip
+    env.reset(seed=3, options={"pose": (1.0, 2.0, 10.0, 0.0)})
+    server.calls.clear()
+    _, _, _, _, info = env.step(np.float32([0.0, 0.0, 0.0, 0.0]))  # hover: the wind drifts it
+    assert server.calls[:4] == ["simSetWind", "simPause", "moveByVelocityBodyFrame", "simPause"]
+    wx, wy, wz = info["wind"]  # world frame, z up
+    assert np.hypot(wx, wy) > 0.1
+    np.testing.assert_allclose(server.winds[-1], [wy, wx, -wz], atol=1e-12)  # NED
+    np.testing.assert_allclose(info["position"], np.array([1.0, 2.0, 10.0]) + 0.1 * info["wind"],
+                               atol=1e-9)  # fmt: skip
+    for _ in range(3):
+        _, _, _, _, info = env.step(np.float32([0.0, 0.0, 0.0, 0.0]))
+    assert len(server.winds) == 4 and np.allclose(
+        server.winds[-1], info["wind"][[1, 0, 2]] * [1, 1, -1]
+    )
+    env.close()
+
+
+def test_velocity_mode_leaves_the_engines_wind_alone_when_safelands_is_off(server):
+    env = LandingEnv(_continuous("calm"), backend="airsim",
+                     backend_kwargs=options(server, continuous_control="velocity"))  # fmt: skip
+    env.reset(options={"pose": (1.0, 2.0, 10.0, 0.0)})
+    env.step(np.float32([0.0, 0.0, 0.0, 0.0]))
+    assert "simSetWind" not in server.calls
+    env.close()
+
+
 def test_velocity_mode_too_fast_touchdown_is_a_crash(server):
     env = LandingEnv(_continuous("calm"), backend="airsim",
                      backend_kwargs=options(server, continuous_control="velocity"))  # fmt: skip

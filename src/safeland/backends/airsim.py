@@ -36,6 +36,7 @@ from safeland.backends.conversions import (
     ned_to_world,
     ned_yaw_to_world_yaw,
     quaternion_wxyz_to_yaw,
+    wind_to_ned,
     world_to_ned,
     world_yaw_to_ned_yaw,
     yaw_to_quaternion_wxyz,
@@ -290,22 +291,36 @@ class AirSimBackend(Backend):
         return collided
 
     def fly(
-        self, delta: np.ndarray, yaw: np.ndarray, setpoint: np.ndarray, duration: float
+        self,
+        delta: np.ndarray,
+        yaw: np.ndarray,
+        setpoint: np.ndarray,
+        duration: float,
+        wind: np.ndarray | None = None,
     ) -> np.ndarray:
         """The continuous task's control period (``AirSimOptions.continuous_control``): the
         integrated pose (the interface's default), or the set-point flown by AirSim's own
         controller with ``moveByVelocityBodyFrameAsync`` for ``duration`` seconds, the
         simulation unpaused only for it. AirSim's body frame is x forward (the image top,
         safeland's body +y), y right (body +x), z down; its yaw rate turns clockwise, degrees
-        per second. A collision is a new entry of ``simGetCollisionInfo``."""
+        per second. A collision is a new entry of ``simGetCollisionInfo``.
+
+        With the wind on, each vehicle's wind of the period goes to AirSim's physics first,
+        ``simSetWind`` in NED m/s (one wind for the whole world in AirSim, so it is set
+        before each vehicle flies); with it off, AirSim's wind is left as its settings
+        have it."""
         if self.options.continuous_control == "pose":
-            return super().fly(delta, yaw, setpoint, duration)
+            return super().fly(delta, yaw, setpoint, duration, wind)
         m = self.module
         collided = np.zeros(self.num_envs, dtype=bool)
         for i in range(self.num_envs):
             bx, by, vz, rate = (float(v) for v in setpoint[i])
             yaw_mode = m.YawMode(is_rate=True, yaw_or_rate=-math.degrees(rate))
             before = self._position[i].copy()
+            if wind is not None:
+                n, e, d = wind_to_ned(wind[i])
+                vector = m.Vector3r(float(n), float(e), float(d))
+                self.connection.call("simSetWind", lambda c, v=vector: c.simSetWind(v))
             self.connection.call("simPause", lambda c: c.simPause(False))
             self.connection.call(
                 "moveByVelocityBodyFrameAsync",

@@ -50,15 +50,22 @@ class Backend(abc.ABC):
         """
 
     def fly(
-        self, delta: np.ndarray, yaw: np.ndarray, setpoint: np.ndarray, duration: float
+        self,
+        delta: np.ndarray,
+        yaw: np.ndarray,
+        setpoint: np.ndarray,
+        duration: float,
+        wind: np.ndarray | None = None,
     ) -> np.ndarray:
         """One control period of the continuous task: move every MAV by the world-frame
         ``delta`` ``(N, 3)`` the dynamics integrated (swept as :meth:`move`) and turn it to
         ``yaw`` ``(N,)``; return ``collided`` ``(N,)``.
 
         ``setpoint`` ``(N, 4)`` is the period's command (body-frame vx, vy, vz in m/s, yaw
-        rate in rad/s) and ``duration`` its length in seconds, for an engine that flies the
-        command itself; the default moves, then sets the yaw with :meth:`set_poses`.
+        rate in rad/s), ``duration`` its length in seconds and ``wind`` ``(N, 3)`` the
+        world-frame wind of the period in m/s (None when the wind is off), for an engine that
+        flies the command itself; the default moves (``delta`` already holds the wind's
+        effect), then sets the yaw with :meth:`set_poses`.
         """
         collided = self.move(delta)
         position, _ = self.poses()

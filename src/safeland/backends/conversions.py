@@ -29,6 +29,7 @@ __all__ = [
     "unreal_rotation_to_world_yaw",
     "world_to_ned",
     "ned_to_world",
+    "wind_to_ned",
     "world_yaw_to_ned_yaw",
     "ned_yaw_to_world_yaw",
     "yaw_to_quaternion_wxyz",
@@ -83,6 +84,13 @@ def world_to_ned(position: np.ndarray, origin_ned: tuple[float, float, float]) -
     p = np.asarray(position, dtype=np.float64)
     o = np.asarray(origin_ned, dtype=np.float64)
     return np.stack([p[..., 1], p[..., 0], -p[..., 2]], axis=-1) + o
+
+
+def wind_to_ned(wind: np.ndarray) -> np.ndarray:
+    """A safeland world-frame velocity ``(..., 3)`` (x east, y north, z up; m/s) in AirSim's
+    NED axes: (y, x, -z), no origin (a velocity, not a position)."""
+    v = np.asarray(wind, dtype=np.float64)
+    return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
 
 
 def ned_to_world(ned: np.ndarray, origin_ned: tuple[float, float, float]) -> np.ndarray:

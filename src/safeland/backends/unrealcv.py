@@ -413,12 +413,18 @@ class UnrealCVBackend(Backend):
         return collided
 
     def fly(
-        self, delta: np.ndarray, yaw: np.ndarray, setpoint: np.ndarray, duration: float
+        self,
+        delta: np.ndarray,
+        yaw: np.ndarray,
+        setpoint: np.ndarray,
+        duration: float,
+        wind: np.ndarray | None = None,
     ) -> np.ndarray:
-        """The continuous task's control period: the pose safeland's dynamics integrated,
-        sent as ``moveto`` (swept, a stop short of it a collision, as :meth:`move`) and then
-        the new heading as ``vset /camera/{cam}/rotation`` (pitch -90: the gimbal keeps the
-        camera straight down). ``setpoint`` and ``duration`` are not needed."""
+        """The continuous task's control period: the pose safeland's dynamics integrated
+        (the wind's drift included), sent as ``moveto`` (swept, a stop short of it a
+        collision, as :meth:`move`) and then the new heading as ``vset
+        /camera/{cam}/rotation`` (pitch -90: the gimbal keeps the camera straight down).
+        ``setpoint``, ``duration`` and ``wind`` are not needed."""
         collided = self.move(delta)
         cam = self.options.cam_id
         for i in range(self.num_envs):

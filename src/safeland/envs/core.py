@@ -437,7 +437,8 @@ class LandingCore:
         setpoint[:, 2] = v_set[:, 2]
         setpoint[:, 3] = rate_set
         new_yaw = np.mod(yaw + dyaw, 2.0 * np.pi)
-        collided = self.backend.fly(delta, new_yaw, setpoint, dyn.period)
+        wind = self.wind.copy() if self._wind is not None else None
+        collided = self.backend.fly(delta, new_yaw, setpoint, dyn.period, wind)
         measured = self.backend.velocities()
         if measured is not None:  # an engine's controller flew the set-point
             self.velocity = np.array(measured, dtype=np.float64)

@@ -77,6 +77,10 @@ class LoopbackAirSim(LoopbackServer):
         self.armed = False
         self.paused = False
         """Whether ``simPause`` paused the simulation (a paused vehicle does not move)."""
+        self.wind = np.zeros(3)
+        """The wind ``simSetWind`` set, NED m/s."""
+        self.winds: list[np.ndarray] = []
+        """Every wind ``simSetWind`` set, in order."""
         self.calls: list[str] = []
         """Every method called, in order."""
         self._clock = 0
@@ -130,14 +134,15 @@ class LoopbackAirSim(LoopbackServer):
         """Fly body-frame velocity (x forward, y right, z down; the heading at the call turns
         it into NED, as AirSim does) for ``duration`` seconds at the yaw rate of ``yaw_mode``
         (degrees per second, clockwise); stop at the walls (a collision). Nothing moves while
-        the simulation is paused."""
+        the simulation is paused. The wind of ``simSetWind`` carries the vehicle along (this
+        double's kinematic stand-in for AirSim's drag: the command is relative to the air)."""
         if self.paused:
             return True
         w, x, y, z = self.orientation
         psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
         c, s = math.cos(psi), math.sin(psi)
         velocity = np.array([c * vx - s * vy, s * vx + c * vy, vz], dtype=np.float64)
-        target = self.position + velocity * float(duration)
+        target = self.position + (velocity + self.wind) * float(duration)
         self.position = np.clip(target, self._lo, self._hi)
         if not np.array_equal(self.position, target):
             self.collision = {"has_collided": True, "time_stamp": self._clock,
@@ -199,6 +204,11 @@ class LoopbackAirSim(LoopbackServer):
                 return True
             if method == "simPause":
                 self.paused = bool(params[0])
+                return None
+            if method == "simSetWind":
+                v = params[0]
+                self.wind = np.array([v["x_val"], v["y_val"], v["z_val"]], dtype=np.float64)
+                self.winds.append(self.wind.copy())
                 return None
             if method == "moveByVelocityBodyFrame":
                 return self._move_by_velocity(*params[:4], params[5])
