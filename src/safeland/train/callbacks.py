@@ -36,6 +36,7 @@ __all__ = [
     "AtomicCheckpoint",
     "SelectBest",
     "atomic_save",
+    "reward_statistics",
     "REWARD_TERMS",
 ]
 
@@ -140,6 +141,17 @@ class RewardTermsLogger(BaseCallback):
         self._outcomes.clear()
 
 
+def reward_statistics(env: Any) -> dict[str, Any] | None:
+    """The reward normaliser's state of a training env (SB3's ``VecNormalize``: the running
+    return's mean, variance and count, and each env's discounted return so far) as JSON
+    numbers; None for an env without one."""
+    if not hasattr(env, "ret_rms"):
+        return None
+    rms = env.ret_rms
+    return {"mean": float(rms.mean), "var": float(rms.var), "count": float(rms.count),
+            "returns": [float(r) for r in env.returns]}  # fmt: skip
+
+
 def atomic_save(write: Callable[[Any], None], path: Path) -> None:
     """Write ``path`` through ``write(file)`` into a temporary file beside it, then fsync and
     ``os.replace``: readers see the old file or the complete new one, never a partial one."""
@@ -185,8 +197,6 @@ class AtomicCheckpoint(BaseCallback):
         steps = int(self.model.num_timesteps)
         atomic_save(self.model.save, self.directory / "checkpoint.zip")
         doc: dict[str, Any] = {"num_timesteps": steps, "saved_at": time.time()}
-        from safeland.train.run import reward_statistics
-
         stats = reward_statistics(self.model.get_env())
         if stats is not None:
             doc["reward_normalization"] = stats

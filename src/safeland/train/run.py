@@ -161,17 +161,9 @@ def make_training_env(
     return vec
 
 
-def reward_statistics(env: Any) -> dict[str, Any] | None:
-    """The reward normaliser's state of a training env (JSON numbers), None without one."""
-    if not hasattr(env, "ret_rms"):
-        return None
-    rms = env.ret_rms
-    return {"mean": float(rms.mean), "var": float(rms.var), "count": float(rms.count),
-            "returns": [float(r) for r in env.returns]}  # fmt: skip
-
-
 def restore_reward_statistics(env: Any, stats: Any, where: str) -> None:
-    """Set a training env's reward normaliser from :func:`reward_statistics`' record, every
+    """Set a training env's reward normaliser from the record
+    :func:`~safeland.train.callbacks.reward_statistics` saved, every
     number checked (CheckpointError naming ``where`` for anything else)."""
     import math
 
