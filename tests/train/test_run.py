@@ -326,7 +326,8 @@ def test_model_selection_leaves_training_unchanged(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("field", "value"), [("select_every", -1), ("select_episodes", 0), ("select_seed", -3)]
+    ("field", "value"),
+    [("select_every", -1), ("select_episodes", 0), ("select_seed", -3), ("target_kl", 0.0)],
 )
 def test_model_selection_fields_are_checked(field, value):
     from safeland.config import ConfigError
@@ -374,3 +375,9 @@ def test_bad_reward_statistics_name_the_file(stats):
             restore_reward_statistics(env, stats, "checkpoint file 'checkpoint.json'")
     finally:
         env.close()
+
+
+def test_target_kl_reaches_ppo_and_survives_the_model_file(tmp_path):
+    out = tmp_path / "run"
+    train(TINY.replace(target_kl=0.03), out, total_steps=64, progress=False)
+    assert load_checkpoint(out / "model.zip").target_kl == pytest.approx(0.03)

@@ -158,6 +158,9 @@ class TrainPreset:
     sac_auto_entropy: bool = True
     """SAC: tune the entropy coefficient automatically (SB3's ``ent_coef="auto"``) instead
     of :attr:`ent_coef`."""
+    target_kl: float | None = None
+    """PPO: stop an update's epochs once the approximate KL divergence from the rollout's
+    policy exceeds 1.5 x this (SB3's ``target_kl``); None: every epoch runs (SB3's default)."""
     normalize_reward: bool = False
     """Scale training rewards by a running estimate of the discounted return's standard
     deviation (SB3's ``VecNormalize(norm_obs=False, norm_reward=True)``), so the critic's
@@ -203,6 +206,7 @@ class TrainPreset:
               for n in ("buffer_size", "train_freq", "gradient_steps")),
             ("learning_starts", self.learning_starts >= 0, "an integer >= 0"),
             ("tau", 0 < self.tau <= 1, "in (0, 1]"),
+            ("target_kl", self.target_kl is None or self.target_kl > 0, "None or > 0"),
             ("select_every", self.select_every >= 0, "an integer >= 0 (0: off)"),
             ("select_episodes", 1 <= self.select_episodes <= 1000, "an integer in [1, 1000]"),
             ("select_seed", self.select_seed >= 0, "an integer >= 0"),

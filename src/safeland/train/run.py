@@ -328,6 +328,7 @@ def build_model(
         vf_coef=preset.vf_coef,
         max_grad_norm=preset.max_grad_norm,
         normalize_advantage=preset.normalize_advantage,
+        target_kl=preset.target_kl,
         policy_kwargs=policy_kwargs(preset, encoder, mobilenet_weights, arch),
         tensorboard_log=tensorboard_log,
         seed=seed,
