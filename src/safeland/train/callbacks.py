@@ -164,7 +164,33 @@ def atomic_save(write: Callable[[Any], None], path: Path) -> None:
     os.replace(tmp, path)
 
 
-class AtomicCheckpoint(BaseCallback):
+class _EveryUpdate(BaseCallback):
+    """Calls :meth:`fire` at the start of the rollout after each update that reaches a
+    multiple of ``every`` env steps (0: never), so what it does sees the weights trained on
+    exactly the samples its step count covers."""
+
+    def __init__(self, every: int):
+        super().__init__()
+        self.every = int(every)
+        self._next = None
+
+    def _on_training_start(self) -> None:
+        n = self.model.num_timesteps
+        self._next = (n // self.every + 1) * self.every if self.every else None
+
+    def _on_rollout_start(self) -> None:
+        if self._next is not None and self.model.num_timesteps >= self._next:
+            self.fire()
+            self._next = (self.model.num_timesteps // self.every + 1) * self.every
+
+    def _on_step(self) -> bool:
+        return True
+
+    def fire(self) -> None:
+        raise NotImplementedError
+
+
+class AtomicCheckpoint(_EveryUpdate):
     """Save ``checkpoint.zip`` (and ``checkpoint.json``: steps and time) in ``directory``
     after each PPO update that reaches a multiple of ``every`` env steps.
 
@@ -174,23 +200,12 @@ class AtomicCheckpoint(BaseCallback):
     """
 
     def __init__(self, directory: Path, every: int, on_save: Callable[[int], None] | None = None):
-        super().__init__()
+        super().__init__(every)
         self.directory = Path(directory)
-        self.every = int(every)
         self.on_save = on_save
-        self._next = None
 
-    def _on_training_start(self) -> None:
-        n = self.model.num_timesteps
-        self._next = (n // self.every + 1) * self.every if self.every else None
-
-    def _on_rollout_start(self) -> None:
-        if self._next is not None and self.model.num_timesteps >= self._next:
-            self.save()
-            self._next = (self.model.num_timesteps // self.every + 1) * self.every
-
-    def _on_step(self) -> bool:
-        return True
+    def fire(self) -> None:
+        self.save()
 
     def save(self) -> None:
         """Write the checkpoint now."""
@@ -206,12 +221,12 @@ class AtomicCheckpoint(BaseCallback):
             self.on_save(steps)
 
 
-class SelectBest(BaseCallback):
+class SelectBest(_EveryUpdate):
     """Keep the policy that lands most often: after the first update that reaches each
     multiple of ``every`` env steps (and at :meth:`select`, called at the end), fly
     ``episodes`` greedy episodes of evaluation seed ``seed`` in ``config`` through
     :func:`~safeland.evaluation.evaluate` and, when the successes are at least the best so
-    far (the later policy wins a tie: it has trained longer), save it as ``best.zip``
+    far (the later policy wins a tie: it has trained longer), save it to ``path``
     atomically. ``state`` is the run record's ``selection`` entry (its ``history`` of
     ``[steps, successes]`` and its ``best``), updated in place, so a resumed run goes on
     from the best it had; ``on_select`` is called after each evaluation (the run records it).
@@ -219,7 +234,7 @@ class SelectBest(BaseCallback):
 
     def __init__(
         self,
-        directory: Path,
+        path: Path,
         config: Any,
         every: int,
         episodes: int,
@@ -227,27 +242,17 @@ class SelectBest(BaseCallback):
         state: dict,
         on_select: Callable[[], None] | None = None,
     ):
-        super().__init__()
-        self.directory = Path(directory)
+        super().__init__(every)
+        self.path = Path(path)
         self.config = config
-        self.every, self.episodes, self.seed = int(every), int(episodes), int(seed)
+        self.episodes, self.seed = int(episodes), int(seed)
         self.state = state
         self.state.setdefault("history", [])
         self.state.setdefault("best", None)
         self.on_select = on_select
-        self._next = None
 
-    def _on_training_start(self) -> None:
-        n = self.model.num_timesteps
-        self._next = (n // self.every + 1) * self.every
-
-    def _on_rollout_start(self) -> None:
-        if self.model.num_timesteps >= self._next:
-            self.select()
-            self._next = (self.model.num_timesteps // self.every + 1) * self.every
-
-    def _on_step(self) -> bool:
-        return True
+    def fire(self) -> None:
+        self.select()
 
     def select(self) -> int:
         """Evaluate the policy now; returns its successes."""
@@ -264,7 +269,7 @@ class SelectBest(BaseCallback):
         history.append([steps, wins])
         best = self.state["best"]
         if best is None or wins >= best["successes"]:
-            atomic_save(self.model.save, self.directory / "best.zip")
+            atomic_save(self.model.save, self.path)
             self.state["best"] = {"steps": steps, "successes": wins, "episodes": self.episodes}
         if self.logger is not None:
             self.logger.record("eval/select_success_rate", wins / self.episodes)

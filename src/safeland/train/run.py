@@ -696,7 +696,7 @@ def _learn(
              "model": BEST},
         )  # fmt: skip
         selector = SelectBest(
-            out, plan.env_config, p.select_every, p.select_episodes, p.select_seed, state,
+            out / BEST, plan.env_config, p.select_every, p.select_episodes, p.select_seed, state,
             lambda: _write_json(out / RUN_FILE, record),
         )  # fmt: skip
         callbacks.append(selector)
