@@ -20,11 +20,16 @@ A training recipe (``--recipe``, from :data:`RECIPES`) turns a scene set and a s
 model; it is the one pluggable step. ``fast-finetune`` is the README's: the ``fast`` preset
 for 5 M steps, then 2.5 M more from that model with the learning rate decaying linearly from
 3e-4 to 0 and entropy 0.005 (``safeland train --init-from ... --hp lr_schedule=linear ...``).
+``explicit-learned`` trains no policy: a safe-ground segmenter on rendered views of the job's
+scenes (as ``safeland train-segmenter``, 6-8 minutes on 2 cores), evaluated as the agent
+``explicit-learned:FILE.pt``. ``segmenter-dagger`` distils explicit-lsd into a policy on such
+a segmenter, and evaluates ``explicit-learned`` beside it.
 
 Layout under ``--out`` (a study may take days: each training run is its own directory, the
 unit of progress, so stopping and starting the benchmark again continues where it stopped)::
 
     RECIPE/JOB/...               the recipe's training runs (``safeland train`` run dirs)
+    RECIPE/JOB/seedS-segmenter.pt  a segmenter recipe's detector (reused when it is there)
     RECIPE/JOB/eval-seedS/FAMILY the final model's evaluation (``safeland evaluate`` files)
     baselines/AGENT/FAMILY       the baselines' evaluations
     models/PATH/FAMILY           evaluations of ``--models`` (PATH: the model's, flattened)
@@ -38,6 +43,7 @@ other training scenes, evaluation scenes, episodes or seed (choose another ``--o
     PYTHONPATH=src python benchmarks/bench_heldout.py --seeds 0 --out runs/heldout
     PYTHONPATH=src python benchmarks/bench_heldout.py --leave-each-out --out runs/lofo
     PYTHONPATH=src python benchmarks/bench_heldout.py --leave-out glacier --out runs/lofo
+    PYTHONPATH=src python benchmarks/bench_heldout.py --leave-each-out --recipe explicit-learned
     PYTHONPATH=src python benchmarks/bench_heldout.py --models runs/gen-ft/model.zip  # eval only
     PYTHONPATH=src python benchmarks/bench_heldout.py --leave-each-out --ray auto  # on a cluster
 
@@ -57,6 +63,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from safeland.agents import EXPLICIT_LEARNED, agent_model_file
 from safeland.cli._assignments import parse_env_overrides
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.stats import wilson_interval
@@ -115,9 +122,21 @@ class Recipe:
     companions: Callable[[TrainJob], dict[str, str]] | None = None
     """Agents evaluated beside the job's model on the same episodes, by row label, e.g. the
     ``explicit-learned`` planner on the job's own segmenter."""
+    model_file: Callable[[TrainJob], Path] | None = None
+    """The model file evaluated, where it is not the last run's ``model.zip`` (a recipe
+    without a PPO run, such as ``explicit-learned``'s segmenter)."""
+    agent_prefix: str = ""
+    """What goes before the model file in the evaluated agent's spec (``explicit-learned:``:
+    a segmenter file is no policy; :func:`safeland.agents.make_agent`)."""
 
     def model(self, job: TrainJob) -> Path:
+        if self.model_file is not None:
+            return self.model_file(job)
         return self.run_dirs(job)[-1] / "model.zip"
+
+    def agent(self, job: TrainJob) -> str:
+        """The spec of the agent evaluated, as ``safeland evaluate --agent`` takes it."""
+        return f"{self.agent_prefix}{self.model(job)}"
 
 
 def run_state(out: Path, scenes: str) -> str:
@@ -185,6 +204,49 @@ def fast_finetune(
     return Recipe(name, description, run_dirs, train)
 
 
+def segmenter_path(job: TrainJob) -> Path:
+    """Where a recipe keeps the job's safe-ground segmenter."""
+    return job.out / f"seed{job.seed}-segmenter.pt"
+
+
+def train_segmenter_file(path: Path, job: TrainJob, steps: int) -> None:
+    """Train a safe-ground segmenter on rendered views of the job's scenes (as ``safeland
+    train-segmenter``) into ``path``, unless ``path`` holds one trained on them already;
+    ConfigError if it holds one trained on other scenes."""
+    from safeland.agents.detector import load_segmenter
+    from safeland.sim.scenes.make import SceneCollection
+    from safeland.train.segmenter import SegmenterTraining, save_segmenter, train_segmenter
+
+    if path.is_file():
+        recorded = load_segmenter(path)[1].get("train_scenes")
+        if parse_scene_set(str(recorded)).names != parse_scene_set(job.scenes).names:
+            raise ConfigError(f"{str(path)!r} holds a segmenter trained on {recorded!r}, not "
+                              f"on {job.scenes!r}; choose another --out")  # fmt: skip
+        _log(f"reusing {path}")
+        return
+    _log(f"training the segmenter {path} ({steps} steps) ...")
+    col = SceneCollection(job.scenes, job.config.scene)
+    net, record = train_segmenter(
+        [col[i] for i in range(len(col))], camera=job.config.camera, motion=job.config.motion,
+        training=SegmenterTraining(steps=steps), seed=job.seed, progress=job.progress,
+    )  # fmt: skip
+    save_segmenter(net, path, {**record, "train_scenes": job.scenes})
+
+
+def explicit_learned(name: str = "explicit-learned", segmenter_steps: int = 2000) -> Recipe:
+    """The learned explicit baseline on its own: a safe-ground segmenter trained on rendered
+    views of the job's scenes, evaluated as ``explicit-learned:FILE.pt`` (the explicit-lsd
+    planner on its predicted mask); no policy is trained."""
+    return Recipe(
+        name,
+        f"segmenter {segmenter_steps} steps, explicit-lsd planner on its mask",
+        run_dirs=lambda job: [],
+        train=lambda job: train_segmenter_file(segmenter_path(job), job, segmenter_steps),
+        model_file=segmenter_path,
+        agent_prefix=EXPLICIT_LEARNED,
+    )
+
+
 def segmenter_dagger(
     name: str = "segmenter-dagger", segmenter_steps: int = 2000, iterations: int = 16,
     epochs: float = 4.0,
@@ -198,29 +260,14 @@ def segmenter_dagger(
     preset = train_preset("fast").replace(encoder="segmenter", torch_threads=1, numba_threads=1)
     schedule = DistillConfig(iterations=iterations, epochs=epochs)
 
-    def segmenter_path(job: TrainJob) -> Path:
-        return job.out / f"seed{job.seed}-segmenter.pt"
-
     def run_dirs(job: TrainJob) -> list[Path]:
         return [job.out / f"seed{job.seed}-dagger"]
 
     def train(job: TrainJob) -> None:
-        from safeland.sim.scenes.make import SceneCollection
         from safeland.train.distill import distill
-        from safeland.train.segmenter import SegmenterTraining, save_segmenter, train_segmenter
 
         seg = segmenter_path(job)
-        if seg.is_file():
-            _log(f"reusing {seg}")
-        else:
-            _log(f"training the segmenter {seg} ({segmenter_steps} steps) ...")
-            col = SceneCollection(job.scenes, job.config.scene)
-            net, record = train_segmenter(
-                [col[i] for i in range(len(col))], camera=job.config.camera,
-                motion=job.config.motion, training=SegmenterTraining(steps=segmenter_steps),
-                seed=job.seed, progress=job.progress,
-            )  # fmt: skip
-            save_segmenter(net, seg, {**record, "train_scenes": job.scenes})
+        train_segmenter_file(seg, job, segmenter_steps)
         (run,) = run_dirs(job)
         record = run / "run.json"
         if record.is_file() and json.loads(record.read_text()).get("finished"):
@@ -235,7 +282,7 @@ def segmenter_dagger(
                 segmenter=str(seg), progress=job.progress)  # fmt: skip
 
     def companions(job: TrainJob) -> dict[str, str]:
-        return {"explicit-learned": f"explicit-learned:{segmenter_path(job)}"}
+        return {"explicit-learned": f"{EXPLICIT_LEARNED}{segmenter_path(job)}"}
 
     description = (
         f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from explicit-lsd"
@@ -243,7 +290,9 @@ def segmenter_dagger(
     return Recipe(name, description, run_dirs, train, companions)
 
 
-RECIPES: dict[str, Recipe] = {r.name: r for r in (fast_finetune(), segmenter_dagger())}
+RECIPES: dict[str, Recipe] = {
+    r.name: r for r in (fast_finetune(), segmenter_dagger(), explicit_learned())
+}
 """Training recipes by name (``--recipe``)."""
 
 
@@ -353,7 +402,7 @@ def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> l
         agent, base = job.model, job_dir(job, args)
     else:
         tj = train_job(job, args, config)
-        agent, base = str(RECIPES[args.recipe].model(tj)), tj.out / f"eval-seed{job.seed}"
+        agent, base = RECIPES[args.recipe].agent(tj), tj.out / f"eval-seed{job.seed}"
     out = []
     for family in args.families:
         scene = f"{family}:{args.eval_scenes}"
@@ -369,10 +418,8 @@ def reuse_summary(ev: Evaluation, args: argparse.Namespace) -> dict | None:
     path = ev.out / "summary.json"
     if not path.is_file():
         return None
-    model = Path(ev.agent)
-    if ev.agent.endswith(".zip") and (
-        not model.is_file() or model.stat().st_mtime > path.stat().st_mtime
-    ):
+    model = agent_model_file(ev.agent)
+    if model is not None and (not model.is_file() or model.stat().st_mtime > path.stat().st_mtime):
         return None  # the model was trained again since: evaluate it again
     summary = json.loads(path.read_text())
     recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"))
@@ -525,9 +572,11 @@ def _report_plan(args, jobs, evals, config) -> None:
     for job in jobs:
         if job.model is None:
             tj = train_job(job, args, config)
-            runs = RECIPES[args.recipe].run_dirs(tj)
+            recipe = RECIPES[args.recipe]
+            runs = recipe.run_dirs(tj)
             done = sum(run_state(r, job.scenes) == "done" for r in runs)
-            states.append(f"  {job.label}: {done} of {len(runs)} training runs done")
+            model = "model there" if recipe.model(tj).is_file() else "model to make"
+            states.append(f"  {job.label}: {done} of {len(runs)} training runs done, {model}")
     done = sum(reuse_summary(e, args) is not None for job_evals in evals for e in job_evals)
     total = sum(len(e) for e in evals)
     _log(f"plan: {len(jobs)} models x {len(args.families)} families, recipe {args.recipe}; "
@@ -637,8 +686,11 @@ def print_tables(args: argparse.Namespace, study: dict) -> None:
     config = EnvConfig().replace(**parse_env_overrides(args.env))
     for job in study["jobs"]:
         if job.model is None:
-            runs = recipe.run_dirs(train_job(job, args, config))
-            print(f"{job.label}: " + "; ".join(training_figures(r) for r in runs))
+            tj = train_job(job, args, config)
+            figures = [training_figures(r) for r in recipe.run_dirs(tj)]
+            if recipe.model_file is not None:
+                figures.append(segmenter_figures(recipe.model(tj)))
+            print(f"{job.label}: " + "; ".join(figures))
 
 
 def training_figures(run_dir: Path) -> str:
@@ -657,6 +709,14 @@ def training_figures(run_dir: Path) -> str:
     return (
         f"{run_dir.name} {steps:,} steps in {wall:,.0f} s ({steps / max(wall, 1e-9):,.0f} steps/s)"
     )
+
+
+def segmenter_figures(path: Path) -> str:
+    """A segmenter file's training steps and wall time, from its recorded meta."""
+    from safeland.agents.detector import load_segmenter
+
+    meta = load_segmenter(path)[1]
+    return f"{path.name} {meta.get('steps', '?')} steps in {meta.get('wall_s', 0.0):,.0f} s"
 
 
 def main(argv: list[str] | None = None) -> int:

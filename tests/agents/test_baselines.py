@@ -1,7 +1,14 @@
 import numpy as np
 import pytest
 
-from safeland.agents import AGENTS, JustLandAgent, RandomAgent, RandomDownAgent, make_agent
+from safeland.agents import (
+    AGENTS,
+    JustLandAgent,
+    RandomAgent,
+    RandomDownAgent,
+    agent_model_file,
+    make_agent,
+)
 from safeland.sim.motion import LATTICE
 
 
@@ -61,3 +68,11 @@ def test_make_agent_names_and_errors():
         make_agent("fly")
     with pytest.raises(FileNotFoundError, match="missing.zip"):
         make_agent("missing.zip")
+
+
+def test_agent_model_file_names_the_file_an_agent_spec_loads():
+    from pathlib import Path
+
+    assert agent_model_file("explicit-lsd") is None and agent_model_file("just-land") is None
+    assert agent_model_file("runs/a/model.zip") == Path("runs/a/model.zip")
+    assert agent_model_file("explicit-learned:runs/seg.pt") == Path("runs/seg.pt")

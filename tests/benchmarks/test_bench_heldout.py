@@ -143,6 +143,15 @@ def test_recorded_evaluations_are_reused_only_when_they_match(tmp_path):
     os.utime(model, None)
     os.utime(ev.out / "summary.json", (1, 1))
     assert bench.reuse_summary(ev_model, args) is None  # trained again since
+    # So does an explicit-learned agent's, against its segmenter file.
+    seg = tmp_path / "seg.pt"
+    ev_seg = bench.Evaluation(f"explicit-learned:{seg}", "urban", "urban:1000-1049", ev.out)
+    assert bench.reuse_summary(ev_seg, args) is None  # no segmenter (yet)
+    seg.write_text("x")
+    os.utime(seg, (0, 0))
+    assert bench.reuse_summary(ev_seg, args) == summary
+    os.utime(seg, None)
+    assert bench.reuse_summary(ev_seg, args) is None  # trained again since
 
 
 def _ev(family, k, n=50):
@@ -220,6 +229,63 @@ def test_segmenter_dagger_recipe_layout(tmp_path):
     assert recipe.companions(job) == {
         "explicit-learned": f"explicit-learned:{tmp_path / 'seed3-segmenter.pt'}"
     }
+
+
+def test_explicit_learned_recipe_trains_no_policy_and_evaluates_its_segmenter(tmp_path):
+    recipe = bench.RECIPES["explicit-learned"]
+    job = bench.TrainJob("meadow:0-1", 3, tmp_path, EnvConfig())
+    assert recipe.run_dirs(job) == [] and recipe.companions is None
+    assert recipe.model(job) == tmp_path / "seed3-segmenter.pt"
+    assert recipe.agent(job) == f"explicit-learned:{tmp_path / 'seed3-segmenter.pt'}"
+    args = _args(tmp_path, "--leave-out", "urban", "--recipe", "explicit-learned",
+                 "--families", "meadow", "urban")  # fmt: skip
+    (plan,) = bench.plan_jobs(args)
+    evals = bench.plan_evaluations(plan, args, EnvConfig())
+    seg = tmp_path / "explicit-learned" / "leave-out-urban" / "seed0-segmenter.pt"
+    assert {e.agent for e in evals} == {f"explicit-learned:{seg}"}
+
+
+def test_a_segmenter_of_other_scenes_is_refused_not_reused(tmp_path):
+    pytest.importorskip("torch")
+    from safeland.agents.detector import SafeGroundNet, SegmenterArch, save_segmenter
+
+    path = tmp_path / "seed0-segmenter.pt"
+    save_segmenter(SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), path,
+                   {"train_scenes": "urban:0-1"})  # fmt: skip
+    job = bench.TrainJob("urban:0-1", 0, tmp_path, EnvConfig())
+    bench.train_segmenter_file(path, job, steps=1)  # reused: nothing trained
+    with pytest.raises(ConfigError, match="trained on 'urban:0-1', not on 'meadow:0-1'"):
+        bench.train_segmenter_file(path, bench.TrainJob("meadow:0-1", 0, tmp_path, EnvConfig()),
+                                   steps=1)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_tiny_explicit_learned_study_runs_then_reuses_everything(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("torch")
+    monkeypatch.setitem(bench.RECIPES, "tiny", bench.explicit_learned("tiny", segmenter_steps=2))
+    argv = ["--leave-out", "coast", "--recipe", "tiny", "--families", "meadow", "coast",
+            "--train-seeds", "0-1", "--eval-scenes", "1000-1000", "--episodes", "2",
+            "--env", "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
+            "--out", str(tmp_path)]  # fmt: skip
+    assert bench.main(argv) == 0
+    first = capsys.readouterr().out
+    job = tmp_path / "tiny" / "leave-out-coast"
+    assert (job / "seed0-segmenter.pt").is_file()
+    for family in ("meadow", "coast"):
+        summary = json.loads((job / "eval-seed0" / family / "summary.json").read_text())
+        assert summary["agent"].startswith("explicit-learned") and summary["episodes"] == 2
+    assert "| coast | 0 |" in first and "seed0-segmenter.pt 2 steps in" in first
+
+    import safeland.evaluation
+    import safeland.train.segmenter
+
+    def refuse(*a, **k):
+        raise AssertionError("a finished segmenter or evaluation was redone")
+
+    monkeypatch.setattr(safeland.train.segmenter, "train_segmenter", refuse)
+    monkeypatch.setattr(safeland.evaluation, "evaluate", refuse)
+    assert bench.main(argv) == 0
+    assert capsys.readouterr().out == first
 
 
 @pytest.mark.slow

@@ -30,6 +30,8 @@ __all__ = [
     "NON_CLIMBING_ACTIONS",
     "RandomAgent",
     "RandomDownAgent",
+    "EXPLICIT_LEARNED",
+    "agent_model_file",
     "make_agent",
 ]
 
@@ -48,6 +50,19 @@ CONTINUOUS_AGENTS: dict[str, type[Agent]] = {
 }
 """The built-in agents of the continuous task (``motion.action_space="continuous"``), by the
 names of their lattice counterparts."""
+
+EXPLICIT_LEARNED = "explicit-learned:"
+"""Prefix of the agent spec ``explicit-learned:FILE.pt``: the explicit-lsd planner on the
+safe-ground segmenter ``FILE.pt`` (``ExplicitLearnedAgent``)."""
+
+
+def agent_model_file(spec: str | Path) -> Path | None:
+    """The model file the agent ``spec`` of :func:`make_agent` loads (a policy ``.zip`` or an
+    ``explicit-learned`` segmenter), or None for a built-in agent."""
+    text = str(spec)
+    if text in AGENTS or text in CONTINUOUS_AGENTS:
+        return None
+    return Path(text.removeprefix(EXPLICIT_LEARNED))
 
 
 def make_agent(
@@ -69,10 +84,10 @@ def make_agent(
             f"agent {text!r} has no continuous-control version; the continuous task's agents "
             f"are {sorted(CONTINUOUS_AGENTS)} or a saved model (.zip)"
         )
-    if text.startswith("explicit-learned:"):
+    if text.startswith(EXPLICIT_LEARNED):
         from safeland.agents.explicit_learned import ExplicitLearnedAgent
 
-        return ExplicitLearnedAgent.from_file(text.partition(":")[2], config)
+        return ExplicitLearnedAgent.from_file(text.removeprefix(EXPLICIT_LEARNED), config)
     if text.endswith(".zip") or Path(text).is_file():
         from safeland.agents.sb3 import load_sb3_agent
 
