@@ -178,6 +178,20 @@ def test_pooled_columns_and_leave_out_summary():
     assert "| minimum over left-out families | | 70% (urban) | |" in text
 
 
+def _assert_rerun_redoes_nothing(monkeypatch, capsys, argv, first, trainer) -> None:
+    """A second run of the study prints ``first`` again without calling ``trainer``
+    ``(module, name)`` or the evaluation runner."""
+    import safeland.evaluation
+
+    def refuse(*a, **k):
+        raise AssertionError("a finished training or evaluation was redone")
+
+    monkeypatch.setattr(*trainer, refuse)
+    monkeypatch.setattr(safeland.evaluation, "evaluate", refuse)
+    assert bench.main(argv) == 0
+    assert capsys.readouterr().out == first
+
+
 @pytest.mark.slow
 def test_tiny_leave_each_out_study_runs_then_reuses_everything(tmp_path, monkeypatch, capsys):
     tiny = bench.fast_finetune("tiny", 512, 256, num_envs=4, batch_size=128, torch_threads=1,
@@ -199,16 +213,9 @@ def test_tiny_leave_each_out_study_runs_then_reuses_everything(tmp_path, monkeyp
     assert (tmp_path / "baselines" / "explicit-lsd" / "coast" / "summary.json").is_file()
     assert "| meadow | 0 |" in first and "mean over left-out families" in first
 
-    import safeland.evaluation
     import safeland.train.run
 
-    def refuse(*a, **k):
-        raise AssertionError("a finished run or evaluation was redone")
-
-    monkeypatch.setattr(safeland.train.run, "train", refuse)
-    monkeypatch.setattr(safeland.evaluation, "evaluate", refuse)
-    assert bench.main(argv) == 0
-    assert capsys.readouterr().out == first
+    _assert_rerun_redoes_nothing(monkeypatch, capsys, argv, first, (safeland.train.run, "train"))
 
 
 def test_given_models_get_one_directory_each(tmp_path):
@@ -276,16 +283,10 @@ def test_tiny_explicit_learned_study_runs_then_reuses_everything(tmp_path, monke
         assert summary["agent"].startswith("explicit-learned") and summary["episodes"] == 2
     assert "| coast | 0 |" in first and "seed0-segmenter.pt 2 steps in" in first
 
-    import safeland.evaluation
     import safeland.train.segmenter
 
-    def refuse(*a, **k):
-        raise AssertionError("a finished segmenter or evaluation was redone")
-
-    monkeypatch.setattr(safeland.train.segmenter, "train_segmenter", refuse)
-    monkeypatch.setattr(safeland.evaluation, "evaluate", refuse)
-    assert bench.main(argv) == 0
-    assert capsys.readouterr().out == first
+    trainer = (safeland.train.segmenter, "train_segmenter")
+    _assert_rerun_redoes_nothing(monkeypatch, capsys, argv, first, trainer)
 
 
 @pytest.mark.slow
