@@ -576,7 +576,8 @@ def _report_plan(args, jobs, evals, config) -> None:
             runs = recipe.run_dirs(tj)
             done = sum(run_state(r, job.scenes) == "done" for r in runs)
             model = "model there" if recipe.model(tj).is_file() else "model to make"
-            states.append(f"  {job.label}: {done} of {len(runs)} training runs done, {model}")
+            runs_done = f"{done} of {len(runs)} training runs done, " if runs else ""
+            states.append(f"  {job.label}: {runs_done}{model}")
     done = sum(reuse_summary(e, args) is not None for job_evals in evals for e in job_evals)
     total = sum(len(e) for e in evals)
     _log(f"plan: {len(jobs)} models x {len(args.families)} families, recipe {args.recipe}; "

@@ -54,3 +54,4 @@ def test_train_the_continuous_preset_in_wind(tmp_path):
     assert record["env_config"]["motion"]["action_space"] == "continuous"
     assert record["env_config"]["wind"]["max_steady_speed"] == 3.0
     assert record["reward"] == "continuous" and (out / "model.zip").is_file()
+    assert (out / "best.zip").is_file() and record["selection"]["every"] == 50_000

@@ -298,24 +298,37 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
 _CONTINUOUS_ENV = (("motion__action_space", "continuous"), ("task__observe_vertical_speed", True))
 
 # The continuous task (the project's, not the thesis's): ``fast`` with a Gaussian policy,
-# its initial standard deviation 0.6 of the [-1, 1] set-points, no entropy bonus (a Gaussian's
-# entropy has no floor), the continuous reward, and a larger budget.
+# its initial standard deviation 0.29 of the [-1, 1] set-points (e^-1.25), no entropy bonus
+# (a Gaussian's entropy has no floor), the continuous reward with its returns normalised, a
+# KL limit on each update, and a larger budget. Measured in the breeze, 3 seeds (README,
+# continuous control): with an initial SD of 0.6 the sampled actions crash most touchdowns
+# (0.5 m/s sideways limit) and the greedy policy swings between checkpoints; with 0.22 one
+# seed of three never leaves the hover it starts in; 0.29 landed all three >= 49 of 50 in
+# 500,000 steps, and 800,000 give the slower seeds the time they take. The greedy policy
+# still dips between checkpoints (a final 46 of 50 where 49 was selected), so model
+# selection is on: ``best.zip`` beside ``model.zip``.
 TRAIN_PRESETS["fast-continuous"] = dataclasses.replace(
     TRAIN_PRESETS["fast"],
     name="fast-continuous",
     reward="continuous",
     env=_CONTINUOUS_ENV,
-    total_steps=500_000,
+    total_steps=800_000,
     learning_rate=3e-4,
     ent_coef=0.0,
-    log_std_init=-0.5,
+    log_std_init=-1.25,
+    normalize_reward=True,
+    target_kl=0.02,
+    select_every=50_000,
 )
 # SAC on the continuous task: 16 envs, one gradient step of 256 samples per 16 env steps,
-# the entropy coefficient tuned automatically.
+# the entropy coefficient tuned automatically; raw rewards, no KL limit (a PPO setting).
 TRAIN_PRESETS["sac-continuous"] = dataclasses.replace(
     TRAIN_PRESETS["fast-continuous"],
     name="sac-continuous",
     algorithm="SAC",
+    normalize_reward=False,
+    target_kl=None,
+    select_every=0,
     num_envs=16,
     total_steps=200_000,
     n_steps=16,
