@@ -219,7 +219,10 @@ def train_segmenter_file(path: Path, job: TrainJob, steps: int) -> None:
 
     if path.is_file():
         recorded = load_segmenter(path)[1].get("train_scenes")
-        if parse_scene_set(str(recorded)).names != parse_scene_set(job.scenes).names:
+        if not isinstance(recorded, str):
+            raise ConfigError(f"{str(path)!r} holds a segmenter that records no training "
+                              "scenes ('train_scenes'); choose another --out")  # fmt: skip
+        if parse_scene_set(recorded).names != parse_scene_set(job.scenes).names:
             raise ConfigError(f"{str(path)!r} holds a segmenter trained on {recorded!r}, not "
                               f"on {job.scenes!r}; choose another --out")  # fmt: skip
         _log(f"reusing {path}")

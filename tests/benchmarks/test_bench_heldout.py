@@ -264,6 +264,9 @@ def test_a_segmenter_of_other_scenes_is_refused_not_reused(tmp_path):
     with pytest.raises(ConfigError, match="trained on 'urban:0-1', not on 'meadow:0-1'"):
         bench.train_segmenter_file(path, bench.TrainJob("meadow:0-1", 0, tmp_path, EnvConfig()),
                                    steps=1)  # fmt: skip
+    save_segmenter(SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), path, {})
+    with pytest.raises(ConfigError, match="records no training scenes"):
+        bench.train_segmenter_file(path, job, steps=1)
 
 
 @pytest.mark.slow
