@@ -191,17 +191,21 @@ class _EveryUpdate(BaseCallback):
 
 
 class AtomicCheckpoint(_EveryUpdate):
-    """Save ``checkpoint.zip`` (and ``checkpoint.json``: steps and time) in ``directory``
-    after each PPO update that reaches a multiple of ``every`` env steps.
+    """Save the model to ``path`` and its step count, time and reward normaliser's
+    statistics to ``meta`` (JSON) after each PPO update that reaches a multiple of ``every``
+    env steps (the run directory's ``checkpoint.zip`` and ``checkpoint.json``, named in
+    :mod:`safeland.train.run`).
 
     The save happens at the start of the next rollout, after the update, so the checkpoint's
     step count covers exactly the samples its weights were trained on. ``on_save`` is called
     with the step count after each save (the run records it).
     """
 
-    def __init__(self, directory: Path, every: int, on_save: Callable[[int], None] | None = None):
+    def __init__(
+        self, path: Path, meta: Path, every: int, on_save: Callable[[int], None] | None = None
+    ):
         super().__init__(every)
-        self.directory = Path(directory)
+        self.path, self.meta = Path(path), Path(meta)
         self.on_save = on_save
 
     def fire(self) -> None:
@@ -210,13 +214,13 @@ class AtomicCheckpoint(_EveryUpdate):
     def save(self) -> None:
         """Write the checkpoint now."""
         steps = int(self.model.num_timesteps)
-        atomic_save(self.model.save, self.directory / "checkpoint.zip")
+        atomic_save(self.model.save, self.path)
         doc: dict[str, Any] = {"num_timesteps": steps, "saved_at": time.time()}
         stats = reward_statistics(self.model.get_env())
         if stats is not None:
             doc["reward_normalization"] = stats
         meta = json.dumps(doc).encode()
-        atomic_save(lambda f: f.write(meta), self.directory / "checkpoint.json")
+        atomic_save(lambda f: f.write(meta), self.meta)
         if self.on_save is not None:
             self.on_save(steps)
 

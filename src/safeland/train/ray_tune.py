@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+from safeland.train.run import CHECKPOINT, CHECKPOINT_META, MODEL, RUN_FILE
+
 __all__ = [
     "Job",
     "RayOutcome",
@@ -49,7 +51,7 @@ __all__ = [
     "CHECKPOINT_FILES",
 ]
 
-CHECKPOINT_FILES = ("checkpoint.zip", "checkpoint.json", "run.json")
+CHECKPOINT_FILES = (CHECKPOINT, CHECKPOINT_META, RUN_FILE)
 """The files of a run directory one checkpoint consists of (:mod:`safeland.train.run`)."""
 
 
@@ -134,7 +136,7 @@ def _restore_checkpoint(run_dir: Path) -> None:
     stopped before its first checkpoint (nothing in it to keep), so that it starts again."""
     from ray import tune
 
-    if (run_dir / "model.zip").is_file():
+    if (run_dir / MODEL).is_file():
         return
     from safeland.train.jobs import clear_unstarted_run
 
@@ -146,7 +148,7 @@ def _restore_checkpoint(run_dir: Path) -> None:
 
     with checkpoint.as_directory() as folder:
         folder = Path(folder)
-        if _steps(folder / "checkpoint.json") <= _steps(run_dir / "checkpoint.json"):
+        if _steps(folder / CHECKPOINT_META) <= _steps(run_dir / CHECKPOINT_META):
             return
         run_dir.mkdir(parents=True, exist_ok=True)
         for name in CHECKPOINT_FILES:

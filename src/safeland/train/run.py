@@ -54,6 +54,8 @@ __all__ = [
 
 RUN_FILE = "run.json"
 CHECKPOINT = "checkpoint.zip"
+CHECKPOINT_META = "checkpoint.json"
+"""Beside :data:`CHECKPOINT`: its step count, time and reward normaliser's statistics (JSON)."""
 MODEL = "model.zip"
 BEST = "best.zip"
 """With model selection (``TrainPreset.select_every``): the policy that landed most often."""
@@ -684,7 +686,8 @@ def _learn(
         if on_checkpoint is not None:
             on_checkpoint(steps)
 
-    checkpoint = AtomicCheckpoint(out, plan.preset.checkpoint_every, on_save)
+    checkpoint = AtomicCheckpoint(out / CHECKPOINT, out / CHECKPOINT_META,
+                                  plan.preset.checkpoint_every, on_save)  # fmt: skip
     bar = ProgressBar(plan.budget, not progress, on_progress)
     callbacks = [RewardTermsLogger(), checkpoint, bar]
     selector = None
@@ -781,7 +784,7 @@ def train(
         plan.preset.normalize_reward, plan.preset.gamma,
     )  # fmt: skip
     if resume and plan.preset.normalize_reward:
-        meta = out / "checkpoint.json"
+        meta = out / CHECKPOINT_META
         stats = json.loads(meta.read_text()).get("reward_normalization") if meta.is_file() else None
         if stats is not None:
             restore_reward_statistics(env, stats, f"checkpoint file {str(meta)!r}")
