@@ -44,7 +44,7 @@ def test_train_env_overrides_are_recorded_and_checked(tmp_path, capsys):
     assert not bad.exists()
 
 
-def test_train_the_continuous_preset_in_wind(tmp_path):
+def test_train_the_continuous_preset_in_wind(tmp_path, capsys):
     out = tmp_path / "run"
     code = main(["train", "--preset", "fast-continuous", "--out", str(out), "--total-steps",
                  "64", "--no-progress", "--hp", "num_envs=4", "--hp", "n_steps=16",
@@ -55,3 +55,6 @@ def test_train_the_continuous_preset_in_wind(tmp_path):
     assert record["env_config"]["wind"]["max_steady_speed"] == 3.0
     assert record["reward"] == "continuous" and (out / "model.zip").is_file()
     assert (out / "best.zip").is_file() and record["selection"]["every"] == 50_000
+    best = record["selection"]["best"]
+    assert (f"selected: {out / 'best.zip'} ({best['successes']}/50 greedy selection episodes "
+            f"at {best['steps']:,} steps)") in capsys.readouterr().out  # fmt: skip

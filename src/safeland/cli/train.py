@@ -118,4 +118,10 @@ def run(args: argparse.Namespace) -> int:
         f"trained {result.num_timesteps:,} steps in {result.wall_s:.1f} s "
         f"({result.steps_per_s:,.0f} steps/s, encoder {result.encoder}); model: {result.model_path}"
     )
+    if result.best is not None:
+        b = result.best
+        print(
+            f"selected: {result.best_path} ({b['successes']}/{b['episodes']} greedy selection "
+            f"episodes at {b['steps']:,} steps)"
+        )
     return 0

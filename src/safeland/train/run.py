@@ -81,6 +81,14 @@ class TrainResult:
     """Env steps per second of this call, rollouts and updates together."""
     encoder: str
     """The image encoder that ran (``cnn`` or ``mobilenet-v2``)."""
+    best: dict[str, Any] | None = None
+    """With model selection: the kept policy's ``steps``, ``successes`` and ``episodes``
+    (``run.json`` ``selection.best``), saved as :attr:`best_path`; None without it."""
+
+    @property
+    def best_path(self) -> Path | None:
+        """``out / "best.zip"`` with model selection, else None."""
+        return None if self.best is None else self.out / BEST
 
 
 def _require_sb3() -> None:
@@ -800,4 +808,5 @@ def train(
         atomic_save(model.save, out / MODEL)
     finally:
         env.close()
-    return TrainResult(out, out / MODEL, steps, wall, sps, plan.encoder)
+    best = plan.record.get("selection", {}).get("best")
+    return TrainResult(out, out / MODEL, steps, wall, sps, plan.encoder, best)
