@@ -377,6 +377,18 @@ def test_bad_reward_statistics_name_the_file(stats):
         env.close()
 
 
+@pytest.mark.parametrize("text, match", [("{not json", "is not valid JSON"),
+                                         ("[1, 2]", "is not a JSON object")])  # fmt: skip
+def test_a_broken_checkpoint_json_names_the_file_on_resume(tmp_path, text, match):
+    out = tmp_path / "run"
+    preset = TINY.replace(normalize_reward=True)
+    train(preset, out, seed=1, total_steps=64, progress=False)
+    (out / "model.zip").unlink()  # as if stopped after its last checkpoint
+    (out / "checkpoint.json").write_text(text)
+    with pytest.raises(CheckpointError, match=f"checkpoint file .*checkpoint.json.* {match}"):
+        train(preset, out, resume=True, total_steps=128, progress=False)
+
+
 def test_target_kl_reaches_ppo_and_survives_the_model_file(tmp_path):
     out = tmp_path / "run"
     train(TINY.replace(target_kl=0.03), out, total_steps=64, progress=False)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from abc import abstractmethod
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -186,8 +187,9 @@ class _EveryUpdate(BaseCallback):
     def _on_step(self) -> bool:
         return True
 
+    @abstractmethod
     def fire(self) -> None:
-        raise NotImplementedError
+        """What the callback does at each multiple of ``every`` env steps."""
 
 
 class AtomicCheckpoint(_EveryUpdate):

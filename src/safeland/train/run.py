@@ -196,6 +196,22 @@ def restore_reward_statistics(env: Any, stats: Any, where: str) -> None:
     env.returns = np.asarray(returns, dtype=np.float64)
 
 
+def _restore_saved_reward_statistics(env: Any, meta: Path) -> None:
+    """Restore the reward normaliser's statistics a run's ``checkpoint.json`` holds, if it
+    holds any; CheckpointError naming the file when it is not a JSON object."""
+    if not meta.is_file():
+        return
+    where = f"checkpoint file {str(meta)!r}"
+    try:
+        doc = json.loads(meta.read_text())
+    except ValueError as exc:
+        raise CheckpointError(f"{where} is not valid JSON: {exc}") from None
+    if not isinstance(doc, dict):
+        raise CheckpointError(f"{where} is not a JSON object")
+    if doc.get("reward_normalization") is not None:
+        restore_reward_statistics(env, doc["reward_normalization"], where)
+
+
 def resolve_encoder(
     preset: TrainPreset, mobilenet_weights: str | None, segmenter: str | None = None
 ) -> tuple[str, str]:
@@ -791,12 +807,9 @@ def train(
         plan.env_config, plan.preset.num_envs, plan.seed, plan.preset.bootstrap_time_limit,
         plan.preset.normalize_reward, plan.preset.gamma,
     )  # fmt: skip
-    if resume and plan.preset.normalize_reward:
-        meta = out / CHECKPOINT_META
-        stats = json.loads(meta.read_text()).get("reward_normalization") if meta.is_file() else None
-        if stats is not None:
-            restore_reward_statistics(env, stats, f"checkpoint file {str(meta)!r}")
     try:
+        if resume and plan.preset.normalize_reward:
+            _restore_saved_reward_statistics(env, out / CHECKPOINT_META)
         model = _open_model(plan, env, out, resume, init_from)
         checkpoint, segment = _learn(model, plan, out, resume, progress, on_progress, on_checkpoint)
         wall, steps = time.perf_counter() - t0, int(model.num_timesteps)
