@@ -11,6 +11,7 @@ from safeland.backends.conversions import (
     quaternion_wxyz_to_yaw,
     unreal_rotation_to_world_yaw,
     unreal_to_world_location,
+    vector_to_ned,
     world_to_ned,
     world_to_unreal_location,
     world_yaw_to_ned_yaw,
@@ -49,6 +50,9 @@ def test_ned_is_north_east_down_from_an_origin():
     origin = (10.0, -5.0, 2.0)
     np.testing.assert_allclose(world_to_ned([1.0, 2.0, 3.0], origin), [12.0, -4.0, -1.0])
     np.testing.assert_allclose(ned_to_world([12.0, -4.0, -1.0], origin), [1.0, 2.0, 3.0])
+    # A vector (a wind of 3 m/s east, 1 m/s north, 0.5 m/s up) takes no origin.
+    np.testing.assert_allclose(vector_to_ned([3.0, 1.0, 0.5]), [1.0, 3.0, -0.5])
+    np.testing.assert_allclose(vector_to_ned(vector_to_ned([3.0, 1.0, 0.5])), [3.0, 1.0, 0.5])
 
 
 def test_ned_yaw_and_quaternion():

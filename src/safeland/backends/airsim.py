@@ -36,7 +36,7 @@ from safeland.backends.conversions import (
     ned_to_world,
     ned_yaw_to_world_yaw,
     quaternion_wxyz_to_yaw,
-    wind_to_ned,
+    vector_to_ned,
     world_to_ned,
     world_yaw_to_ned_yaw,
     yaw_to_quaternion_wxyz,
@@ -318,7 +318,7 @@ class AirSimBackend(Backend):
             yaw_mode = m.YawMode(is_rate=True, yaw_or_rate=-math.degrees(rate))
             before = self._position[i].copy()
             if wind is not None:
-                n, e, d = wind_to_ned(wind[i])
+                n, e, d = vector_to_ned(wind[i])
                 vector = m.Vector3r(float(n), float(e), float(d))
                 self.connection.call("simSetWind", lambda c, v=vector: c.simSetWind(v))
             self.connection.call("simPause", lambda c: c.simPause(False))

@@ -29,7 +29,7 @@ __all__ = [
     "unreal_rotation_to_world_yaw",
     "world_to_ned",
     "ned_to_world",
-    "wind_to_ned",
+    "vector_to_ned",
     "world_yaw_to_ned_yaw",
     "ned_yaw_to_world_yaw",
     "yaw_to_quaternion_wxyz",
@@ -78,25 +78,23 @@ def unreal_rotation_to_world_yaw(unreal_yaw_deg: float) -> float:
     return wrap_angle(math.radians(-90.0 - unreal_yaw_deg))
 
 
+def vector_to_ned(vector: np.ndarray) -> np.ndarray:
+    """A safeland world-frame vector ``(..., 3)`` (x east, y north, z up), e.g. a velocity or
+    the wind in m/s, in AirSim's NED axes: (y, x, -z). The swap is its own inverse, so it also
+    takes an NED vector back to safeland's axes."""
+    v = np.asarray(vector, dtype=np.float64)
+    return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
+
+
 def world_to_ned(position: np.ndarray, origin_ned: tuple[float, float, float]) -> np.ndarray:
     """safeland metres ``(..., 3)`` to AirSim NED metres: (y, x, -z) plus the NED position of
     safeland's origin (the floor point below it)."""
-    p = np.asarray(position, dtype=np.float64)
-    o = np.asarray(origin_ned, dtype=np.float64)
-    return np.stack([p[..., 1], p[..., 0], -p[..., 2]], axis=-1) + o
-
-
-def wind_to_ned(wind: np.ndarray) -> np.ndarray:
-    """A safeland world-frame velocity ``(..., 3)`` (x east, y north, z up; m/s) in AirSim's
-    NED axes: (y, x, -z), no origin (a velocity, not a position)."""
-    v = np.asarray(wind, dtype=np.float64)
-    return np.stack([v[..., 1], v[..., 0], -v[..., 2]], axis=-1)
+    return vector_to_ned(position) + np.asarray(origin_ned, dtype=np.float64)
 
 
 def ned_to_world(ned: np.ndarray, origin_ned: tuple[float, float, float]) -> np.ndarray:
     """Inverse of :func:`world_to_ned`."""
-    d = np.asarray(ned, dtype=np.float64) - np.asarray(origin_ned, dtype=np.float64)
-    return np.stack([d[..., 1], d[..., 0], -d[..., 2]], axis=-1)
+    return vector_to_ned(np.asarray(ned, dtype=np.float64) - np.asarray(origin_ned, np.float64))
 
 
 def world_yaw_to_ned_yaw(yaw: float) -> float:
