@@ -1,4 +1,5 @@
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -38,7 +39,9 @@ def test_schedule_is_validated():
 
 def test_distill_writes_a_loadable_run(tmp_path):
     out = tmp_path / "run"
-    result = distill(TINY, out, schedule=SCHEDULE, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the student's shape env no longer trips SB3's advice
+        result = distill(TINY.replace(batch_size=128), out, schedule=SCHEDULE, progress=False)
     record = json.loads((out / "run.json").read_text())
     assert record["method"] == "dagger" and record["teacher"] == "explicit-lsd"
     assert [r["beta"] for r in record["rounds"]] == [1.0, 0.5, 0.25]

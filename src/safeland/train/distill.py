@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -216,7 +217,11 @@ def _build_student(preset: TrainPreset, env_config: EnvConfig, seed: int, segmen
     torch.set_flush_denormal(True)
     shape_env = make_training_env(env_config, 1, seed)
     try:
-        model = build_model(preset, shape_env, seed, None, encoder, None, segmenter)
+        with warnings.catch_warnings():
+            # One env only gives SB3 the spaces; the student never fills PPO's rollout
+            # buffer, so SB3's "mini-batch larger than n_steps * n_envs" advice is moot here.
+            warnings.filterwarnings("ignore", "You have specified a mini-batch size", UserWarning)
+            model = build_model(preset, shape_env, seed, None, encoder, None, segmenter)
     finally:
         shape_env.close()
     return model, encoder, note
