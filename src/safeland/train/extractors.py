@@ -280,10 +280,13 @@ class SegmenterFeatures(BaseFeaturesExtractor):
     (trained beforehand by ``safeland train-segmenter`` on rendered views and their safe
     masks; frozen here), whose predicted safe probability per 4 x 4-pixel cell feeds two
     trainable convolutions and a linear layer; the scaled altitude is appended. So PPO learns
-    where to fly on a detector learned from dense supervision (three convolutions over the
-    16 x 16 cells, the second dilated), and the policy still sees
-    images and altitude only. The detector's weights are part of the policy's parameters
-    (saved in the model file); :meth:`load_detector` fills them from a segmenter file before
+    where to fly on a detector learned from dense supervision, and the policy still sees
+    images and altitude only. The head is small (16 then 32 channels, the second convolution
+    of stride 2: 0.3 MFLOP a frame) because the detector's dilated layers already judge each
+    cell in the context of the whole view; a head of three convolutions 32/32/64 wide (the
+    middle one dilated) made PPO's updates cost twice as much (measured: 18.9 s against 34.9
+    s per 16,384 steps). The detector's weights are part of the policy's parameters (saved
+    in the model file); :meth:`load_detector` fills them from a segmenter file before
     training.
 
     The detector is frozen and deterministic, so its output for an image is memoised
@@ -294,7 +297,7 @@ class SegmenterFeatures(BaseFeaturesExtractor):
         self,
         observation_space: spaces.Dict,
         arch: dict | None = None,
-        head_channels: tuple[int, int] = (32, 64),
+        head_channels: tuple[int, int] = (16, 32),
         image_features: int = 128,
         memo_size: int = 16384,
     ):
@@ -315,8 +318,6 @@ class SegmenterFeatures(BaseFeaturesExtractor):
         c1, c2 = head_channels
         self.head = nn.Sequential(
             nn.Conv2d(1, c1, 3, padding=1),
-            nn.ReLU(),
-            nn.Conv2d(c1, c1, 3, padding=2, dilation=2),
             nn.ReLU(),
             nn.Conv2d(c1, c2, 3, stride=2, padding=1),
             nn.ReLU(),
