@@ -293,8 +293,40 @@ def segmenter_dagger(
     return Recipe(name, description, run_dirs, train, companions)
 
 
+def segmenter_ppo(
+    name: str = "segmenter-ppo",
+    segmenter_steps: int = 2000,
+    steps: int | None = None,
+    **preset_changes: Any,
+) -> Recipe:
+    """The privileged PPO recipe: a safe-ground segmenter trained on rendered views of the
+    job's scenes (``safeland train-segmenter``), then the ``fast-segmenter`` preset (with
+    ``preset_changes``): PPO on that frozen detector (``safeland train --preset
+    fast-segmenter --segmenter FILE``) for ``steps`` (default the preset's budget).
+    ``explicit-learned`` on the same segmenter is evaluated beside it."""
+    from safeland.train.presets import train_preset
+
+    preset = train_preset("fast-segmenter").replace(**preset_changes)
+    budget = preset.total_steps if steps is None else steps
+
+    def run_dirs(job: TrainJob) -> list[Path]:
+        return [job.out / f"seed{job.seed}-ppo"]
+
+    def train(job: TrainJob) -> None:
+        seg = segmenter_path(job)
+        train_segmenter_file(seg, job, segmenter_steps)
+        (run,) = run_dirs(job)
+        train_run(preset, run, job, budget, segmenter=str(seg))
+
+    def companions(job: TrainJob) -> dict[str, str]:
+        return {"explicit-learned": f"{EXPLICIT_LEARNED}{segmenter_path(job)}"}
+
+    description = f"segmenter {segmenter_steps} steps + PPO `fast-segmenter` {_steps(budget)}"
+    return Recipe(name, description, run_dirs, train, companions)
+
+
 RECIPES: dict[str, Recipe] = {
-    r.name: r for r in (fast_finetune(), segmenter_dagger(), explicit_learned())
+    r.name: r for r in (fast_finetune(), segmenter_dagger(), explicit_learned(), segmenter_ppo())
 }
 """Training recipes by name (``--recipe``)."""
 

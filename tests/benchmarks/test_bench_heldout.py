@@ -238,6 +238,45 @@ def test_segmenter_dagger_recipe_layout(tmp_path):
     }
 
 
+def test_segmenter_ppo_recipe_layout(tmp_path):
+    recipe = bench.RECIPES["segmenter-ppo"]
+    job = bench.TrainJob("meadow:0-1", 3, tmp_path, EnvConfig())
+    assert recipe.model(job) == tmp_path / "seed3-ppo" / "model.zip"
+    assert recipe.companions(job) == {
+        "explicit-learned": f"explicit-learned:{tmp_path / 'seed3-segmenter.pt'}"
+    }
+    assert "PPO `fast-segmenter` 0.6 M" in recipe.description
+
+
+@pytest.mark.slow
+def test_tiny_segmenter_ppo_study_trains_detector_then_policy(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("torch")
+    tiny = bench.segmenter_ppo("tiny", segmenter_steps=2, steps=256, num_envs=4,
+                               batch_size=128, torch_threads=1, numba_threads=1,
+                               checkpoint_every=256, select_every=0)  # fmt: skip
+    monkeypatch.setitem(bench.RECIPES, "tiny", tiny)
+    argv = ["--recipe", "tiny", "--families", "meadow", "--train-scenes", "meadow:0-1",
+            "--eval-scenes", "1000-1000", "--episodes", "2", "--env",
+            "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
+            "--out", str(tmp_path)]  # fmt: skip
+    assert bench.main(argv) == 0
+    first = capsys.readouterr().out
+    job = tmp_path / "tiny" / "trained"
+    record = json.loads((job / "seed0-ppo" / "run.json").read_text())
+    assert record["encoder"] == "segmenter"
+    assert record["segmenter"] == str(job / "seed0-segmenter.pt")
+    assert (job / "eval-seed0" / "meadow" / "summary.json").is_file()
+    companion = json.loads(
+        (job / "eval-seed0-explicit-learned" / "meadow" / "summary.json").read_text()
+    )
+    assert companion["agent"] == "explicit-learned" and companion["episodes"] == 2
+    assert "explicit-learned |" in first
+
+    import safeland.train.run
+
+    _assert_rerun_redoes_nothing(monkeypatch, capsys, argv, first, (safeland.train.run, "train"))
+
+
 def test_explicit_learned_recipe_trains_no_policy_and_evaluates_its_segmenter(tmp_path):
     recipe = bench.RECIPES["explicit-learned"]
     job = bench.TrainJob("meadow:0-1", 3, tmp_path, EnvConfig())
