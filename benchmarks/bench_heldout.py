@@ -236,6 +236,12 @@ def train_segmenter_file(path: Path, job: TrainJob, steps: int) -> None:
     save_segmenter(net, path, {**record, "train_scenes": job.scenes})
 
 
+def explicit_learned_beside(job: TrainJob) -> dict[str, str]:
+    """The companion of a recipe that trains a policy on the job's segmenter: the
+    ``explicit-learned`` planner on that same segmenter."""
+    return {"explicit-learned": f"{EXPLICIT_LEARNED}{segmenter_path(job)}"}
+
+
 def explicit_learned(name: str = "explicit-learned", segmenter_steps: int = 2000) -> Recipe:
     """The learned explicit baseline on its own: a safe-ground segmenter trained on rendered
     views of the job's scenes, evaluated as ``explicit-learned:FILE.pt`` (the explicit-lsd
@@ -284,13 +290,10 @@ def segmenter_dagger(
         distill(preset, run, config=job.config, seed=job.seed, schedule=schedule,
                 segmenter=str(seg), progress=job.progress)  # fmt: skip
 
-    def companions(job: TrainJob) -> dict[str, str]:
-        return {"explicit-learned": f"{EXPLICIT_LEARNED}{segmenter_path(job)}"}
-
     description = (
         f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from explicit-lsd"
     )
-    return Recipe(name, description, run_dirs, train, companions)
+    return Recipe(name, description, run_dirs, train, explicit_learned_beside)
 
 
 def segmenter_ppo(
@@ -318,11 +321,8 @@ def segmenter_ppo(
         (run,) = run_dirs(job)
         train_run(preset, run, job, budget, segmenter=str(seg))
 
-    def companions(job: TrainJob) -> dict[str, str]:
-        return {"explicit-learned": f"{EXPLICIT_LEARNED}{segmenter_path(job)}"}
-
     description = f"segmenter {segmenter_steps} steps + PPO `fast-segmenter` {_steps(budget)}"
-    return Recipe(name, description, run_dirs, train, companions)
+    return Recipe(name, description, run_dirs, train, explicit_learned_beside)
 
 
 RECIPES: dict[str, Recipe] = {

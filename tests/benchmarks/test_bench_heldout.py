@@ -227,25 +227,19 @@ def test_given_models_get_one_directory_each(tmp_path):
     assert ev.agent == "runs/a/model.zip" and ev.out == tmp_path / "models" / a.name / "meadow"
 
 
-def test_segmenter_dagger_recipe_layout(tmp_path):
-    from safeland.config import EnvConfig
-
-    recipe = bench.RECIPES["segmenter-dagger"]
+@pytest.mark.parametrize(
+    ("name", "run", "described"),
+    [("segmenter-dagger", "seed3-dagger", "DAgger 16 rounds"),
+     ("segmenter-ppo", "seed3-ppo", "PPO `fast-segmenter` 0.6 M")],
+)  # fmt: skip
+def test_segmenter_policy_recipes_layout(tmp_path, name, run, described):
+    recipe = bench.RECIPES[name]
     job = bench.TrainJob("meadow:0-1", 3, tmp_path, EnvConfig())
-    assert recipe.model(job) == tmp_path / "seed3-dagger" / "model.zip"
+    assert recipe.model(job) == tmp_path / run / "model.zip"
     assert recipe.companions(job) == {
         "explicit-learned": f"explicit-learned:{tmp_path / 'seed3-segmenter.pt'}"
     }
-
-
-def test_segmenter_ppo_recipe_layout(tmp_path):
-    recipe = bench.RECIPES["segmenter-ppo"]
-    job = bench.TrainJob("meadow:0-1", 3, tmp_path, EnvConfig())
-    assert recipe.model(job) == tmp_path / "seed3-ppo" / "model.zip"
-    assert recipe.companions(job) == {
-        "explicit-learned": f"explicit-learned:{tmp_path / 'seed3-segmenter.pt'}"
-    }
-    assert "PPO `fast-segmenter` 0.6 M" in recipe.description
+    assert described in recipe.description
 
 
 @pytest.mark.slow
