@@ -32,6 +32,7 @@ def test_train_env_overrides_are_recorded_and_checked(tmp_path, capsys):
                  "--env", "scene__cache_size=8", "--env", "randomize__noise=4",
                  "--scene", "meadow:0-1"])  # fmt: skip
     assert code == 0
+    assert "keeps them all" not in capsys.readouterr().err  # 2 scenes, a cache of 8
     record = json.loads((out / "run.json").read_text())
     assert record["env_config"]["scene"]["cache_size"] == 8
     assert record["env_config"]["randomize"]["noise"] == 4.0
@@ -58,3 +59,14 @@ def test_train_the_continuous_preset_in_wind(tmp_path, capsys):
     best = record["selection"]["best"]
     assert (f"selected: {out / 'best.zip'} ({best['successes']}/50 greedy selection episodes "
             f"at {best['steps']:,} steps)") in capsys.readouterr().out  # fmt: skip
+
+
+def test_train_notes_a_scene_cache_smaller_than_its_scene_set(tmp_path, capsys):
+    code = main(["train", "--out", str(tmp_path / "run"), "--total-steps", "64",
+                 "--no-progress", "--hp", "num_envs=4", "--hp", "n_steps=16", "--hp",
+                 "batch_size=32", "--env", "scene__cache_size=1", "--env",
+                 "scene__texels_per_metre=4", "--scene", "meadow:0-2"])  # fmt: skip
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "the scene set names 3 scenes but scene.cache_size keeps 1" in err
+    assert "--env scene__cache_size=3" in err

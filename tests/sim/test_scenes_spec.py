@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from safeland.config import ConfigError, SceneConfig
-from safeland.sim.scenes.make import SceneCollection, make_scenes
+from safeland.sim.scenes.make import SceneCollection, make_scenes, scene_cache_note
 from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
 
 
@@ -80,3 +80,10 @@ def test_one_parser_names_every_kind_of_scene():
         parse_scene_name("urban:1,meadow:2")
     with pytest.raises(ConfigError, match="FAMILY one of"):
         parse_scene_name("forest:1")
+
+
+def test_a_cache_smaller_than_the_scene_set_is_noted():
+    note = scene_cache_note(SceneConfig(name="urban:0-9,meadow:0-9", cache_size=8))
+    assert "names 20 scenes" in note and "--env scene__cache_size=20" in note
+    assert scene_cache_note(SceneConfig(name="urban:0-9,meadow:0-9", cache_size=20)) is None
+    assert scene_cache_note(SceneConfig()) is None  # the checkerboard: one scene

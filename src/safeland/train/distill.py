@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from safeland.config import ConfigError, EnvConfig
+from safeland.sim.scenes.make import scene_cache_note
 from safeland.train.presets import TrainPreset
 
 __all__ = ["DistillConfig", "distill", "DistillResult"]
@@ -318,6 +319,9 @@ def distill(
     if out.exists() and any(out.iterdir()):
         raise FileExistsError(f"--out {str(out)!r} is not empty; choose another folder")
     env_config = training_env_config(config, preset.reward)
+    cache_note = scene_cache_note(env_config.scene)
+    if cache_note is not None:
+        print(f"safeland distill: note: {cache_note}", file=sys.stderr)
     model, encoder, note = _build_student(preset, env_config, seed, segmenter)
     record = _run_record(preset, env_config, seed, schedule, encoder, note, segmenter, command)
     out.mkdir(parents=True, exist_ok=True)

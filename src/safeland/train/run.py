@@ -38,6 +38,7 @@ from safeland.config import (
     reward_preset,
 )
 from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET
+from safeland.sim.scenes.make import scene_cache_note
 from safeland.train.presets import ENCODERS, TrainPreset
 
 __all__ = [
@@ -801,6 +802,9 @@ def train(
             preset, out, reward, seed, total_steps, config, mobilenet_weights, segmenter, command
         )
     check_rollout_size(plan.preset, plan.env_config)
+    note = scene_cache_note(plan.env_config.scene)
+    if note is not None:
+        print(f"safeland train: note: {note}", file=sys.stderr)
     _set_threads(plan.preset)
     t0, cpu0 = time.perf_counter(), time.process_time()
     env = make_training_env(

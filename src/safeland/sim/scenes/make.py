@@ -17,7 +17,7 @@ from safeland.sim.scenes.checkerboard import checkerboard_scene
 from safeland.sim.scenes.files import load_file_scene
 from safeland.sim.scenes.spec import SceneSet, parse_scene_name, parse_scene_set
 
-__all__ = ["make_scene", "make_scenes", "SceneCollection"]
+__all__ = ["make_scene", "make_scenes", "SceneCollection", "scene_cache_note"]
 
 
 def make_scene(config: SceneConfig | None = None, name: str | None = None) -> Scene:
@@ -84,3 +84,20 @@ class SceneCollection(Sequence):
             raise ConfigError(
                 f"scene {name!r} is not in this env's scene set {self.set.spec!r}"
             ) from None
+
+
+def scene_cache_note(config: SceneConfig) -> str | None:
+    """For training: a note when ``config.name`` names more scenes than its cache keeps
+    (``cache_size``), so that scenes drawn again are generated again, one every reset at
+    worst; None when the cache holds the whole set. (Scenes drawn uniformly, a cache of k of
+    n scenes misses a share 1 - k/n of the draws: 47 % for 256 of the six families' 480
+    training scenes.)"""
+    n = len(parse_scene_set(config.name, config.max_scenes))
+    if n <= config.cache_size:
+        return None
+    return (
+        f"the scene set names {n} scenes but scene.cache_size keeps {config.cache_size}: a "
+        f"scene drawn after it left the cache is generated again (a family scene: about 0.25 "
+        f"s at the default size); --env scene__cache_size={n} keeps them all (about 6 MB "
+        f"each at the default size)"
+    )
