@@ -282,12 +282,12 @@ class SegmenterFeatures(BaseFeaturesExtractor):
     trainable convolutions and a linear layer; the scaled altitude is appended. So PPO learns
     where to fly on a detector learned from dense supervision, and the policy still sees
     images and altitude only. The head is small (16 then 32 channels, the second convolution
-    of stride 2: 0.3 MFLOP a frame) because the detector's dilated layers already judge each
-    cell in the context of the whole view; a head of three convolutions 32/32/64 wide (the
-    middle one dilated) made PPO's updates cost twice as much (measured: 18.9 s against 34.9
-    s per 16,384 steps). The detector's weights are part of the policy's parameters (saved
-    in the model file); :meth:`load_detector` fills them from a segmenter file before
-    training.
+    of stride 2: 0.33 M multiply-adds a frame) because the detector's dilated layers already
+    judge each cell in the context of the whole view; a head of three convolutions 32/32/64
+    wide (the middle one dilated) made PPO's updates cost twice as much (measured: 18.9 s
+    against 34.9 s per 16,384 steps). The detector's weights are part of the policy's
+    parameters (saved in the model file); :meth:`load_detector` fills them from a segmenter
+    file before training.
 
     The detector is frozen and deterministic, so its output for an image is memoised
     (:class:`FrozenMemo`, at most ``memo_size`` outputs).
