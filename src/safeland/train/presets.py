@@ -301,7 +301,7 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
 # steps (about 28 minutes on the 2-core machine, two runs at once), with model selection
 # every 100,000 steps. Measured on the six families (README, learned policies on the shipped
 # detector): 70 % and 67 % on held-out seeds for two seeds, below the explicit planner on the
-# same detector (85 %).
+# same detector (85 %); the seed-0 run resumed to 1.5 M steps lands 81 %.
 TRAIN_PRESETS["fast-segmenter"] = dataclasses.replace(
     TRAIN_PRESETS["fast"],
     name="fast-segmenter",
