@@ -23,7 +23,8 @@ for 5 M steps, then 2.5 M more from that model with the learning rate decaying l
 ``explicit-learned`` trains no policy: a safe-ground segmenter on rendered views of the job's
 scenes (as ``safeland train-segmenter``, 6-8 minutes on 2 cores), evaluated as the agent
 ``explicit-learned:FILE.pt``. ``segmenter-dagger`` distils explicit-lsd into a policy on such
-a segmenter, and evaluates ``explicit-learned`` beside it.
+a segmenter, ``segmenter-ppo`` trains the ``fast-segmenter`` preset (PPO) on it; both evaluate
+``explicit-learned`` on the same segmenter beside their policy.
 
 Layout under ``--out`` (a study may take days: each training run is its own directory, the
 unit of progress, so stopping and starting the benchmark again continues where it stopped)::
