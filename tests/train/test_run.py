@@ -325,6 +325,56 @@ def test_model_selection_leaves_training_unchanged(tmp_path):
     assert (tmp_path / "b" / "best.zip").is_file() and not (tmp_path / "c" / "best.zip").exists()
 
 
+def test_model_selection_flies_the_validation_scenes(tmp_path, monkeypatch):
+    import safeland.evaluation
+
+    flown = []
+    real = safeland.evaluation.evaluate
+
+    def recorded(agent, config, evaluation, **kw):
+        flown.append(config.scene.name)
+        return real(agent, config.replace(task__max_steps=3), evaluation, **kw)
+
+    monkeypatch.setattr(safeland.evaluation, "evaluate", recorded)
+    out = tmp_path / "run"
+    preset = TINY.replace(select_every=64, select_episodes=2, select_scenes="urban:900-901")
+    train(preset, out, total_steps=128, progress=False)
+    assert flown == ["urban:900-901", "urban:900-901"]  # at 64 steps and at the end
+    selection = json.loads((out / "run.json").read_text())["selection"]
+    assert selection["scenes"] == "urban:900-901"
+    assert [steps for steps, _ in selection["history"]] == [64, 128]
+
+
+def test_model_selection_scenes_default_to_the_training_scenes(tmp_path, monkeypatch):
+    import safeland.evaluation
+
+    flown = []
+    real = safeland.evaluation.evaluate
+
+    def recorded(agent, config, evaluation, **kw):
+        flown.append(config.scene.name)
+        return real(agent, config.replace(task__max_steps=3), evaluation, **kw)
+
+    monkeypatch.setattr(safeland.evaluation, "evaluate", recorded)
+    out = tmp_path / "run"
+    train(TINY.replace(select_every=128, select_episodes=2), out, total_steps=128,
+          progress=False)  # fmt: skip
+    assert flown == ["checkerboard"]
+    assert json.loads((out / "run.json").read_text())["selection"]["scenes"] == "checkerboard"
+
+
+def test_model_selection_scenes_must_be_a_scene_set_apart_from_training(tmp_path):
+    from safeland.config import ConfigError, EnvConfig
+
+    with pytest.raises(ConfigError, match="TrainPreset.select_scenes.*urbn:0-9"):
+        TINY.replace(select_scenes="urbn:0-9")
+    config = EnvConfig().replace(scene__name="urban:0-9")
+    preset = TINY.replace(select_every=64, select_scenes="urban:5-14")
+    with pytest.raises(ConfigError, match="TrainPreset.select_scenes.*disjoint.*urban:5"):
+        train(preset, tmp_path / "run", config=config, total_steps=64, progress=False)
+    assert not (tmp_path / "run").exists() or not any((tmp_path / "run").iterdir())
+
+
 @pytest.mark.parametrize(
     ("field", "value"),
     [("select_every", -1), ("select_episodes", 0), ("select_seed", -3), ("target_kl", 0.0)],

@@ -19,6 +19,7 @@ from typing import Any
 
 from safeland.config import (
     REWARD_PRESETS,
+    ConfigError,
     check_fields,
     named,
     replace_fields,
@@ -176,6 +177,11 @@ class TrainPreset:
     select_seed: int = 1
     """Evaluation seed of the model-selection episodes: not 0, whose episodes the README's
     evaluations report, so the selected policy is scored on episodes it was not chosen on."""
+    select_scenes: str | None = None
+    """Scene set of the model-selection episodes, e.g. other seeds of the training families
+    (``meadow:2000-2049,urban:2000-2049``): a validation set, so that the kept policy is the
+    one that lands best on ground it did not train on. It must share no scene with the
+    training set. None: the training scenes."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -213,6 +219,13 @@ class TrainPreset:
         ]  # fmt: skip
         for name, ok, allowed in checks:
             require(ok, f"TrainPreset.{name}", allowed, getattr(self, name))
+        if self.select_scenes is not None:
+            from safeland.sim.scenes.spec import parse_scene_set
+
+            try:
+                parse_scene_set(self.select_scenes)
+            except ConfigError as err:
+                raise ConfigError(f"TrainPreset.select_scenes: {err}") from None
 
     def replace(self, **changes: Any) -> TrainPreset:
         """A copy with fields changed (validated again); unknown fields raise ConfigError."""

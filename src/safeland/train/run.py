@@ -39,6 +39,7 @@ from safeland.config import (
 )
 from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET
 from safeland.sim.scenes.make import scene_cache_note
+from safeland.sim.scenes.spec import check_disjoint
 from safeland.train.presets import ENCODERS, TrainPreset
 
 __all__ = [
@@ -616,6 +617,11 @@ def _new_plan(
     budget = int(total_steps if total_steps is not None else preset.total_steps)
     if budget < 1:
         raise ValueError(f"--total-steps must be >= 1, got {budget}")
+    if preset.select_scenes is not None:
+        try:
+            check_disjoint(env_config.scene.name, preset.select_scenes)
+        except ConfigError as err:
+            raise ConfigError(f"TrainPreset.select_scenes: {err}") from None
     segmenter = str(segmenter) if segmenter is not None else None
     encoder, encoder_note = resolve_encoder(preset, mobilenet_weights, segmenter)
     if preset.encoder != encoder:
@@ -721,10 +727,13 @@ def _learn(
         state = record.setdefault(
             "selection",
             {"every": p.select_every, "episodes": p.select_episodes, "seed": p.select_seed,
-             "model": BEST},
+             "scenes": p.select_scenes or plan.env_config.scene.name, "model": BEST},
         )  # fmt: skip
+        scenes = plan.env_config
+        if p.select_scenes is not None:
+            scenes = scenes.replace(scene__name=p.select_scenes)
         selector = SelectBest(
-            out / BEST, plan.env_config, p.select_every, p.select_episodes, p.select_seed, state,
+            out / BEST, scenes, p.select_every, p.select_episodes, p.select_seed, state,
             lambda: _write_json(out / RUN_FILE, record),
         )  # fmt: skip
         callbacks.append(selector)
