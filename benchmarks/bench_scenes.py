@@ -5,6 +5,8 @@
 Prints the median generation time of each family at the default resolution, the batched
 renderer's frames/s over the checkerboard and over a 40-scene set (grouped render, one kernel
 call per scene in use), and the vector env's steps/s in both cases, with the set/single ratio.
+Then the renderer over one scene of each family with its relief drawn
+(``camera__relief=True``) against the flat floor, as a ratio.
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ import time
 
 import numpy as np
 
-from safeland.config import EnvConfig
+from safeland.config import CameraConfig, EnvConfig
 from safeland.envs import LandingVectorEnv
+from safeland.sim.camera import render
+from safeland.sim.motion import sample_reset_pose
 from safeland.sim.scenes import FAMILIES, family_scene
 
 
@@ -69,6 +73,21 @@ def main() -> None:
               f"{render_rate:,.0f} frames/s, env {step_rate:,.0f} steps/s")  # fmt: skip
     (r1, s1), (r2, s2) = rates.values()
     print(f"ratio set / checkerboard: render {r2 / r1:.2f}, env steps {s2 / s1:.2f}")
+
+    rng = np.random.default_rng(0)
+    poses = [sample_reset_pose(rng, EnvConfig().motion) for _ in range(args.envs)]
+    position = np.array([p[0] for p in poses])
+    yaw = np.array([p[1] for p in poses])
+    flat, relief = CameraConfig(), CameraConfig(relief=True)
+    print(f"renderer, {args.envs} reset poses, flat floor against relief drawn:")
+    for name in FAMILIES:
+        scene = family_scene(name, 0)
+        if scene.elevation is None:
+            continue
+        rf = _best_rate(lambda s=scene: render(s, position, yaw, flat), args.envs, 10)
+        rr = _best_rate(lambda s=scene: render(s, position, yaw, relief), args.envs, 10)
+        print(f"  {name:13s} flat {rf:8,.0f} frames/s  relief {rr:8,.0f} frames/s  "
+              f"relief / flat {rr / rf:.2f}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -354,6 +354,13 @@ class CameraConfig:
     max_batch_pixels: int = 1 << 25
     """Most pixels of all images of one batched env together (num_envs x width x height,
     about 1 GB of buffers), checked before any is allocated."""
+    relief: bool = False
+    """Draw the scene's relief (:attr:`~safeland.sim.scene.Scene.elevation`): each pixel's
+    ray meets the heightfield, so near ground looks larger than far ground and a slope shows
+    as a texture-scale gradient across the view. The MAV's altitude is then its height above
+    the ground directly below it (as an altitude hold on a downward range finder keeps it).
+    False (the thesis's camera and every shipped model): the floor is drawn flat and the
+    relief only shades the texture. Scenes without elevation look the same either way."""
 
     def __post_init__(self) -> None:
         check_fields(self)

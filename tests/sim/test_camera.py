@@ -136,3 +136,51 @@ def test_beyond_walls_marks_the_pixels_past_each_frames_walls():
     np.testing.assert_array_equal(out[0], np.broadcast_to(cols >= 48, (64, 64)))
     np.testing.assert_array_equal(out[1], np.broadcast_to(cols <= 15, (64, 64)))
     assert not out[2].any() and not out[3].any()  # far from its walls, or wider walls
+
+
+def _sloped_scene(slope_deg: float, edge_x: float, along: str = "x") -> Scene:
+    """Ground rising by ``tan(slope)`` per metre along world ``along``, safe where that
+    coordinate is below ``edge_x``; grey texture."""
+    n, half = 800, 20.0
+    c = -half + (np.arange(n) + 0.5) * (2 * half / n)
+    x, y = np.meshgrid(c, c[::-1])  # row 0 is north
+    coord = x if along == "x" else y
+    elev = (math.tan(math.radians(slope_deg)) * coord).astype(np.float32)
+    tex = np.full((n, n, 3), 128, np.uint8)
+    return Scene(tex, coord < edge_x, (-half, half, -half, half), elevation=elev)
+
+
+def test_relief_on_flat_elevation_draws_the_flat_floor():
+    base = _quadrant_scene()
+    flat = Scene(base.texture, base.safe, base.extent,
+                 elevation=np.zeros(base.safe.shape, np.float32))  # fmt: skip
+    rng = np.random.default_rng(2)
+    pos = np.c_[rng.uniform(-8, 8, (6, 2)), rng.uniform(0.7, 20, 6)]
+    yaw = rng.uniform(0, 2 * np.pi, 6)
+    image, safe = render(flat, pos, yaw, CameraConfig(relief=True))
+    ref_image, ref_safe = render(flat, pos, yaw, CameraConfig())
+    np.testing.assert_array_equal(image, ref_image)
+    np.testing.assert_allclose(safe, ref_safe, atol=1e-6)
+    no_elevation, _ = render(base, pos, yaw, CameraConfig(relief=True))
+    np.testing.assert_array_equal(no_elevation, ref_image)
+
+
+@pytest.mark.parametrize("slope_deg", [-25.0, 15.0, 25.0])
+@pytest.mark.parametrize("yaw_deg", [0.0, 90.0])
+def test_relief_rays_meet_a_slope_where_the_geometry_says(slope_deg, yaw_deg):
+    """On ground rising g per metre along x, the ray with body offset w per metre of depth
+    from a camera z above the ground below meets it at depth z / (1 + g w): the safe edge at
+    x = 1 m lies in the column the plane's geometry gives, not where a flat floor puts it."""
+    z, edge = 2.0, 1.0
+    cam = CameraConfig(relief=True)
+    yaw = math.radians(yaw_deg)
+    _, safe = render(_sloped_scene(slope_deg, edge), np.array([[0.0, 0.0, z]]),
+                     np.array([yaw]), cam)  # fmt: skip
+    g = math.tan(math.radians(slope_deg))
+    w = (np.arange(cam.width) + 0.5 - cam.width / 2) * 2 * cam.half_tan / cam.width
+    hit = w * z / (1 + g * w)  # world x grows along image right (yaw 0) or down (yaw 90)
+    expected = int((hit < edge).sum())
+    line = safe[0, cam.height // 2] if yaw_deg == 0.0 else safe[0, :, cam.width // 2]
+    assert abs(float(line.sum()) - expected) <= 1.0
+    flat_edge = int((w * z < edge).sum())
+    assert slope_deg == 0.0 or abs(expected - flat_edge) >= 2  # the test tells them apart

@@ -94,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
         "width": config.camera.width,
         "height": config.camera.height,
         "fov_deg": config.camera.fov_deg,
+        "relief": config.camera.relief,
     }
     record["git"] = git_commit()
     record["command"] = ["safeland", "train-segmenter", *sys.argv[2:]]

@@ -5,6 +5,13 @@ same ground area: a square of side :func:`pixel_ground_size`. The kernel picks, 
 mip level whose texels are closest to that size and samples it bilinearly, so a pixel shows
 the area average of the ground it covers instead of a shimmering nearest sample.
 
+With ``CameraConfig.relief`` the scene's elevation is drawn too: each pixel's ray is
+followed to the heightfield (:data:`RELIEF_ITERATIONS` fixed-point steps, no occlusion) and
+sampled at the mip level of the ground size it shows there, so near ground looks larger and a
+slope shows as a gradient of texture scale across the view. The MAV's altitude is then its
+height above the ground directly below it. :func:`pixel_world_coordinates` and the walls'
+clearing keep the flat floor's geometry (their pixels lie where a flat floor would put them).
+
 Image axes: column ``u`` grows to the right, row ``v`` downwards. In the body frame, image
 right is body +x and image up is body +y; at yaw 0 they are world +x and +y (a north-up map),
 and yaw turns the body frame counter-clockwise about world +z.
@@ -207,6 +214,87 @@ def _render_rows(
 
 
 _render_kernel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_rows)
+
+RELIEF_ITERATIONS = 4
+"""Fixed-point steps by which a pixel's ray finds where it meets the heightfield: each moves
+the ground point to where the ray is at the height found under the last one. On slopes up to
+about 30 degrees the fourth step moves it by under a millimetre at the view's edges."""
+RELIEF_MIN_DEPTH = 0.05
+"""Least height in metres of the camera above the ground a ray meets: ground that rises to
+the camera is drawn as if just below it."""
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
+def _height_at(elev, row, col):
+    """Bilinear height of the ``(H, W)`` elevation at texel coordinates (centres at .5; the
+    edge repeated beyond it)."""
+    h, w = elev.shape
+    r = min(max(row - 0.5, 0.0), h - 1.0)
+    c = min(max(col - 0.5, 0.0), w - 1.0)
+    r0 = min(int(r), h - 2) if h > 1 else 0
+    c0 = min(int(c), w - 2) if w > 1 else 0
+    fr = r - r0
+    fc = c - c0
+    r1 = r0 + 1 if h > 1 else 0
+    c1 = c0 + 1 if w > 1 else 0
+    top = (1.0 - fc) * elev[r0, c0] + fc * elev[r0, c1]
+    bottom = (1.0 - fc) * elev[r1, c0] + fc * elev[r1, c1]
+    return (1.0 - fr) * top + fr * bottom
+
+
+def _render_relief_rows(
+    data, offsets, widths, heights, texel_x, texel_y, x_min, y_max, elev,
+    position, yaw, index, half_tan, out_image, out_safe,
+):  # fmt: skip
+    """:func:`_render_rows` with the relief drawn: each pixel's ray is followed to where it
+    meets the heightfield ``elev`` (relative to the ground below the MAV, which lies at the
+    MAV's altitude under it), and sampled at the mip level of the ground size it shows there."""
+    n = index.shape[0]
+    height = out_image.shape[2]
+    width = out_image.shape[3]
+    levels = offsets.shape[0]
+    half = np.float32(0.5)
+    inv255 = np.float32(1.0 / 255.0)
+    one = np.float32(1.0)
+    texel = max(texel_x, texel_y)
+    for job in numba.prange(n * height):
+        j = job // height
+        v = job - j * height
+        b = index[j]
+        px = position[b, 0]
+        py = position[b, 1]
+        z = max(position[b, 2], 1e-6)
+        k = 2.0 * half_tan / width  # ground size of one pixel per metre of depth
+        cy = math.cos(yaw[b])
+        sy = math.sin(yaw[b])
+        below = _height_at(elev, (y_max - py) / texel_y, (px - x_min) / texel_x)
+        uy = (height / 2.0 - (v + 0.5)) * k
+        for u in range(width):
+            ux = (u + 0.5 - width / 2.0) * k
+            wx = cy * ux - sy * uy  # world offset of the ray per metre of depth
+            wy = sy * ux + cy * uy
+            depth = z
+            for _ in range(RELIEF_ITERATIONS):
+                gx = px + wx * depth
+                gy = py + wy * depth
+                rise = _height_at(elev, (y_max - gy) / texel_y, (gx - x_min) / texel_x) - below
+                depth = max(z - rise, RELIEF_MIN_DEPTH)
+            gx = px + wx * depth
+            gy = py + wy * depth
+            lod = math.log2(max(depth * k / texel, 1e-12))
+            lvl = min(max(int(math.floor(lod + 0.5)), 0), levels - 1)
+            scale = 1.0 / (1 << lvl)
+            off, w, h = offsets[lvl], widths[lvl], heights[lvl]
+            a0, a1, a2, a3 = _bilinear(
+                data, off, w, h, (y_max - gy) / texel_y * scale, (gx - x_min) / texel_x * scale
+            )
+            out_image[j, 0, v, u] = np.int32(a0 + half)
+            out_image[j, 1, v, u] = np.int32(a1 + half)
+            out_image[j, 2, v, u] = np.int32(a2 + half)
+            out_safe[j, v, u] = min(a3 * inv255, one)
+
+
+_render_relief_kernel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_relief_rows)
 PARALLEL_MIN_FRAMES = 8
 """Batches smaller than this render on the calling thread alone (numba threads set to 1):
 waking worker threads costs more than a few 64 x 64 frames, and on a busy machine much more.
@@ -260,11 +348,18 @@ def render(
     if k < PARALLEL_MIN_FRAMES and threads > 1:
         numba.set_num_threads(1)
     try:
-        _render_kernel(
-            mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
-            scene.extent[0], scene.extent[3], position, yaw, index, camera.half_tan,
-            out_image, out_safe,
-        )  # fmt: skip
+        if camera.relief and scene.elevation is not None:
+            _render_relief_kernel(
+                mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
+                scene.extent[0], scene.extent[3], scene.elevation, position, yaw, index,
+                camera.half_tan, out_image, out_safe,
+            )  # fmt: skip
+        else:
+            _render_kernel(
+                mip.data, mip.offsets, mip.widths, mip.heights, float(tx), float(ty),
+                scene.extent[0], scene.extent[3], position, yaw, index, camera.half_tan,
+                out_image, out_safe,
+            )  # fmt: skip
     finally:
         if numba.get_num_threads() != threads:
             numba.set_num_threads(threads)

@@ -101,8 +101,9 @@ class Scene:
     """Human-readable name, e.g. ``checkerboard`` or ``urban:17``."""
     elevation: np.ndarray | None = None
     """Optional ``(H, W)`` float32 ground height in metres on the texture's texels (the
-    relief a family's slope and roughness criterion used); the camera treats the floor as
-    flat, so it only informs baselines and figures."""
+    relief a family's slope and roughness criterion used). The camera draws it with
+    ``CameraConfig.relief``; otherwise it treats the floor as flat, and the relief only
+    shades the texture."""
     walls: tuple[float, float, float, float] | None = None
     """The scene's own flight area ``(x_min, x_max, y_min, y_max)`` in metres (walls, reset
     area and fence), e.g. from a scene file's ``walls``; None: the motion config's x and y
