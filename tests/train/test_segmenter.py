@@ -225,7 +225,7 @@ def test_segmenter_features_memo_equals_direct_and_loads_detector(tmp_path):
         ext.load_detector(other)
 
 
-def test_ppo_with_the_segmenter_encoder_trains_and_records_it(tmp_path):
+def test_ppo_with_the_segmenter_encoder_trains_and_records_it(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     from safeland.train.presets import train_preset
     from safeland.train.run import train
@@ -252,6 +252,14 @@ def test_ppo_with_the_segmenter_encoder_trains_and_records_it(tmp_path):
     torch.testing.assert_close(
         det["head.weight"], load_segmenter(seg)[0].state_dict()["head.weight"]
     )
+    assert "another camera" not in capsys.readouterr().err
+    from safeland.config import EnvConfig
+
+    flat = save_segmenter(SafeGroundNet(SMALL), tmp_path / "flat.pt",
+                          {"camera": {"width": 64, "height": 64, "fov_deg": 90.0}})  # fmt: skip
+    train(tiny, tmp_path / "relief", config=EnvConfig().replace(camera__relief=True),
+          total_steps=64, progress=False, segmenter=str(flat))  # fmt: skip
+    assert "note: the detector was trained with another camera (relief" in capsys.readouterr().err
 
 
 def test_explicit_learned_plans_in_the_world_frame_too(tmp_path):
@@ -280,3 +288,23 @@ def test_segmenter_features_memo_overflow_mid_batch():
     direct = torch.sigmoid(ext.detector(image, altitude))[:, None]
     torch.testing.assert_close(both, direct)
     torch.testing.assert_close(first, direct[:2])
+
+
+def test_explicit_learned_warns_when_the_detector_saw_another_camera(tmp_path):
+    import warnings
+
+    from safeland.agents.detector import camera_note
+    from safeland.agents.explicit_learned import ExplicitLearnedAgent
+    from safeland.config import EnvConfig
+
+    flat = {"camera": {"width": 64, "height": 64, "fov_deg": 90.0}}  # a file before relief
+    assert camera_note(flat, CameraConfig()) is None
+    assert camera_note({}, CameraConfig(relief=True)) is None  # the file does not say
+    note = camera_note(flat, CameraConfig(relief=True, width=32, height=32))
+    assert "relief False there, True here" in note and "width 64 there, 32 here" in note
+    seg = save_segmenter(SafeGroundNet(SMALL), tmp_path / "seg.pt", flat)
+    with pytest.warns(UserWarning, match="explicit-learned .*seg.pt: .*relief False there"):
+        ExplicitLearnedAgent.from_file(seg, EnvConfig().replace(camera__relief=True))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ExplicitLearnedAgent.from_file(seg, EnvConfig())

@@ -33,6 +33,7 @@ __all__ = [
     "SafeGroundNet",
     "SegmenterArch",
     "SegmenterFileError",
+    "camera_note",
     "file_sha256",
     "load_segmenter",
     "save_segmenter",
@@ -203,3 +204,21 @@ def load_segmenter(path: str | Path) -> tuple[SafeGroundNet, dict[str, Any]]:
         raise SegmenterFileError(f"{where}: 'state_dict' does not fit 'arch': {first}") from None
     meta = doc.get("meta") if isinstance(doc.get("meta"), dict) else {}
     return net.eval(), meta
+
+
+def camera_note(meta: dict[str, Any], camera: Any) -> str | None:
+    """A note when the camera a segmenter was trained with (its meta's ``camera``: width,
+    height, field of view and relief; files without ``relief`` drew a flat floor) differs
+    from ``camera`` (a :class:`~safeland.config.CameraConfig`), naming each difference; None
+    when they agree or the file does not say."""
+    trained = meta.get("camera")
+    if not isinstance(trained, dict):
+        return None
+    here = {"width": camera.width, "height": camera.height, "fov_deg": camera.fov_deg,
+            "relief": camera.relief}  # fmt: skip
+    then = {**{"relief": False}, **trained}
+    diff = [f"{k} {then[k]!r} there, {v!r} here" for k, v in here.items()
+            if k in then and then[k] != v]  # fmt: skip
+    if not diff:
+        return None
+    return "the detector was trained with another camera (" + "; ".join(diff) + ")"

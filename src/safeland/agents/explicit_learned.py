@@ -10,6 +10,7 @@ and no ground truth at test time.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -36,11 +37,14 @@ class ExplicitLearnedAgent(ExplicitLSDAgent):
         seed: int | None = None,
     ):
         super().__init__(camera=camera, motion=motion, safe_level=safe_level, seed=seed)
-        from safeland.agents.detector import load_segmenter
+        from safeland.agents.detector import camera_note, load_segmenter
 
         self.segmenter_path = str(segmenter)
         self.net, self.meta = load_segmenter(segmenter)
         cam = self.camera
+        note = camera_note(self.meta, cam)
+        if note is not None:
+            warnings.warn(f"explicit-learned {self.segmenter_path}: {note}", stacklevel=2)
         if cam.width % 4 or cam.height % 4:
             raise ValueError(
                 f"explicit-learned needs camera width and height divisible by 4, got "

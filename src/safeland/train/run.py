@@ -30,6 +30,7 @@ from typing import Any
 
 from safeland.config import (
     MAX_ROLLOUT_BYTES,
+    CameraConfig,
     ConfigError,
     EnvConfig,
     RewardConfig,
@@ -480,13 +481,18 @@ def check_new_run_dir(out: Path) -> None:
         )
 
 
-def _segmenter_record(segmenter: str | None) -> dict[str, Any]:
-    """run.json entries of the detector a segmenter-encoder run starts from."""
+def _segmenter_record(segmenter: str | None, camera: CameraConfig) -> dict[str, Any]:
+    """run.json entries of the detector a segmenter-encoder run starts from (a note on
+    stderr when it was trained with another camera than ``camera``)."""
     if segmenter is None:
         return {}
+    from safeland.agents.detector import camera_note
     from safeland.train.segmenter import file_sha256, load_segmenter
 
     _, meta = load_segmenter(segmenter)
+    note = camera_note(meta, camera)
+    if note is not None:
+        print(f"safeland train: note: {note}", file=sys.stderr)
     return {
         "segmenter": segmenter,
         "segmenter_sha256": file_sha256(segmenter),
@@ -635,7 +641,7 @@ def _new_plan(
         "encoder": encoder,
         "encoder_note": encoder_note,
         "mobilenet_weights": mobilenet_weights,
-        **_segmenter_record(segmenter),
+        **_segmenter_record(segmenter, env_config.camera),
         "versions": package_versions(),
         "git": git_commit(),
         "command": command if command is not None else sys.argv,
