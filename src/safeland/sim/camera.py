@@ -217,8 +217,11 @@ _render_kernel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_ro
 
 RELIEF_ITERATIONS = 4
 """Fixed-point steps by which a pixel's ray finds where it meets the heightfield: each moves
-the ground point to where the ray is at the height found under the last one. On slopes up to
-about 30 degrees the fourth step moves it by under a millimetre at the view's edges."""
+the ground point to where the ray is at the height found under the last one. Measured on 40
+views (0.7-12 m up) of one scene per family, four steps put all but 0.1 % (meadow, farmland)
+to 2.5 % (glacier: crevasse walls) of the pixels within one pixel of where 30 steps put
+them; one step leaves 2-13 % off. Steep walls (crevasses, kerbs, objects' sides) are drawn
+approximately: no ray marching, no occlusion."""
 RELIEF_MIN_DEPTH = 0.05
 """Least height in metres of the camera above the ground a ray meets: ground that rises to
 the camera is drawn as if just below it."""
