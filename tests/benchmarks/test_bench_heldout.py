@@ -230,7 +230,7 @@ def test_given_models_get_one_directory_each(tmp_path):
 @pytest.mark.parametrize(
     ("name", "run", "described"),
     [("segmenter-dagger", "seed3-dagger", "DAgger 16 rounds"),
-     ("segmenter-ppo", "seed3-ppo", "PPO `fast-segmenter` 0.6 M")],
+     ("segmenter-ppo", "seed3-ppo", "PPO `fast-segmenter` 1.5 M")],
 )  # fmt: skip
 def test_segmenter_policy_recipes_layout(tmp_path, name, run, described):
     recipe = bench.RECIPES[name]

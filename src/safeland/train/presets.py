@@ -310,17 +310,17 @@ TRAIN_PRESETS: dict[str, TrainPreset] = {
 
 # PPO on a frozen learned landing-site detector (``--segmenter FILE`` from ``safeland
 # train-segmenter``): the detector turns each view into a 16 x 16 map of safe probability and
-# PPO learns only where to fly on it. The learning rate decays linearly to 0 over 600,000
-# steps (about 28 minutes on the 2-core machine, two runs at once), with model selection
-# every 100,000 steps. Measured on the six families (README, learned policies on the shipped
-# detector): 70 % and 67 % on held-out seeds for two seeds, below the explicit planner on the
-# same detector (85 %); the seed-0 run resumed to 1.5 M steps lands 81 %.
+# PPO learns only where to fly on it. The learning rate decays linearly to 0 over 1.5 M steps
+# (about 100 minutes on the 2-core machine, three runs at once), with model selection every
+# 100,000 steps. Measured on the six families (README, learned policies on the shipped
+# detector): 79 %, 78 % and 80 % on held-out seeds for three seeds, below the explicit
+# planner on the same detector (85 %); a 600,000-step budget gave 70 % and 67 %.
 TRAIN_PRESETS["fast-segmenter"] = dataclasses.replace(
     TRAIN_PRESETS["fast"],
     name="fast-segmenter",
     encoder="segmenter",
     lr_schedule="linear",
-    total_steps=600_000,
+    total_steps=1_500_000,
     select_every=100_000,
 )
 
