@@ -325,17 +325,23 @@ def test_model_selection_leaves_training_unchanged(tmp_path):
     assert (tmp_path / "b" / "best.zip").is_file() and not (tmp_path / "c" / "best.zip").exists()
 
 
-def test_model_selection_flies_the_validation_scenes(tmp_path, monkeypatch):
+@pytest.fixture
+def flown(monkeypatch):
+    """The scene set of each model-selection evaluation, in order (its episodes cut short)."""
     import safeland.evaluation
 
-    flown = []
+    names = []
     real = safeland.evaluation.evaluate
 
     def recorded(agent, config, evaluation, **kw):
-        flown.append(config.scene.name)
+        names.append(config.scene.name)
         return real(agent, config.replace(task__max_steps=3), evaluation, **kw)
 
     monkeypatch.setattr(safeland.evaluation, "evaluate", recorded)
+    return names
+
+
+def test_model_selection_flies_the_validation_scenes(tmp_path, flown):
     out = tmp_path / "run"
     preset = TINY.replace(select_every=64, select_episodes=2, select_scenes="urban:900-901")
     train(preset, out, total_steps=128, progress=False)
@@ -345,17 +351,7 @@ def test_model_selection_flies_the_validation_scenes(tmp_path, monkeypatch):
     assert [steps for steps, _ in selection["history"]] == [64, 128]
 
 
-def test_model_selection_scenes_default_to_the_training_scenes(tmp_path, monkeypatch):
-    import safeland.evaluation
-
-    flown = []
-    real = safeland.evaluation.evaluate
-
-    def recorded(agent, config, evaluation, **kw):
-        flown.append(config.scene.name)
-        return real(agent, config.replace(task__max_steps=3), evaluation, **kw)
-
-    monkeypatch.setattr(safeland.evaluation, "evaluate", recorded)
+def test_model_selection_scenes_default_to_the_training_scenes(tmp_path, flown):
     out = tmp_path / "run"
     train(TINY.replace(select_every=128, select_episodes=2), out, total_steps=128,
           progress=False)  # fmt: skip

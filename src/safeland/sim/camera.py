@@ -173,6 +173,15 @@ def _bilinear(data, off, w, h, row, col):
     return s0, s1, s2, s3
 
 
+@numba.njit(cache=True, fastmath=True, inline="always")
+def _store(out_image, out_safe, j, v, u, r, g, b, safe):
+    """Write one pixel's sampled colour (rounded) and safe fraction (at most 1)."""
+    out_image[j, 0, v, u] = np.int32(r + np.float32(0.5))
+    out_image[j, 1, v, u] = np.int32(g + np.float32(0.5))
+    out_image[j, 2, v, u] = np.int32(b + np.float32(0.5))
+    out_safe[j, v, u] = min(safe * np.float32(1.0 / 255.0), np.float32(1.0))
+
+
 def _render_rows(
     data, offsets, widths, heights, texel_x, texel_y, x_min, y_max,
     position, yaw, index, half_tan, out_image, out_safe,
@@ -181,9 +190,6 @@ def _render_rows(
     height = out_image.shape[2]
     width = out_image.shape[3]
     levels = offsets.shape[0]
-    half = np.float32(0.5)
-    inv255 = np.float32(1.0 / 255.0)
-    one = np.float32(1.0)
     for job in numba.prange(n * height):
         j = job // height
         v = job - j * height
@@ -207,10 +213,7 @@ def _render_rows(
         off, w, h = offsets[lvl], widths[lvl], heights[lvl]
         for u in range(width):
             a0, a1, a2, a3 = _bilinear(data, off, w, h, gy0 + u * dgy, gx0 + u * dgx)
-            out_image[j, 0, v, u] = np.int32(a0 + half)
-            out_image[j, 1, v, u] = np.int32(a1 + half)
-            out_image[j, 2, v, u] = np.int32(a2 + half)
-            out_safe[j, v, u] = min(a3 * inv255, one)
+            _store(out_image, out_safe, j, v, u, a0, a1, a2, a3)
 
 
 _render_kernel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_rows)
@@ -256,9 +259,6 @@ def _render_relief_rows(
     height = out_image.shape[2]
     width = out_image.shape[3]
     levels = offsets.shape[0]
-    half = np.float32(0.5)
-    inv255 = np.float32(1.0 / 255.0)
-    one = np.float32(1.0)
     texel = max(texel_x, texel_y)
     for job in numba.prange(n * height):
         j = job // height
@@ -291,10 +291,7 @@ def _render_relief_rows(
             a0, a1, a2, a3 = _bilinear(
                 data, off, w, h, (y_max - gy) / texel_y * scale, (gx - x_min) / texel_x * scale
             )
-            out_image[j, 0, v, u] = np.int32(a0 + half)
-            out_image[j, 1, v, u] = np.int32(a1 + half)
-            out_image[j, 2, v, u] = np.int32(a2 + half)
-            out_safe[j, v, u] = min(a3 * inv255, one)
+            _store(out_image, out_safe, j, v, u, a0, a1, a2, a3)
 
 
 _render_relief_kernel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_relief_rows)
