@@ -242,7 +242,7 @@ def _run_record(preset, env_config, seed, schedule, encoder, note, segmenter, co
         "env_config": env_config.to_dict(),
         "encoder": encoder,
         "encoder_note": note,
-        **_segmenter_record(segmenter, env_config.camera),
+        **_segmenter_record(segmenter, env_config.camera, "safeland distill"),
         "versions": package_versions(),
         "git": git_commit(),
         "command": command if command is not None else sys.argv,

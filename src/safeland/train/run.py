@@ -481,9 +481,11 @@ def check_new_run_dir(out: Path) -> None:
         )
 
 
-def _segmenter_record(segmenter: str | None, camera: CameraConfig) -> dict[str, Any]:
+def _segmenter_record(
+    segmenter: str | None, camera: CameraConfig, command: str = "safeland train"
+) -> dict[str, Any]:
     """run.json entries of the detector a segmenter-encoder run starts from (a note on
-    stderr when it was trained with another camera than ``camera``)."""
+    stderr, from ``command``, when it was trained with another camera than ``camera``)."""
     if segmenter is None:
         return {}
     from safeland.agents.detector import camera_note
@@ -492,7 +494,7 @@ def _segmenter_record(segmenter: str | None, camera: CameraConfig) -> dict[str, 
     _, meta = load_segmenter(segmenter)
     note = camera_note(meta, camera)
     if note is not None:
-        print(f"safeland train: note: {note}", file=sys.stderr)
+        print(f"{command}: note: {note}", file=sys.stderr)
     return {
         "segmenter": segmenter,
         "segmenter_sha256": file_sha256(segmenter),
