@@ -183,4 +183,4 @@ def test_relief_rays_meet_a_slope_where_the_geometry_says(slope_deg, yaw_deg):
     line = safe[0, cam.height // 2] if yaw_deg == 0.0 else safe[0, :, cam.width // 2]
     assert abs(float(line.sum()) - expected) <= 1.0
     flat_edge = int((w * z < edge).sum())
-    assert slope_deg == 0.0 or abs(expected - flat_edge) >= 2  # the test tells them apart
+    assert abs(expected - flat_edge) >= 2  # the slope moves the edge: the test tells them apart
