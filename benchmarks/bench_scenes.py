@@ -16,10 +16,10 @@ import time
 
 import numpy as np
 
+from bench_env import reset_poses  # the env's reset distribution, as bench_env draws it
 from safeland.config import CameraConfig, EnvConfig
 from safeland.envs import LandingVectorEnv
 from safeland.sim.camera import render
-from safeland.sim.motion import sample_reset_pose
 from safeland.sim.scenes import FAMILIES, family_scene
 
 
@@ -74,10 +74,7 @@ def main() -> None:
     (r1, s1), (r2, s2) = rates.values()
     print(f"ratio set / checkerboard: render {r2 / r1:.2f}, env steps {s2 / s1:.2f}")
 
-    rng = np.random.default_rng(0)
-    poses = [sample_reset_pose(rng, EnvConfig().motion) for _ in range(args.envs)]
-    position = np.array([p[0] for p in poses])
-    yaw = np.array([p[1] for p in poses])
+    position, yaw = reset_poses(args.envs)
     flat, relief = CameraConfig(), CameraConfig(relief=True)
     print(f"renderer, {args.envs} reset poses, flat floor against relief drawn:")
     for name in FAMILIES:

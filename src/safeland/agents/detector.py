@@ -216,7 +216,7 @@ def camera_note(meta: dict[str, Any], camera: Any) -> str | None:
         return None
     here = {"width": camera.width, "height": camera.height, "fov_deg": camera.fov_deg,
             "relief": camera.relief}  # fmt: skip
-    then = {**{"relief": False}, **trained}
+    then = {"relief": False, **trained}
     diff = [f"{k} {then[k]!r} there, {v!r} here" for k, v in here.items()
             if k in then and then[k] != v]  # fmt: skip
     if not diff:

@@ -737,11 +737,11 @@ def _learn(
             {"every": p.select_every, "episodes": p.select_episodes, "seed": p.select_seed,
              "scenes": p.select_scenes or plan.env_config.scene.name, "model": BEST},
         )  # fmt: skip
-        scenes = plan.env_config
+        select_config = plan.env_config
         if p.select_scenes is not None:
-            scenes = scenes.replace(scene__name=p.select_scenes)
+            select_config = select_config.replace(scene__name=p.select_scenes)
         selector = SelectBest(
-            out / BEST, scenes, p.select_every, p.select_episodes, p.select_seed, state,
+            out / BEST, select_config, p.select_every, p.select_episodes, p.select_seed, state,
             lambda: _write_json(out / RUN_FILE, record),
         )  # fmt: skip
         callbacks.append(selector)
