@@ -23,8 +23,9 @@ for 5 M steps, then 2.5 M more from that model with the learning rate decaying l
 ``explicit-learned`` trains no policy: a safe-ground segmenter on rendered views of the job's
 scenes (as ``safeland train-segmenter``, 6-8 minutes on 2 cores), evaluated as the agent
 ``explicit-learned:FILE.pt``. ``segmenter-dagger`` distils explicit-lsd into a policy on such
-a segmenter, ``segmenter-ppo`` trains the ``fast-segmenter`` preset (PPO) on it; both evaluate
-``explicit-learned`` on the same segmenter beside their policy.
+a segmenter, ``segmenter-copy`` distils explicit-learned on the same segmenter (a teacher the
+student can copy, about 10 minutes), ``segmenter-ppo`` trains the ``fast-segmenter`` preset
+(PPO) on it; each evaluates ``explicit-learned`` on the same segmenter beside its policy.
 
 Layout under ``--out`` (a study may take days: each training run is its own directory, the
 unit of progress, so stopping and starting the benchmark again continues where it stopped)::
@@ -259,11 +260,13 @@ def explicit_learned(name: str = "explicit-learned", segmenter_steps: int = 2000
 
 def segmenter_dagger(
     name: str = "segmenter-dagger", segmenter_steps: int = 2000, iterations: int = 16,
-    epochs: float = 4.0,
+    epochs: float = 4.0, teacher: str = "explicit-lsd",
 ) -> Recipe:  # fmt: skip
-    """The privileged recipe: a safe-ground segmenter trained on rendered views of the job's
+    """The distillation recipe: a safe-ground segmenter trained on rendered views of the job's
     scenes (``safeland train-segmenter``), then an image-only student on that frozen encoder
-    distilled from explicit-lsd by DAgger (``safeland distill``)."""
+    distilled by DAgger (``safeland distill``) from ``teacher``: explicit-lsd on the
+    ground-truth mask (privileged), or explicit-learned, the same planner on the job's own
+    segmenter (which the student can copy exactly)."""
     from safeland.train.distill import DistillConfig
     from safeland.train.presets import train_preset
 
@@ -287,13 +290,11 @@ def segmenter_dagger(
             aside = run.with_name(f"{run.name}.unfinished-{time.strftime('%Y%m%d-%H%M%S')}")
             run.rename(aside)
             _log(f"{run} was not finished: moved to {aside}, starting again")
-        _log(f"distilling explicit-lsd into {run} ...")
+        _log(f"distilling {teacher} into {run} ...")
         distill(preset, run, config=job.config, seed=job.seed, schedule=schedule,
-                segmenter=str(seg), progress=job.progress)  # fmt: skip
+                segmenter=str(seg), teacher=teacher, progress=job.progress)  # fmt: skip
 
-    description = (
-        f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from explicit-lsd"
-    )
+    description = f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from {teacher}"
     return Recipe(name, description, run_dirs, train, explicit_learned_beside)
 
 
@@ -327,7 +328,14 @@ def segmenter_ppo(
 
 
 RECIPES: dict[str, Recipe] = {
-    r.name: r for r in (fast_finetune(), segmenter_dagger(), explicit_learned(), segmenter_ppo())
+    r.name: r
+    for r in (
+        fast_finetune(),
+        segmenter_dagger(),
+        segmenter_dagger("segmenter-copy", teacher="explicit-learned"),
+        explicit_learned(),
+        segmenter_ppo(),
+    )
 }
 """Training recipes by name (``--recipe``)."""
 

@@ -77,3 +77,29 @@ def test_distill_cli_with_a_segmenter_student(tmp_path, capsys):
     model = PPO.load(out / "model.zip")
     assert "detector.head.weight" in dict(model.policy.features_extractor.named_parameters())
     assert torch.is_tensor(model.policy.features_extractor.detector.head.weight)
+
+
+def test_distill_copies_the_planner_on_a_learned_detector(tmp_path):
+    pytest.importorskip("torch")
+    from safeland.train.segmenter import SafeGroundNet, SegmenterArch, save_segmenter
+
+    seg = save_segmenter(
+        SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), tmp_path / "s.pt", {}
+    )
+    preset = TINY.replace(encoder="segmenter")
+    out = tmp_path / "run"
+    distill(preset, out, schedule=SCHEDULE, segmenter=str(seg), teacher="explicit-learned",
+            progress=False)  # fmt: skip
+    record = json.loads((out / "run.json").read_text())
+    assert record["teacher"] == "explicit-learned" and len(record["rounds"]) == 3
+    # The student reads the detector's output, and so does the teacher: the labels are a
+    # function of what the student sees, so a round's data can be fitted.
+    assert record["rounds"][-1]["loss"] < record["rounds"][0]["loss"]
+
+
+def test_distill_refuses_a_teacher_it_cannot_build(tmp_path):
+    with pytest.raises(ConfigError, match="--segmenter"):
+        distill(TINY, tmp_path / "a", schedule=SCHEDULE, teacher="explicit-learned")
+    with pytest.raises(ConfigError, match="explicit-lsd, explicit-learned"):
+        distill(TINY, tmp_path / "b", schedule=SCHEDULE, teacher="oracle")
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

@@ -439,3 +439,42 @@ def test_target_kl_reaches_ppo_and_survives_the_model_file(tmp_path):
     out = tmp_path / "run"
     train(TINY.replace(target_kl=0.03), out, total_steps=64, progress=False)
     assert load_checkpoint(out / "model.zip").target_kl == pytest.approx(0.03)
+
+
+def _weights(model, part):
+    return {k: v.clone() for k, v in model.policy.state_dict().items() if part(k)}
+
+
+def _is_critic(key):
+    return key.startswith(("value_net.", "mlp_extractor.value_net."))
+
+
+def test_critic_warmup_holds_the_actor_then_releases_it(tmp_path):
+    import torch
+
+    source = train(TINY, tmp_path / "a", seed=5, total_steps=64, progress=False)
+    start = load_checkpoint(source.model_path)
+    actor0 = _weights(start, lambda k: not _is_critic(k))
+    critic0 = _weights(start, _is_critic)
+    warm = TINY.replace(critic_warmup=128)  # the first two updates (64 steps each)
+    held = train(warm, tmp_path / "b", init_from=source.model_path, total_steps=128,
+                 progress=False)  # fmt: skip
+    model = load_checkpoint(held.model_path)
+    for k, v in _weights(model, lambda k: not _is_critic(k)).items():
+        assert torch.equal(v, actor0[k]), k  # the actor and the shared encoder are held
+    assert any(not torch.equal(v, critic0[k]) for k, v in _weights(model, _is_critic).items())
+
+    released = train(warm, tmp_path / "c", init_from=source.model_path, total_steps=256,
+                     progress=False)  # fmt: skip
+    model = load_checkpoint(released.model_path)
+    after = _weights(model, lambda k: k.startswith("action_net."))
+    assert any(not torch.equal(v, actor0[k]) for k, v in after.items())
+
+
+def test_critic_warmup_is_checked():
+    from safeland.config import ConfigError
+
+    with pytest.raises(ConfigError, match="TrainPreset.critic_warmup"):
+        TINY.replace(critic_warmup=-1)
+    with pytest.raises(ConfigError, match="0 unless algorithm is PPO"):
+        TINY.replace(critic_warmup=100, algorithm="SAC")

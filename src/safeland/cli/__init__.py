@@ -26,7 +26,7 @@ COMMANDS: dict[str, str] = {
     "scenes": "list the procedural scene families (name first), optionally draw their images",
     "train": "train PPO (Stable-Baselines3) on the landing task into a run directory",
     "train-segmenter": "train a learned landing-site detector on rendered views and masks",
-    "distill": "teacher-student training (DAgger) of an image-only policy from explicit-lsd",
+    "distill": "teacher-student training (DAgger) of an image-only policy from a planner",
     "reproduce": "train and evaluate the thesis's four reward configurations; write a report",
     "sweep": "a grid of trainings, each evaluated, as Ray Tune trials (local or a cluster)",
 }

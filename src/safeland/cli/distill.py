@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from safeland.cli._assignments import parse_hp_overrides
+from safeland.train.distill import TEACHERS
 from safeland.train.presets import TRAIN_PRESETS, train_preset
 
 
@@ -27,6 +28,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="FILE.pt",
         help="frozen learned landing-site detector as the student's encoder (sets the "
         "preset's encoder to 'segmenter')",
+    )
+    parser.add_argument(
+        "--teacher",
+        default="explicit-lsd",
+        choices=TEACHERS,
+        help="the planner copied: on the ground-truth mask (explicit-lsd, the default), or on "
+        "the --segmenter file's predicted mask (explicit-learned: images and altitude only, "
+        "so the student can match it)",
     )
     parser.add_argument("--iterations", type=int, default=None, help="DAgger rounds (24)")
     parser.add_argument(
@@ -77,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         schedule=DistillConfig(**schedule),
         segmenter=args.segmenter,
+        teacher=args.teacher,
         progress=not args.no_progress,
         command=["safeland", "distill", *sys.argv[2:]],
     )

@@ -14,6 +14,8 @@ atomic checkpoints.
 - :class:`SelectBest`: model selection, as SB3's ``EvalCallback`` does it: every ``every``
   env steps and at the end, greedy episodes through the evaluation runner; the policy with
   the most successes is kept as ``best.zip``.
+- :class:`CriticWarmup`: for the first ``steps`` env steps, PPO's updates train the critic
+  only; the actor, its action head and the shared image encoder are held as they are.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ __all__ = [
     "RewardTermsLogger",
     "AtomicCheckpoint",
     "SelectBest",
+    "CriticWarmup",
     "atomic_save",
     "reward_statistics",
     "REWARD_TERMS",
@@ -282,3 +285,42 @@ class SelectBest(_EveryUpdate):
         if self.on_select is not None:
             self.on_select()
         return wins
+
+
+class CriticWarmup(BaseCallback):
+    """Hold the actor while the critic learns this policy's returns: the updates of the
+    rollouts that end at or before ``steps`` env steps change only the critic (its MLP and
+    value head; with a separate critic encoder, that too).
+
+    A warm start (``--init-from`` a distilled student) brings an actor that already lands, and
+    a critic that never saw its returns; PPO's first advantages would then be noise, and with
+    a shared image encoder the critic's large first gradients would also rewrite the actor's
+    features. Held parameters get no gradient (``requires_grad`` off), so Adam leaves them
+    as they are; frozen parameters (a segmenter's detector) stay frozen after the warm-up.
+    """
+
+    def __init__(self, steps: int):
+        super().__init__()
+        self.steps = int(steps)
+        self._held: list[Any] = []
+
+    def _on_training_start(self) -> None:
+        policy = self.model.policy
+        critic = [policy.value_net, policy.mlp_extractor.value_net]
+        if not policy.share_features_extractor:
+            critic.append(policy.vf_features_extractor)
+        ids = {id(p) for m in critic for p in m.parameters()}
+        self._held = [p for p in policy.parameters() if p.requires_grad and id(p) not in ids]
+        self._on_rollout_end()
+
+    def _on_rollout_end(self) -> None:
+        hold = self.model.num_timesteps <= self.steps
+        for p in self._held:
+            p.requires_grad_(not hold)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        for p in self._held:
+            p.requires_grad_(True)

@@ -1,10 +1,17 @@
-"""Teacher-student training: distil a privileged teacher into an image-only policy (DAgger).
+"""Teacher-student training: distil a teacher into an image-only policy (DAgger).
 
 The simulator knows the safe mask of every view. A teacher that sees it lands safely from any
 start: :class:`~safeland.agents.explicit_lsd.ExplicitLSDAgent`, the explicit planner of
-thesis 1.2 on the ground-truth mask. The student is an ordinary Stable-Baselines3 PPO policy
-(the preset's network, image and altitude only), trained by DAgger (Ross et al., 2011), the
-recipe behind "learning by cheating" (Chen et al., 2019) and legged-robot terrain policies:
+thesis 1.2 on the ground-truth mask (``teacher="explicit-lsd"``). Its actions rest on what the
+student cannot see, so a student can match it only where the image shows the mask. The other
+teacher, ``"explicit-learned"``
+(:class:`~safeland.agents.explicit_learned.ExplicitLearnedAgent`), is the same planner on a
+learned detector's predicted mask: it sees images and altitude only, so a student can copy
+it exactly, and PPO can start from that copy (``safeland train --init-from``).
+
+The student is an ordinary Stable-Baselines3 PPO policy (the preset's network, image and
+altitude only), trained by DAgger (Ross et al., 2011), the recipe behind "learning by
+cheating" (Chen et al., 2019) and legged-robot terrain policies:
 
 1. fly the batched env, each step executing the teacher's action with probability beta_i and
    the student's greedy action (what evaluation runs) otherwise (beta_0 = 1, beta_i =
@@ -33,7 +40,11 @@ from safeland.config import ConfigError, EnvConfig
 from safeland.sim.scenes.make import scene_cache_note
 from safeland.train.presets import TrainPreset
 
-__all__ = ["DistillConfig", "distill", "DistillResult"]
+__all__ = ["DistillConfig", "distill", "DistillResult", "TEACHERS"]
+
+TEACHERS = ("explicit-lsd", "explicit-learned")
+"""What :func:`distill` may copy: the planner on the ground-truth mask, or on the predicted
+mask of the ``segmenter`` file."""
 
 
 @dataclass(frozen=True)
@@ -228,13 +239,15 @@ def _build_student(preset: TrainPreset, env_config: EnvConfig, seed: int, segmen
     return model, encoder, note
 
 
-def _run_record(preset, env_config, seed, schedule, encoder, note, segmenter, command) -> dict:
+def _run_record(
+    preset, env_config, seed, schedule, encoder, note, segmenter, teacher, command
+) -> dict:
     """The run directory's ``run.json`` at the start of a distillation."""
     from safeland.train.run import _segmenter_record, git_commit, package_versions
 
     return {
         "method": "dagger",
-        "teacher": "explicit-lsd",
+        "teacher": teacher,
         "preset": preset.to_dict(),
         "reward": preset.reward,
         "seed": seed,
@@ -262,14 +275,22 @@ def _report(i: int, schedule: DistillConfig, row: dict) -> None:
     )
 
 
-def _rounds(model, venv, env_config, seed, schedule, save, progress) -> tuple[int, float]:
+def _make_teacher(name: str, env_config: EnvConfig, segmenter: str | None):
+    """The agent :func:`distill` copies: ``name`` is one of :data:`TEACHERS`."""
+    if name == "explicit-lsd":
+        from safeland.agents.explicit_lsd import ExplicitLSDAgent
+
+        return ExplicitLSDAgent.from_config(env_config)
+    from safeland.agents.explicit_learned import ExplicitLearnedAgent
+
+    return ExplicitLearnedAgent.from_file(segmenter, env_config)
+
+
+def _rounds(model, venv, teacher, seed, schedule, save, progress) -> tuple[int, float]:
     """DAgger's collect-and-fit rounds; ``save(row)`` after each. Returns ``(states seen,
     last round's agreement)``."""
     import torch
 
-    from safeland.agents.explicit_lsd import ExplicitLSDAgent
-
-    teacher = ExplicitLSDAgent.from_config(env_config)
     rng = np.random.default_rng((int(seed), 5))
     student = _Student(model.policy, venv.single_observation_space["image"].shape)
     data = _Reservoir(schedule.capacity, student.fields, rng)
@@ -304,17 +325,27 @@ def distill(
     seed: int = 0,
     schedule: DistillConfig | None = None,
     segmenter: str | None = None,
+    teacher: str = "explicit-lsd",
     progress: bool = True,
     command: list[str] | None = None,
 ) -> DistillResult:
-    """Distil explicit-lsd into ``preset``'s policy on ``config``'s scenes; write run dir
+    """Distil ``teacher`` (one of :data:`TEACHERS`; ``"explicit-learned"`` plans on the
+    ``segmenter`` file's mask) into ``preset``'s policy on ``config``'s scenes; write run dir
     ``out`` (``run.json``, ``model.zip``, the latest student after every round). ``out`` must
-    not exist or be empty; nothing is written when the student cannot be built."""
+    not exist or be empty; nothing is written when the student or the teacher cannot be
+    built."""
     from safeland.envs.vector import LandingVectorEnv
     from safeland.train.callbacks import atomic_save
     from safeland.train.run import MODEL, RUN_FILE, _write_json, training_env_config
 
     schedule = schedule or DistillConfig()
+    if teacher not in TEACHERS:
+        raise ConfigError(f"teacher must be one of {', '.join(TEACHERS)}, got {teacher!r}")
+    if teacher == "explicit-learned" and segmenter is None:
+        raise ConfigError(
+            "teacher 'explicit-learned' plans on a learned detector's mask: give its file "
+            "(--segmenter FILE.pt)"
+        )
     out = Path(out)
     if out.exists() and any(out.iterdir()):
         raise FileExistsError(f"--out {str(out)!r} is not empty; choose another folder")
@@ -323,7 +354,10 @@ def distill(
     if cache_note is not None:
         print(f"safeland distill: note: {cache_note}", file=sys.stderr)
     model, encoder, note = _build_student(preset, env_config, seed, segmenter)
-    record = _run_record(preset, env_config, seed, schedule, encoder, note, segmenter, command)
+    planner = _make_teacher(teacher, env_config, segmenter)
+    record = _run_record(
+        preset, env_config, seed, schedule, encoder, note, segmenter, teacher, command
+    )
     out.mkdir(parents=True, exist_ok=True)
     _write_json(out / RUN_FILE, record)
 
@@ -333,9 +367,11 @@ def distill(
         _write_json(out / RUN_FILE, record)
 
     t0 = time.perf_counter()
-    venv = LandingVectorEnv(preset.num_envs, config=env_config, observe_safe_mask=True)
+    venv = LandingVectorEnv(
+        preset.num_envs, config=env_config, observe_safe_mask=planner.needs_safe_mask
+    )
     try:
-        states, agreement = _rounds(model, venv, env_config, seed, schedule, save, progress)
+        states, agreement = _rounds(model, venv, planner, seed, schedule, save, progress)
     finally:
         venv.close()
     wall = time.perf_counter() - t0

@@ -183,6 +183,12 @@ class TrainPreset:
     one that lands best on ground it did not train on. It must share no scene with the
     training set. None: the training scenes."""
 
+    critic_warmup: int = 0
+    """PPO: env steps at the start of a run whose updates train the critic only, the actor
+    and the shared image encoder held as they are (:class:`~safeland.train.callbacks.
+    CriticWarmup`): for a warm start (``--init-from``, e.g. a distilled student) whose critic
+    never saw the policy's returns. 0: off."""
+
     def __post_init__(self) -> None:
         check_fields(self)
         rollout = self.n_steps * self.num_envs
@@ -216,6 +222,9 @@ class TrainPreset:
             ("select_every", self.select_every >= 0, "an integer >= 0 (0: off)"),
             ("select_episodes", 1 <= self.select_episodes <= 1000, "an integer in [1, 1000]"),
             ("select_seed", self.select_seed >= 0, "an integer >= 0"),
+            ("critic_warmup", self.critic_warmup >= 0, "an integer >= 0 (0: off)"),
+            ("critic_warmup", self.critic_warmup == 0 or self.algorithm == "PPO",
+             "0 unless algorithm is PPO"),
         ]  # fmt: skip
         for name, ok, allowed in checks:
             require(ok, f"TrainPreset.{name}", allowed, getattr(self, name))

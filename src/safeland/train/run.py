@@ -712,6 +712,7 @@ def _learn(
     the checkpoint callback and the segment this call adds to the record."""
     from safeland.train.callbacks import (
         AtomicCheckpoint,
+        CriticWarmup,
         ProgressBar,
         RewardTermsLogger,
         SelectBest,
@@ -729,6 +730,8 @@ def _learn(
                                   plan.preset.checkpoint_every, on_save)  # fmt: skip
     bar = ProgressBar(plan.budget, not progress, on_progress)
     callbacks = [RewardTermsLogger(), checkpoint, bar]
+    if plan.preset.critic_warmup:
+        callbacks.append(CriticWarmup(plan.preset.critic_warmup))
     selector = None
     if plan.preset.select_every:
         p = plan.preset
