@@ -24,8 +24,10 @@ for 5 M steps, then 2.5 M more from that model with the learning rate decaying l
 scenes (as ``safeland train-segmenter``, 6-8 minutes on 2 cores), evaluated as the agent
 ``explicit-learned:FILE.pt``. ``segmenter-dagger`` distils explicit-lsd into a policy on such
 a segmenter, ``segmenter-copy`` distils explicit-learned on the same segmenter (a teacher the
-student can copy, about 10 minutes), ``segmenter-ppo`` trains the ``fast-segmenter`` preset
-(PPO) on it; each evaluates ``explicit-learned`` on the same segmenter beside its policy.
+student can copy, about 10 minutes), ``segmenter-copy-ppo`` fine-tunes that student by PPO
+(600,000 steps, the critic warmed up first, selection on seeds 2000-2049 of the trained
+families), ``segmenter-ppo`` trains the ``fast-segmenter`` preset (PPO) on it; each evaluates
+``explicit-learned`` on the same segmenter beside its policy.
 
 Layout under ``--out`` (a study may take days: each training run is its own directory, the
 unit of progress, so stopping and starting the benchmark again continues where it stopped)::
@@ -258,6 +260,34 @@ def explicit_learned(name: str = "explicit-learned", segmenter_steps: int = 2000
     )
 
 
+def distill_run(preset, run: Path, job: TrainJob, segmenter: Path, schedule, teacher: str):
+    """Distil ``teacher`` into run directory ``run`` on the job's ``segmenter`` unless that
+    run finished; an unfinished one is moved aside and started again (a distillation has
+    no checkpoint to resume)."""
+    from safeland.train.distill import distill
+
+    record = run / "run.json"
+    if record.is_file() and json.loads(record.read_text()).get("finished"):
+        _log(f"reusing {run / 'model.zip'}")
+        return
+    if run.exists():
+        aside = run.with_name(f"{run.name}.unfinished-{time.strftime('%Y%m%d-%H%M%S')}")
+        run.rename(aside)
+        _log(f"{run} was not finished: moved to {aside}, starting again")
+    _log(f"distilling {teacher} into {run} ...")
+    distill(preset, run, config=job.config, seed=job.seed, schedule=schedule,
+            segmenter=str(segmenter), teacher=teacher, progress=job.progress)  # fmt: skip
+
+
+def _student(iterations: int, epochs: float):
+    """The preset (``fast`` on the segmenter, one thread) and schedule of a recipe's student."""
+    from safeland.train.distill import DistillConfig
+    from safeland.train.presets import train_preset
+
+    preset = train_preset("fast").replace(encoder="segmenter", torch_threads=1, numba_threads=1)
+    return preset, DistillConfig(iterations=iterations, epochs=epochs)
+
+
 def segmenter_dagger(
     name: str = "segmenter-dagger", segmenter_steps: int = 2000, iterations: int = 16,
     epochs: float = 4.0, teacher: str = "explicit-lsd",
@@ -267,34 +297,60 @@ def segmenter_dagger(
     distilled by DAgger (``safeland distill``) from ``teacher``: explicit-lsd on the
     ground-truth mask (privileged), or explicit-learned, the same planner on the job's own
     segmenter (which the student can copy exactly)."""
-    from safeland.train.distill import DistillConfig
-    from safeland.train.presets import train_preset
-
-    preset = train_preset("fast").replace(encoder="segmenter", torch_threads=1, numba_threads=1)
-    schedule = DistillConfig(iterations=iterations, epochs=epochs)
+    preset, schedule = _student(iterations, epochs)
 
     def run_dirs(job: TrainJob) -> list[Path]:
         return [job.out / f"seed{job.seed}-dagger"]
 
     def train(job: TrainJob) -> None:
-        from safeland.train.distill import distill
-
         seg = segmenter_path(job)
         train_segmenter_file(seg, job, segmenter_steps)
-        (run,) = run_dirs(job)
-        record = run / "run.json"
-        if record.is_file() and json.loads(record.read_text()).get("finished"):
-            _log(f"reusing {run / 'model.zip'}")
-            return
-        if run.exists():
-            aside = run.with_name(f"{run.name}.unfinished-{time.strftime('%Y%m%d-%H%M%S')}")
-            run.rename(aside)
-            _log(f"{run} was not finished: moved to {aside}, starting again")
-        _log(f"distilling {teacher} into {run} ...")
-        distill(preset, run, config=job.config, seed=job.seed, schedule=schedule,
-                segmenter=str(seg), teacher=teacher, progress=job.progress)  # fmt: skip
+        distill_run(preset, run_dirs(job)[0], job, seg, schedule, teacher)
 
     description = f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from {teacher}"
+    return Recipe(name, description, run_dirs, train, explicit_learned_beside)
+
+
+def validation_scenes(scenes: str, seeds: str = "2000-2049") -> str:
+    """Seeds ``seeds`` of each family of the training set ``scenes`` (``FAMILY:SEEDS,...``):
+    model selection's validation set, apart from training and from the held-out seeds."""
+    families = dict.fromkeys(part.split(":")[0] for part in scenes.split(","))
+    return ",".join(f"{f}:{seeds}" for f in families)
+
+
+COPY_FINETUNE = {"learning_rate": 1e-4, "ent_coef": 0.001, "critic_warmup": 100_000}
+"""PPO on a student that copies explicit-learned: a smaller learning rate (decaying to 0) and
+entropy bonus than ``fast-segmenter``'s, and the critic warmed up while the actor is held."""
+
+
+def segmenter_copy_ppo(
+    name: str = "segmenter-copy-ppo", segmenter_steps: int = 2000, iterations: int = 16,
+    epochs: float = 4.0, steps: int = 600_000, **preset_changes: Any,
+) -> Recipe:  # fmt: skip
+    """``segmenter-copy`` then PPO from its student: the ``fast-segmenter`` preset with
+    :data:`COPY_FINETUNE` (and ``preset_changes``) for ``steps``, ``--init-from`` the
+    student, model selection on :func:`validation_scenes` of the job's families."""
+    from safeland.train.presets import train_preset
+
+    student, schedule = _student(iterations, epochs)
+    preset = train_preset("fast-segmenter").replace(**{**COPY_FINETUNE, **preset_changes})
+
+    def run_dirs(job: TrainJob) -> list[Path]:
+        return [job.out / f"seed{job.seed}-dagger", job.out / f"seed{job.seed}-ppo"]
+
+    def train(job: TrainJob) -> None:
+        seg = segmenter_path(job)
+        train_segmenter_file(seg, job, segmenter_steps)
+        copy, tuned = run_dirs(job)
+        distill_run(student, copy, job, seg, schedule, "explicit-learned")
+        selecting = preset.replace(select_scenes=validation_scenes(job.scenes))
+        train_run(selecting, tuned, job, steps, segmenter=str(seg),
+                  init_from=copy / "model.zip")  # fmt: skip
+
+    description = (
+        f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from explicit-learned"
+        f" + PPO {_steps(steps)}"
+    )
     return Recipe(name, description, run_dirs, train, explicit_learned_beside)
 
 
@@ -333,6 +389,7 @@ RECIPES: dict[str, Recipe] = {
         fast_finetune(),
         segmenter_dagger(),
         segmenter_dagger("segmenter-copy", teacher="explicit-learned"),
+        segmenter_copy_ppo(),
         explicit_learned(),
         segmenter_ppo(),
     )

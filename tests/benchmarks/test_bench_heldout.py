@@ -231,7 +231,8 @@ def test_given_models_get_one_directory_each(tmp_path):
     ("name", "run", "described"),
     [("segmenter-dagger", "seed3-dagger", "DAgger 16 rounds from explicit-lsd"),
      ("segmenter-copy", "seed3-dagger", "DAgger 16 rounds from explicit-learned"),
-     ("segmenter-ppo", "seed3-ppo", "PPO `fast-segmenter` 1.5 M")],
+     ("segmenter-ppo", "seed3-ppo", "PPO `fast-segmenter` 1.5 M"),
+     ("segmenter-copy-ppo", "seed3-ppo", "from explicit-learned + PPO 0.6 M")],
 )  # fmt: skip
 def test_segmenter_policy_recipes_layout(tmp_path, name, run, described):
     recipe = bench.RECIPES[name]
@@ -270,6 +271,36 @@ def test_tiny_segmenter_ppo_study_trains_detector_then_policy(tmp_path, monkeypa
     import safeland.train.run
 
     _assert_rerun_redoes_nothing(monkeypatch, capsys, argv, first, (safeland.train.run, "train"))
+
+
+def test_the_copy_recipe_selects_on_other_seeds_of_the_trained_families():
+    assert bench.validation_scenes("meadow:0-79,urban:0-79") == ("meadow:2000-2049,urban:2000-2049")
+    recipe = bench.RECIPES["segmenter-copy-ppo"]
+    job = bench.TrainJob("meadow:0-1", 3, Path("/j"), EnvConfig())
+    assert recipe.run_dirs(job) == [Path("/j/seed3-dagger"), Path("/j/seed3-ppo")]
+
+
+@pytest.mark.slow
+def test_tiny_copy_study_distils_then_fine_tunes(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("torch")
+    tiny = bench.segmenter_copy_ppo("tiny", segmenter_steps=2, iterations=2, epochs=1.0,
+                                    steps=256, num_envs=4, batch_size=128, torch_threads=1,
+                                    numba_threads=1, checkpoint_every=256, select_every=128,
+                                    select_episodes=2, critic_warmup=128)  # fmt: skip
+    monkeypatch.setitem(bench.RECIPES, "tiny", tiny)
+    argv = ["--recipe", "tiny", "--families", "meadow", "--train-scenes", "meadow:0-1",
+            "--eval-scenes", "1000-1000", "--episodes", "2", "--env",
+            "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
+            "--out", str(tmp_path)]  # fmt: skip
+    assert bench.main(argv) == 0
+    job = tmp_path / "tiny" / "trained"
+    copy = json.loads((job / "seed0-dagger" / "run.json").read_text())
+    assert copy["teacher"] == "explicit-learned" and copy["finished"]
+    tuned = json.loads((job / "seed0-ppo" / "run.json").read_text())
+    assert tuned["init_from"]["path"] == str(job / "seed0-dagger" / "model.zip")
+    assert tuned["selection"]["scenes"] == "meadow:2000-2049"
+    assert tuned["preset"]["critic_warmup"] == 128
+    assert (job / "eval-seed0" / "meadow" / "summary.json").is_file()
 
 
 def test_explicit_learned_recipe_trains_no_policy_and_evaluates_its_segmenter(tmp_path):
