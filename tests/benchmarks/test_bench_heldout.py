@@ -244,6 +244,14 @@ def test_segmenter_policy_recipes_layout(tmp_path, name, run, described):
     assert described in recipe.description
 
 
+def _tiny_meadow_study(out):
+    """Arguments of a study of the recipe ``tiny`` on two meadow scenes, two episodes."""
+    return ["--recipe", "tiny", "--families", "meadow", "--train-scenes", "meadow:0-1",
+            "--eval-scenes", "1000-1000", "--episodes", "2", "--env",
+            "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
+            "--out", str(out)]  # fmt: skip
+
+
 @pytest.mark.slow
 def test_tiny_segmenter_ppo_study_trains_detector_then_policy(tmp_path, monkeypatch, capsys):
     pytest.importorskip("torch")
@@ -251,10 +259,7 @@ def test_tiny_segmenter_ppo_study_trains_detector_then_policy(tmp_path, monkeypa
                                batch_size=128, torch_threads=1, numba_threads=1,
                                checkpoint_every=256, select_every=0)  # fmt: skip
     monkeypatch.setitem(bench.RECIPES, "tiny", tiny)
-    argv = ["--recipe", "tiny", "--families", "meadow", "--train-scenes", "meadow:0-1",
-            "--eval-scenes", "1000-1000", "--episodes", "2", "--env",
-            "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
-            "--out", str(tmp_path)]  # fmt: skip
+    argv = _tiny_meadow_study(tmp_path)
     assert bench.main(argv) == 0
     first = capsys.readouterr().out
     job = tmp_path / "tiny" / "trained"
@@ -274,7 +279,8 @@ def test_tiny_segmenter_ppo_study_trains_detector_then_policy(tmp_path, monkeypa
 
 
 def test_the_copy_recipe_selects_on_other_seeds_of_the_trained_families():
-    assert bench.validation_scenes("meadow:0-79,urban:0-79") == ("meadow:2000-2049,urban:2000-2049")
+    validation = bench.validation_scenes("meadow:0-79,urban:0-79")
+    assert validation == "meadow:2000-2049,urban:2000-2049"
     recipe = bench.RECIPES["segmenter-copy-ppo"]
     job = bench.TrainJob("meadow:0-1", 3, Path("/j"), EnvConfig())
     assert recipe.run_dirs(job) == [Path("/j/seed3-dagger"), Path("/j/seed3-ppo")]
@@ -288,10 +294,7 @@ def test_tiny_copy_study_distils_then_fine_tunes(tmp_path, monkeypatch, capsys):
                                     numba_threads=1, checkpoint_every=256, select_every=128,
                                     select_episodes=2, critic_warmup=128)  # fmt: skip
     monkeypatch.setitem(bench.RECIPES, "tiny", tiny)
-    argv = ["--recipe", "tiny", "--families", "meadow", "--train-scenes", "meadow:0-1",
-            "--eval-scenes", "1000-1000", "--episodes", "2", "--env",
-            "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
-            "--out", str(tmp_path)]  # fmt: skip
+    argv = _tiny_meadow_study(tmp_path)
     assert bench.main(argv) == 0
     job = tmp_path / "tiny" / "trained"
     copy = json.loads((job / "seed0-dagger" / "run.json").read_text())
