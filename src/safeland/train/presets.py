@@ -185,9 +185,9 @@ class TrainPreset:
 
     critic_warmup: int = 0
     """PPO: env steps at the start of a run whose updates train the critic only, the actor
-    and the shared image encoder held as they are (:class:`~safeland.train.callbacks.
-    CriticWarmup`): for a warm start (``--init-from``, e.g. a distilled student) whose critic
-    never saw the policy's returns. 0: off."""
+    and the shared image encoder held as they are
+    (:class:`~safeland.train.callbacks.CriticWarmup`): for a warm start (``--init-from``, e.g.
+    a distilled student) whose critic never saw the policy's returns. 0: off."""
 
     def __post_init__(self) -> None:
         check_fields(self)
