@@ -141,12 +141,14 @@ def test_fault_mid_episode_redials_and_never_uses_a_stale_answer(
 
 
 @pytest.mark.filterwarnings("ignore:The connected UnrealCV server is too old")
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnhandledThreadExceptionWarning")
 def test_the_plain_client_takes_a_late_reply_as_the_next_answer():
     """Why the backend re-dials: unrealcv.Client returns the stale reply to the next request."""
     import unrealcv
 
     with LoopbackUnrealCV(faults=[Fault("delay", match="location", delay=0.6)]) as srv:
         client = unrealcv.Client((srv.host, srv.port))
+        client.RECONNECT_ATTEMPTS = 0  # its reader thread gives up at once when we hang up
         assert client.connect()
         with pytest.raises(TimeoutError):
             client.request("vget /camera/0/location", timeout=0.3)
@@ -154,6 +156,10 @@ def test_the_plain_client_takes_a_late_reply_as_the_next_answer():
         stale = client.request("vget /object/FloorGood/color", timeout=2)
         assert stale == "0.0 0.0 2500.0"  # the location, not the colour
         client.disconnect()
+        # The client's reader thread raises ConnectionError as it finds the socket closed;
+        # wait for it here, so that its exception is this test's and no later test's.
+        client.t.join(timeout=5)
+        assert not client.t.is_alive()
 
 
 def test_persistent_fault_raises_naming_backend_host_and_port():
