@@ -312,9 +312,12 @@ def segmenter_dagger(
 
 
 def validation_scenes(scenes: str, seeds: str = "2000-2049") -> str:
-    """Seeds ``seeds`` of each family of the training set ``scenes`` (``FAMILY:SEEDS,...``):
-    model selection's validation set, apart from training and from the held-out seeds."""
-    families = dict.fromkeys(part.split(":")[0] for part in scenes.split(","))
+    """Seeds ``seeds`` of each procedural family of the training set ``scenes``: model
+    selection's validation set, apart from training and from the held-out seeds. ConfigError
+    when ``scenes`` holds no procedural family."""
+    families = [f for f, trained in parse_scene_set(scenes).families.items() if trained]
+    if not families:
+        raise ConfigError(f"a validation set needs procedural families to train on, got {scenes!r}")
     return ",".join(f"{f}:{seeds}" for f in families)
 
 

@@ -281,6 +281,8 @@ def test_tiny_segmenter_ppo_study_trains_detector_then_policy(tmp_path, monkeypa
 def test_the_copy_recipe_selects_on_other_seeds_of_the_trained_families():
     validation = bench.validation_scenes("meadow:0-79,urban:0-79")
     assert validation == "meadow:2000-2049,urban:2000-2049"
+    with pytest.raises(ConfigError, match="procedural families"):
+        bench.validation_scenes("checkerboard")
     recipe = bench.RECIPES["segmenter-copy-ppo"]
     job = bench.TrainJob("meadow:0-1", 3, Path("/j"), EnvConfig())
     assert recipe.run_dirs(job) == [Path("/j/seed3-dagger"), Path("/j/seed3-ppo")]
