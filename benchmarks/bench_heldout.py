@@ -279,15 +279,6 @@ def distill_run(preset, run: Path, job: TrainJob, segmenter: Path, schedule, tea
             segmenter=str(segmenter), teacher=teacher, progress=job.progress)  # fmt: skip
 
 
-def _student(iterations: int, epochs: float):
-    """The preset (``fast`` on the segmenter, one thread) and schedule of a recipe's student."""
-    from safeland.train.distill import DistillConfig
-    from safeland.train.presets import train_preset
-
-    preset = train_preset("fast").replace(encoder="segmenter", torch_threads=1, numba_threads=1)
-    return preset, DistillConfig(iterations=iterations, epochs=epochs)
-
-
 def segmenter_dagger(
     name: str = "segmenter-dagger", segmenter_steps: int = 2000, iterations: int = 16,
     epochs: float = 4.0, teacher: str = "explicit-lsd",
@@ -297,7 +288,11 @@ def segmenter_dagger(
     distilled by DAgger (``safeland distill``) from ``teacher``: explicit-lsd on the
     ground-truth mask (privileged), or explicit-learned, the same planner on the job's own
     segmenter (which the student can copy exactly)."""
-    preset, schedule = _student(iterations, epochs)
+    from safeland.train.distill import DistillConfig
+    from safeland.train.presets import train_preset
+
+    preset = train_preset("fast").replace(encoder="segmenter", torch_threads=1, numba_threads=1)
+    schedule = DistillConfig(iterations=iterations, epochs=epochs)
 
     def run_dirs(job: TrainJob) -> list[Path]:
         return [job.out / f"seed{job.seed}-dagger"]
@@ -335,25 +330,20 @@ def segmenter_copy_ppo(
     student, model selection on :func:`validation_scenes` of the job's families."""
     from safeland.train.presets import train_preset
 
-    student, schedule = _student(iterations, epochs)
+    copy = segmenter_dagger(name, segmenter_steps, iterations, epochs, "explicit-learned")
     preset = train_preset("fast-segmenter").replace(**{**COPY_FINETUNE, **preset_changes})
 
     def run_dirs(job: TrainJob) -> list[Path]:
-        return [job.out / f"seed{job.seed}-dagger", job.out / f"seed{job.seed}-ppo"]
+        return [*copy.run_dirs(job), job.out / f"seed{job.seed}-ppo"]
 
     def train(job: TrainJob) -> None:
-        seg = segmenter_path(job)
-        train_segmenter_file(seg, job, segmenter_steps)
-        copy, tuned = run_dirs(job)
-        distill_run(student, copy, job, seg, schedule, "explicit-learned")
+        copy.train(job)
+        student, tuned = run_dirs(job)
         selecting = preset.replace(select_scenes=validation_scenes(job.scenes))
-        train_run(selecting, tuned, job, steps, segmenter=str(seg),
-                  init_from=copy / "model.zip")  # fmt: skip
+        train_run(selecting, tuned, job, steps, segmenter=str(segmenter_path(job)),
+                  init_from=student / "model.zip")  # fmt: skip
 
-    description = (
-        f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from explicit-learned"
-        f" + PPO {_steps(steps)}"
-    )
+    description = f"{copy.description} + PPO {_steps(steps)}"
     return Recipe(name, description, run_dirs, train, explicit_learned_beside)
 
 
