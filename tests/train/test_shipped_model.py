@@ -40,3 +40,17 @@ def test_shipped_segmenter_drives_explicit_learned_on_held_out_urban_scenes():
     agent = make_agent(f"explicit-learned:{DATA / meta['segmenter']}", config)
     result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
     assert result.summary()["success_rate"] >= 0.6  # 8 of 10 measured; just-land: 13 of 50
+
+
+def test_shipped_copy_ppo_policy_records_its_detector_and_lands_on_held_out_urban_scenes():
+    meta = json.loads((DATA / "segmenter-copy-ppo-64.json").read_text())
+    from safeland.agents.detector import file_sha256
+
+    assert file_sha256(DATA / meta["model"]) == meta["sha256"]
+    segmenter = json.loads((DATA / "segmenter-scenes-64.json").read_text())
+    assert meta["segmenter_sha256"] == segmenter["sha256"]  # the shipped detector, inside
+    assert meta["train_scenes"] == segmenter["train_scenes"]
+    agent = make_agent(DATA / meta["model"])
+    config = EnvConfig().replace(scene__name="urban:1000-1049")  # disjoint from training
+    result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
+    assert result.summary()["success_rate"] >= 0.7  # 9 of 10 measured; just-land: 13 of 50
