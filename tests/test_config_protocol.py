@@ -112,6 +112,18 @@ def test_a_collision_is_a_move_ending_more_than_10_cm_from_its_target():
     assert project_collided.tolist() == [True, True]
 
 
+def test_a_move_stops_where_it_first_meets_a_wall():
+    # interaction.py move_3d sends moveto, UnrealCV's swept SetActorLocation: a blocked move
+    # stops short of its target on its straight path, it does not slide along the wall.
+    motion = THESIS.env_config("fov-height-100-300").motion
+    assert motion.wall_contact == "stop" and EnvConfig().motion.wall_contact == "slide"
+    env = LandingEnv(config=THESIS.env_config("fov-height-100-300"))
+    env.reset(options={"pose": (14.88, 0.0, 10.0, 0.0)})
+    _, _, terminated, _, info = env.step(action_index(1, 1, -1))
+    np.testing.assert_allclose(info["position"], [15.0, 0.12, 9.88], atol=1e-9)
+    assert terminated and info["outcome"] == "collision"  # 14 cm short of the target
+
+
 def test_start_poses_whose_probe_move_collides_are_redrawn():
     motion = THESIS.env_config("fov-height-100-300").motion
     assert motion.reset_probe == (0.4, 0.4, -0.2)

@@ -44,6 +44,7 @@ __all__ = [
     "REWARD_PRESETS",
     "reward_preset",
     "ACTION_FRAMES",
+    "WALL_CONTACTS",
     "ACTION_SPACES",
     "MAX_MODEL_BYTES",
     "MAX_RECORDED_STEPS",
@@ -195,6 +196,8 @@ def from_mapping(cls: type, data: Any, label: str | None = None) -> Any:
 
 
 ACTION_FRAMES = ("body", "world")
+WALL_CONTACTS = ("slide", "stop")
+"""How a lattice move blocked by a wall or the ceiling ends (:attr:`MotionConfig.wall_contact`)."""
 ACTION_SPACES = ("lattice", "continuous")
 """``lattice``: the thesis's ``Discrete(27)`` moves; ``continuous``: velocity set-points
 flown through :class:`DynamicsConfig` (the thesis's future work, 6.2)."""
@@ -428,6 +431,12 @@ class MotionConfig:
     """A move collides when it ends more than this many metres from its target. 0: any move
     that a wall or the ceiling stops; the thesis's code: 0.1 (``interaction.py`` ``move_3d``:
     ``error < 10`` cm is no collision)."""
+    wall_contact: str = "slide"
+    """How a lattice move that meets a wall or the ceiling ends: ``slide``, each axis stopped
+    at the boundary it crosses while the others move on; ``stop``, the whole move halted on its
+    straight path where it first meets one, as the thesis's code moved (``interaction.py``
+    ``move_3d`` sends ``vset /camera/0/moveto``, UnrealCV's swept ``SetActorLocation``, which
+    stops short of the target when blocked). One of :data:`WALL_CONTACTS`."""
     reset_probe: tuple[float, float, float] | None = None
     """World-frame probe move (dx, dy, dz) in metres tried from each drawn start pose: a start
     whose probe collides is drawn again. None: no probe; the thesis's code: (0.4, 0.4, -0.2)
@@ -454,6 +463,12 @@ class MotionConfig:
             "MotionConfig.action_frame",
             f"one of {ACTION_FRAMES}",
             self.action_frame,
+        )
+        require(
+            self.wall_contact in WALL_CONTACTS,
+            "MotionConfig.wall_contact",
+            f"one of {WALL_CONTACTS}",
+            self.wall_contact,
         )
         for name in ("x_range", "y_range", "z_range"):
             lo, hi = getattr(self, name)
@@ -1069,6 +1084,9 @@ PROTOCOLS: dict[str, Protocol] = {
             # 10 cm from its target is a collision (interaction.py move_3d).
             ("motion__ceiling", None),
             ("motion__collision_tolerance", 0.1),
+            # moveto is a swept SetActorLocation: a blocked move stops on its path where it
+            # first meets a wall, it does not slide along it.
+            ("motion__wall_contact", "stop"),
             # unrealcv_landing_base.py _reset redraws a start whose move (40, 40, -20) cm
             # collides.
             ("motion__reset_probe", (0.4, 0.4, -0.2)),

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from safeland.config import MotionConfig
+from safeland.config import ConfigError, MotionConfig
 from safeland.sim.motion import (
     DOWN_ACTION,
     LATTICE,
@@ -49,6 +49,28 @@ def test_walls_and_ceiling_collide_and_stop():
     np.testing.assert_allclose(new[2], [0, 0, 25])
     np.testing.assert_allclose(new[3], [0.2, 0.2, 9.8])
     assert new[4, 2] == 0.0  # the floor is not a wall
+
+
+def test_a_stopping_move_ends_where_it_first_meets_a_wall():
+    # wall_contact="stop": the whole move halts at the first wall or ceiling it meets, as
+    # UnrealCV's moveto (a swept SetActorLocation) does; "slide" stops only the blocked axis.
+    stop = MotionConfig(wall_contact="stop", collision_tolerance=0.1)
+    slide = MotionConfig(collision_tolerance=0.1)
+    assert MotionConfig().wall_contact == "slide"
+    pos = np.array([[14.88, 0.0, 10.0], [0.0, 0.0, 24.88], [0.0, 0.0, 10.0]])
+    delta = np.array([[0.2, 0.2, -0.2], [0.2, 0.0, 0.2], [0.2, 0.2, -0.2]])
+    new, collided = apply_move(pos, delta, stop)
+    # 60 % of the way the wall at x = 15 stops it: 0.4 x 0.35 m short of the target
+    np.testing.assert_allclose(new, [[15.0, 0.12, 9.88], [0.12, 0.0, 25.0], [0.2, 0.2, 9.8]])
+    assert collided.tolist() == [True, True, False]
+    new, collided = apply_move(pos, delta, slide)
+    np.testing.assert_allclose(new, [[15.0, 0.2, 9.8], [0.2, 0.0, 25.0], [0.2, 0.2, 9.8]])
+    assert collided.tolist() == [False, False, False]  # 8 cm short of the target
+
+
+def test_wall_contact_is_validated():
+    with pytest.raises(ConfigError, match="MotionConfig.wall_contact"):
+        MotionConfig(wall_contact="bounce")
 
 
 def test_reset_pose_distribution():

@@ -89,23 +89,42 @@ def apply_move(
     positions ``(N, 3)``, stopped at the boundary they hit, and whether each move collided
     ``(N,)``: it ended more than ``motion.collision_tolerance`` metres from its target (0: any
     move a wall or the ceiling stopped; the thesis's code, ``interaction.py`` ``move_3d``:
-    10 cm). The floor is not a wall: reaching it is a touchdown, and the position is kept at
-    or above z = 0.
+    10 cm). With ``motion.wall_contact="slide"`` each axis stops at the boundary it crosses
+    and the others move on; with ``"stop"`` the whole move halts on its straight path where it
+    first meets a wall or the ceiling (the thesis's code: UnrealCV's swept ``moveto``). The
+    floor is not a wall: reaching it is a touchdown, and the position is kept at or above
+    z = 0.
     """
     target = position + delta
     w = flight_area(motion) if walls is None else np.asarray(walls, dtype=np.float64)
     x0, x1, y0, y1 = (w[..., k] for k in range(4))  # scalars, or (N,) per MAV
     x, y, z = target[:, 0], target[:, 1], target[:, 2]
+    reached = target
+    if motion.wall_contact == "stop":
+        t = _free_fraction(position, delta, (x0, x1, y0, y1), motion.top)
+        reached = position + t[:, None] * delta
     clipped = np.empty_like(target)
-    np.clip(x, x0, x1, out=clipped[:, 0])
-    np.clip(y, y0, y1, out=clipped[:, 1])
-    np.minimum(z, motion.top, out=clipped[:, 2])
+    np.clip(reached[:, 0], x0, x1, out=clipped[:, 0])
+    np.clip(reached[:, 1], y0, y1, out=clipped[:, 1])
+    np.minimum(reached[:, 2], motion.top, out=clipped[:, 2])
     if motion.collision_tolerance > 0:
         collided = np.linalg.norm(clipped - target, axis=1) > motion.collision_tolerance
     else:
         collided = (x < x0) | (x > x1) | (y < y0) | (y > y1) | (z > motion.top)
     np.maximum(clipped[:, 2], 0.0, out=clipped[:, 2])
     return clipped, collided
+
+
+def _free_fraction(position: np.ndarray, delta: np.ndarray, walls: tuple, top: float) -> np.ndarray:
+    """Fraction in [0, 1] of each move ``delta`` ``(N, 3)`` from ``position`` made before it
+    first meets a wall (``walls``: x_min, x_max, y_min, y_max) or the ceiling ``top``."""
+    bounds = ((walls[0], walls[1]), (walls[2], walls[3]), (-np.inf, top))
+    t = np.ones(position.shape[0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for axis, (lo, hi) in enumerate(bounds):
+            p, d = position[:, axis], delta[:, axis]
+            t = np.minimum(t, np.where(d > 0, (hi - p) / d, np.where(d < 0, (lo - p) / d, 1.0)))
+    return np.clip(t, 0.0, 1.0)
 
 
 def probe_collides(position: np.ndarray, motion: MotionConfig, walls=None) -> bool:

@@ -52,7 +52,7 @@ def _protocol_lines(study: Study) -> list[str]:
          + ("bootstrapped" if tp.bootstrap_time_limit else "an episode end (no bootstrap)")),
         ("moves", f"{m.action_frame} frame"),
         ("ceiling", f"{ceiling}; collision: a move ending > {m.collision_tolerance:g} m from "
-         f"its target; start probe {m.reset_probe or 'none'}"),
+         f"its target; a blocked move: {m.wall_contact}; start probe {m.reset_probe or 'none'}"),
         ("observation", f"{cfg.camera.width} x {cfg.camera.height} image, encoder "
          f"{study.encoder}, altitude as {tp.altitude_input}"),
         ("networks", f"actor {list(tp.pi_layers)} {tp.activation}, critic {list(tp.vf_layers)} "
