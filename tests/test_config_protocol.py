@@ -124,6 +124,21 @@ def test_a_move_stops_where_it_first_meets_a_wall():
     assert terminated and info["outcome"] == "collision"  # 14 cm short of the target
 
 
+def test_a_move_that_collides_and_touches_down_is_a_touchdown():
+    # unrealcv_landing_base.py _step: the touchdown decides the outcome; a collision adds its
+    # -500 and ends the episode only "and not info['Success']".
+    assert THESIS.env_config("early-termination").task.touchdown_over_collision
+    for proto, outcome, landed in (
+        (THESIS, "unsafe-landing", -1000.0),
+        (PROJECT, "collision", -500.0),
+    ):
+        env = LandingEnv(config=proto.env_config("fov-height-100-300"))
+        env.reset(options={"pose": (14.9, 0.0, 0.65, 0.0)})
+        _, _, terminated, _, info = env.step(action_index(1, 0, -1))
+        assert terminated and info["outcome"] == outcome
+        assert info["reward_landed"] == landed
+
+
 def test_start_poses_whose_probe_move_collides_are_redrawn():
     motion = THESIS.env_config("fov-height-100-300").motion
     assert motion.reset_probe == (0.4, 0.4, -0.2)

@@ -688,6 +688,13 @@ class TaskConfig:
     """Cut the episode when the stationary action is chosen ``trigger_limit`` times."""
     trigger_limit: int = 3
     """Stationary actions in one episode that end it under early termination."""
+    touchdown_over_collision: bool = False
+    """A move that collides and ends below :attr:`touchdown_height` counts as the touchdown
+    (success or unsafe landing), and an unsafe one pays the collision penalty on top of the
+    unsafe-landing penalty. The thesis's code (``unrealcv_landing_base.py`` ``_step``):
+    ``reward_mask_height`` decides the touchdown, then a collision adds -500 and ends the
+    episode only ``and not info['Success']``. False (the project's rule): a collision,
+    whatever the altitude."""
     observe_geofence: bool = False
     """Add ``geofence`` to the observation: x and y normalised to the flight area's walls
     (in [-1, 1]) and the heading (cos yaw, sin yaw), as GPS, a compass and a geofence tell a
@@ -1096,6 +1103,9 @@ PROTOCOLS: dict[str, Protocol] = {
             ("reward__timeout_penalty", 0.0),
             # unrealcv_landing_base.py _step: "# info['Reward']+= -500" at the third trigger.
             ("reward__early_stop_penalty", 0.0),
+            # unrealcv_landing_base.py _step: the touchdown decides a move that also collided;
+            # the collision's -500 is added unless the landing succeeded.
+            ("task__touchdown_over_collision", True),
         ),
         # lander.py tests in the training env; the baselines ran in that env too.
         test_early_termination=True,

@@ -73,6 +73,17 @@ def test_total_reward_eq_5_5():
     assert terms["reward_height"][1] == pytest.approx(-204.6785, abs=1e-3)
 
 
+def test_an_unsafe_touchdown_that_also_collided_pays_both_penalties():
+    # unrealcv_landing_base.py _step: -500 from reward_mask_height at an unsafe touchdown,
+    # then -500 more for the collision; a successful one pays nothing for its collision.
+    cfg = reward_preset("early-termination")
+    outcome = np.array([Outcome.UNSAFE_LANDING, Outcome.SUCCESS, Outcome.UNSAFE_LANDING])
+    args = (np.zeros(3), np.full(3, 0.5), np.ones(3, np.int64), outcome, cfg)
+    terms = reward_terms(*args, collided=np.array([True, True, False]))
+    np.testing.assert_array_equal(terms["reward_landed"], [-1000, 500, -500])
+    np.testing.assert_array_equal(reward_terms(*args)["reward_landed"], [-500, 500, -500])
+
+
 def test_crash_pays_its_own_penalty():
     cfg = reward_preset("continuous")
     assert has_landed(np.array([Outcome.CRASH]), cfg)[0] == -cfg.crash_penalty == -10.0

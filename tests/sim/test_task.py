@@ -35,3 +35,15 @@ def test_without_speeds_the_lattice_rules_are_unchanged():
     args = (np.array([0.5, 0.5]), np.array([False, False]), np.array([0.9, 0.1]),
             np.ones(2, np.int64), np.zeros(2, np.int64), task)  # fmt: skip
     assert classify_outcome(*args).tolist() == [Outcome.SUCCESS, Outcome.UNSAFE_LANDING]
+
+
+def test_a_colliding_touchdown_is_a_touchdown_when_touchdown_comes_first():
+    # unrealcv_landing_base.py _step: reward_mask_height decides success at z < 60 cm, and a
+    # collision ends the episode as a failure only "and not info['Success']".
+    z, collided, landable = [0.5, 0.5, 3.0], [True, True, True], [0.9, 0.1, 0.9]
+    first = TaskConfig(touchdown_over_collision=True)
+    assert TaskConfig().touchdown_over_collision is False
+    assert _classify(z, collided, landable, [False] * 3, first).tolist() == [
+        Outcome.SUCCESS, Outcome.UNSAFE_LANDING, Outcome.COLLISION,
+    ]  # fmt: skip
+    assert _classify(z, collided, landable, [False] * 3).tolist() == [Outcome.COLLISION] * 3

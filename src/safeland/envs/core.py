@@ -469,7 +469,8 @@ class LandingCore:
         outcome = classify_outcome(
             z, collided, self.landable, self.steps, self.triggers, cfg.task, too_fast
         )
-        terms = reward_terms(self.landable, z, self.steps, outcome, cfg.reward)
+        both = collided if cfg.task.touchdown_over_collision else None
+        terms = reward_terms(self.landable, z, self.steps, outcome, cfg.reward, both)
         terminated = np.isin(outcome, _TERMINAL_CODES)
         truncated = outcome == Outcome.TIMEOUT
         info = {

@@ -71,15 +71,24 @@ def reward_terms(
     steps: np.ndarray,
     outcome: np.ndarray,
     config: RewardConfig,
+    collided: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Every weighted term of thesis eq. 4.4 / 5.5 and their sum, each ``(N,)``.
 
     R = c_FOV R_FOV(l) - c_Height tanh(z / height_scale) + hasLanded + c_Step R_Step(s)
+
+    ``collided`` (``(N,)`` bool, or None) marks moves that also collided: an unsafe landing
+    among them pays ``collision_penalty`` in hasLanded as well, as the thesis's code adds its
+    -500 for a collision to the -500 of the unsafe touchdown (``unrealcv_landing_base.py``
+    ``_step``; with :attr:`~safeland.config.TaskConfig.touchdown_over_collision`).
     """
     fov = config.c_fov * fov_reward(l)
     height = -config.c_height * height_penalty(np.asarray(z) / config.height_scale)
     step = config.c_step * step_penalty(steps)
     landed = has_landed(outcome, config)
+    if collided is not None:
+        both = np.asarray(collided, dtype=bool) & (np.asarray(outcome) == Outcome.UNSAFE_LANDING)
+        landed = landed - config.collision_penalty * both
     return {
         "reward_fov": fov,
         "reward_height": height,

@@ -56,12 +56,13 @@ def classify_outcome(
 ) -> np.ndarray:
     """Outcome code per env after a step, by precedence.
 
-    Collision first (a swept move that hit a wall or the ceiling), then a crash (a touchdown
-    with ``too_fast`` set, :func:`touchdown_too_fast`: whatever the ground; the continuous
-    task only, ``None`` for lattice moves), then touchdown (z < touchdown height: success
-    when l > success threshold, else unsafe), then early stop (the ``trigger_limit``-th
-    stationary action, when early termination is on), then the time limit
-    (steps >= max_steps). Otherwise the episode runs on.
+    Collision first (a swept move that hit a wall or the ceiling; with
+    ``task.touchdown_over_collision``, as in the thesis's code, only one that did not touch
+    down), then a crash (a touchdown with ``too_fast`` set, :func:`touchdown_too_fast`:
+    whatever the ground; the continuous task only, ``None`` for lattice moves), then
+    touchdown (z < touchdown height: success when l > success threshold, else unsafe), then
+    early stop (the ``trigger_limit``-th stationary action, when early termination is on),
+    then the time limit (steps >= max_steps). Otherwise the episode runs on.
     """
     out = np.full(np.shape(z), Outcome.RUNNING, dtype=np.int64)
     out[steps >= task.max_steps] = Outcome.TIMEOUT
@@ -72,6 +73,8 @@ def classify_outcome(
     out[touchdown & ~(landable > task.success_threshold)] = Outcome.UNSAFE_LANDING
     if too_fast is not None:
         out[touchdown & too_fast] = Outcome.CRASH
+    if task.touchdown_over_collision:
+        collided = collided & ~touchdown
     out[collided] = Outcome.COLLISION
     return out
 

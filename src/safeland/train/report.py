@@ -53,6 +53,8 @@ def _protocol_lines(study: Study) -> list[str]:
         ("moves", f"{m.action_frame} frame"),
         ("ceiling", f"{ceiling}; collision: a move ending > {m.collision_tolerance:g} m from "
          f"its target; a blocked move: {m.wall_contact}; start probe {m.reset_probe or 'none'}"),
+        ("a move that collides and touches down", "a touchdown (an unsafe one pays the "
+         "collision penalty too)" if t.touchdown_over_collision else "a collision"),
         ("observation", f"{cfg.camera.width} x {cfg.camera.height} image, encoder "
          f"{study.encoder}, altitude as {tp.altitude_input}"),
         ("networks", f"actor {list(tp.pi_layers)} {tp.activation}, critic {list(tp.vf_layers)} "
