@@ -442,8 +442,10 @@ class MotionConfig:
     whose probe collides is drawn again. None: no probe; the thesis's code: (0.4, 0.4, -0.2)
     (``unrealcv_landing_base.py`` ``_reset``: ``move_3d(cam_id, 40, 40, -20)``)."""
     yaw_integer_degrees: bool = True
-    """Reset yaw as a uniform integer number of degrees in [0, 360) as the thesis's code does;
-    ``False`` draws it uniform in [0, 2 pi)."""
+    """Reset yaw as a uniform integer number of degrees in [0, 360), as the thesis's code
+    draws integer degrees (its ``random.randint(0, 360)`` includes 360, the same heading as 0,
+    which is so twice as likely there as any other: left, a 1/361 difference); ``False`` draws
+    it uniform in [0, 2 pi)."""
     action_space: str = "lattice"
     """``lattice``: ``Discrete(27)`` moves of :attr:`step` (thesis 3.4); ``continuous``:
     ``Box(-1, 1, (4,))`` body-frame velocity set-points and a yaw rate, flown by the dynamics
