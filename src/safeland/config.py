@@ -1113,7 +1113,9 @@ PROTOCOLS: dict[str, Protocol] = {
         test_early_termination=True,
         # lander.py test loop: action = dist.sample().
         test_actions=("sampled", "greedy"),
-        # model.py at c969f3d / 4cebfbd (datasets 15, 16): ReLU in the actor.
+        # model.py at 4cebfbd (dataset 16, reward.py scale=100): ReLU in the actor. Dataset 15
+        # (c969f3d) had the ReLU with scale 300, but the 100/300 run examples/replay.py replays
+        # is dataset 14 (LeakyReLU).
         actor_activation=(("fov-height-100-100", "relu"),),
         # unrealcv_landing_base.py: resolution=(320, 240).
         mobilenet_camera=(320, 240),
