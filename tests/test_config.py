@@ -7,6 +7,8 @@ from safeland.config import (
     EnvConfig,
     MotionConfig,
     TaskConfig,
+    load_json,
+    load_yaml,
     require,
     reward_preset,
 )
@@ -106,6 +108,22 @@ def test_require_names_the_field_what_is_allowed_and_the_value():
         require(False, "X.y", "> 0 metres", -1.5)
     with pytest.raises(ConfigError, match=r"^X\.name must be one of \['a'\], got 'b'$"):
         require(False, "X.name", "one of ['a']", "b")
+
+
+def test_documents_refuse_aliases_and_nesting_past_the_recursion_limit():
+    import json
+
+    import yaml
+
+    assert load_yaml("a: [1, {b: x}]\n") == {"a": [1, {"b": "x"}]}
+    assert load_json('{"a": [1]}') == {"a": [1]}
+    with pytest.raises(yaml.YAMLError, match=r"alias \*p"):
+        load_yaml("a: &p [x, x]\nb: [*p, *p]\n")
+    with pytest.raises(yaml.YAMLError, match="nested too deeply"):
+        load_yaml("[" * 100_000 + "]" * 100_000)
+    for text in ("[" * 100_000 + "]" * 100_000, b"[" * 100_000):
+        with pytest.raises(json.JSONDecodeError, match="nested too deeply"):
+            load_json(text)
 
 
 def test_fields_are_checked_and_normalised_from_their_annotations():

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 import math
 import numbers
 import types
@@ -55,6 +56,8 @@ __all__ = [
     "field_types",
     "replace_fields",
     "from_mapping",
+    "load_json",
+    "load_yaml",
     "TEST_ACTIONS",
     "Protocol",
     "PROTOCOLS",
@@ -71,6 +74,40 @@ def require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
     <value!r>"``: the check every config and options dataclass validates its fields with."""
     if not ok:
         raise ConfigError(f"{field_name} must be {allowed}, got {value!r}")
+
+
+def load_json(text: str | bytes) -> Any:
+    """``json.loads(text)`` of a file a user passes in. A document nested past Python's
+    recursion limit (json raises ``RecursionError``) raises :class:`json.JSONDecodeError`, as
+    any other text that does not decode does."""
+    try:
+        return json.loads(text)
+    except RecursionError:
+        doc = text if isinstance(text, str) else ""
+        raise json.JSONDecodeError("nested too deeply", doc, 0) from None
+
+
+def load_yaml(text: str) -> Any:
+    """``yaml.safe_load(text)`` of a file a user passes in, without aliases (``*name``): an
+    alias stands for its anchor's whole value wherever the reader walks it, so a few hundred
+    bytes of nested aliases stand for billions of items. An alias, and a document nested past
+    Python's recursion limit, raise :class:`yaml.YAMLError` naming the reason."""
+    import yaml
+
+    class _NoAliases(yaml.SafeLoader):
+        def compose_node(self, parent: Any, index: Any) -> Any:
+            if self.check_event(yaml.AliasEvent):
+                event = self.peek_event()
+                raise yaml.composer.ComposerError(
+                    None, None, f"alias *{event.anchor} found: aliases are not allowed",
+                    event.start_mark,
+                )  # fmt: skip
+            return super().compose_node(parent, index)
+
+    try:
+        return yaml.load(text, Loader=_NoAliases)  # noqa: S506 - a SafeLoader
+    except RecursionError:
+        raise yaml.YAMLError("nested too deeply") from None
 
 
 @functools.cache

@@ -134,3 +134,20 @@ def test_backend_options_replace_fields_of_the_given_or_default_options():
         backend_options("airsim", None, backend="x")
     with pytest.raises(ConfigError, match="UnrealCVOptions.port must be a TCP port"):
         backend_options("unrealcv", None, port=0)
+
+
+ALIASES = "backend: unrealcv\ntargets:\n  a0: &a0 [x, x, x]\n  a1: &a1 [*a0, *a0, *a0]\nport: *a1\n"
+"""Nested YAML aliases: each level multiplies what the reader expands (9 levels of 9 in a few
+hundred bytes stand for billions of items)."""
+
+
+def test_yaml_aliases_and_deep_nesting_are_refused_naming_the_file(tmp_path):
+    (tmp_path / "s.yaml").write_text(ALIASES)
+    with pytest.raises(ConfigError, match=r"s\.yaml.*not valid YAML.*alias"):
+        load_settings(tmp_path / "s.yaml")
+    (tmp_path / "s.json").write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ConfigError, match=r"s\.json.*not valid JSON.*nested too deeply"):
+        load_settings(tmp_path / "s.json")
+    (tmp_path / "d.yaml").write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ConfigError, match=r"d\.yaml.*not valid YAML.*nested too deeply"):
+        load_settings(tmp_path / "d.yaml")

@@ -135,6 +135,16 @@ def test_unreadable_and_missing_files_named(ortho):
         make_scene(SceneConfig(name=str(d / "bad.json")))
 
 
+def test_yaml_aliases_in_scene_and_classes_files_are_refused(ortho):
+    _, d = ortho
+    (d / "scene.yaml").write_text("image: &p ortho.png\nsafe_mask: *p\nmetres: 40\n")
+    with pytest.raises(ConfigError, match=r"scene\.yaml.*cannot be parsed.*alias \*p"):
+        make_scene(SceneConfig(name=str(d / "scene.yaml")))
+    (d / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(ConfigError, match=r"deep\.json.*cannot be parsed.*nested too deeply"):
+        make_scene(SceneConfig(name=str(d / "deep.json")))
+
+
 def test_missing_metres_named(ortho):
     _, d = ortho
     with pytest.raises(ConfigError, match=r"ortho\.png.*metres"):

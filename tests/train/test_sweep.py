@@ -153,6 +153,12 @@ def test_sweep_files_are_bounded_yaml(tmp_path):
     path.write_text("train: !!python/object:os.system {}\n")
     with pytest.raises(ConfigError, match="is not YAML"):  # safe_load builds no objects
         read_sweep_file(path)
+    path.write_text("a: &a [x, x, x]\nb: &b [*a, *a, *a]\ntrain: {preset: *b}\n")
+    with pytest.raises(ConfigError, match=r"is not YAML.*alias \*a"):  # no alias expands
+        read_sweep_file(path)
+    path.write_text("[" * 30_000 + "]" * 30_000)
+    with pytest.raises(ConfigError, match="is not YAML.*nested too deeply"):
+        read_sweep_file(path)
     with pytest.raises(FileNotFoundError, match="does not exist"):
         read_sweep_file(tmp_path / "missing.yaml")
     path.write_text("train: {preset: fast}\n")

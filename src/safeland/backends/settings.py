@@ -21,7 +21,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from safeland.config import ConfigError, EnvConfig, check_fields, replace_fields, require
+from safeland.config import (
+    ConfigError,
+    EnvConfig,
+    check_fields,
+    load_json,
+    load_yaml,
+    replace_fields,
+    require,
+)
 
 __all__ = [
     "UnrealCVOptions",
@@ -357,12 +365,12 @@ def load_settings(path: str | os.PathLike) -> EngineSettings:
                 "reading YAML settings needs PyYAML: pip install 'safeland[unrealcv]'"
             ) from None
         try:
-            data = yaml.safe_load(text)
+            data = load_yaml(text)
         except yaml.YAMLError as exc:
             raise ConfigError(f"settings file {str(p)!r} is not valid YAML: {exc}") from None
     elif suffix == ".json":
         try:
-            data = json.loads(text)
+            data = load_json(text)
         except json.JSONDecodeError as exc:
             raise ConfigError(f"settings file {str(p)!r} is not valid JSON: {exc}") from None
     else:

@@ -64,6 +64,7 @@ from safeland.config import (
     ConfigError,
     EnvConfig,
     EvaluationConfig,
+    load_yaml,
     require,
 )
 from safeland.evaluation.stats import wilson_interval
@@ -247,7 +248,7 @@ def read_sweep_file(path: str | Path) -> Sweep:
     except ImportError as exc:
         raise ImportError(f"sweep files are YAML ({exc}): pip install pyyaml") from None
     try:
-        doc = yaml.safe_load(data.decode("utf-8"))
+        doc = load_yaml(data.decode("utf-8"))
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         raise ConfigError(f"sweep file {str(path)!r} is not YAML: {exc}") from None
     try:

@@ -39,14 +39,13 @@ raises :class:`~safeland.config.ConfigError` naming the file.
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import warnings
 from typing import Any
 
 import numpy as np
 
-from safeland.config import ConfigError, SceneConfig
+from safeland.config import ConfigError, SceneConfig, load_json, load_yaml
 from safeland.sim.scene import Scene, check_walls
 
 __all__ = ["load_file_scene", "read_scene_file", "read_classes", "DESCRIPTOR_SUFFIXES"]
@@ -106,13 +105,13 @@ def _read_mapping(path: str, what: str) -> Any:
             text = fh.read()
         if path.lower().endswith((".yaml", ".yml")):
             try:
-                import yaml
+                import yaml  # noqa: F401 - load_yaml's
             except ImportError:
                 raise ImportError(
                     f"reading {path!r} needs PyYAML: pip install 'safeland[scenes]'"
                 ) from None
-            return yaml.safe_load(text)
-        return json.loads(text)
+            return load_yaml(text)
+        return load_json(text)
     except ImportError:
         raise
     except Exception as exc:  # OSError, UnicodeDecodeError, JSON's ValueError, yaml.YAMLError
