@@ -87,8 +87,13 @@ def test_a_gym_unrealcv_style_file_loads(tmp_path):
         ({"reset_area": [0, 1, 2]}, "reset_area must be"),
         ({"success_th": 1.5}, "TaskConfig.success_threshold"),
         ({"backend": "airsim", "timeout": 0.5}, "AirSimOptions.timeout"),
+        ({"backend": ["unrealcv"]}, "backend must be one of"),
+        ({"targets": {"FloorGood": 5}}, r"targets\['FloorGood'\] must be a list of object"),
+        ({"targets": ["FloorGood"]}, "targets must be a mapping"),
+        ({"targets": {"FloorGood": ["a"]}, "target_object": ["FloorGood"]},
+         "target_object must be a key of targets"),
     ],
-)
+)  # fmt: skip
 def test_bad_settings_name_the_key(data, message):
     with pytest.raises(ConfigError, match=message) as err:
         settings_from_dict(data, source="my.yaml")

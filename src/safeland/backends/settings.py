@@ -293,7 +293,7 @@ def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: settings must be a mapping, got {type(data).__name__}")
     backend = data.get("backend", "unrealcv")
-    if backend not in BACKEND_OPTIONS:
+    if not isinstance(backend, str) or backend not in BACKEND_OPTIONS:
         raise ConfigError(
             f"{source}: backend must be one of {sorted(BACKEND_OPTIONS)}, got {backend!r}"
         )
@@ -329,8 +329,17 @@ def settings_from_dict(data: dict[str, Any], source: str = "<dict>",
         overrides.setdefault("motion__ceiling", z1)
     if "targets" in data and "safe_objects" not in data and backend == "unrealcv":
         # gym-unrealcv: targets maps a category to object names; the target_object's are safe.
-        target = data.get("target_object", "FloorGood")
-        names = data["targets"].get(target) if isinstance(data["targets"], dict) else None
+        targets, target = data["targets"], data.get("target_object", "FloorGood")
+        if not isinstance(targets, dict):
+            raise ConfigError(f"{source}: targets must be a mapping of a category to object "
+                              f"names, got {targets!r}")  # fmt: skip
+        if not isinstance(target, str) or (target not in targets and "target_object" in data):
+            raise ConfigError(f"{source}: target_object must be a key of targets "
+                              f"{sorted(map(str, targets))}, got {target!r}")  # fmt: skip
+        names = targets.get(target)
+        if names is not None and not isinstance(names, list):
+            raise ConfigError(f"{source}: targets[{target!r}] must be a list of object "
+                              f"names, got {names!r}")  # fmt: skip
         if names:
             opts["safe_objects"] = tuple(names)
     if opts.get("env_bin") and base_dir and not os.path.isabs(opts["env_bin"]):
