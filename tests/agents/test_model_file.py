@@ -8,6 +8,7 @@ import json
 import pickle
 import shutil
 import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -157,3 +158,17 @@ def test_a_continuous_model_is_rebuilt_and_its_payload_never_run(tmp_path):
     assert not marker.exists()
     assert model.action_space.shape == (4,) and float(model.action_space.low[0]) == -1.0
     assert "vertical_speed" in model.observation_space.spaces
+
+
+SHIPPED = Path(__file__).resolve().parents[2] / "src/safeland/data/fast-checkerboard-64.zip"
+
+
+def test_data_nested_past_the_recursion_limit_is_named(tmp_path):
+    with zipfile.ZipFile(SHIPPED) as zin:
+        members = {n: zin.read(n) for n in zin.namelist()}
+    members["data"] = b"[" * 100_000
+    with zipfile.ZipFile(tmp_path / "deep.zip", "w") as zout:
+        for name, blob in members.items():
+            zout.writestr(name, blob)
+    with pytest.raises(ModelFileError, match=r"deep\.zip.*entry 'data'.*nested too deeply"):
+        read_model_file(tmp_path / "deep.zip")

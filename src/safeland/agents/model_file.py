@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import MAX_MODEL_BYTES, CameraConfig
+from safeland.config import MAX_MODEL_BYTES, CameraConfig, load_json
 
 __all__ = ["ModelFile", "ModelFileError", "read_model_file", "load_model", "algorithm_of"]
 
@@ -87,7 +87,7 @@ def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> Model
             f"model file {str(path)!r} is not a readable zip: {type(exc).__name__}: {exc}"
         ) from None
     try:
-        data = json.loads(text)
+        data = load_json(text)
     except json.JSONDecodeError as exc:
         raise ModelFileError(f"model file {str(path)!r}: entry 'data' is not JSON: {exc}") from None
     if not isinstance(data, dict):

@@ -12,6 +12,7 @@ from safeland.config import (
     ConfigError,
     EnvConfig,
     EvaluationConfig,
+    load_json,
 )
 from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET, EVALUATION_SEED_STRIDE
 
@@ -114,7 +115,7 @@ def read_config_file(path: Path) -> EnvConfig:
     if not path.is_file():
         raise FileNotFoundError(f"--config file {str(path)!r} does not exist")
     try:
-        data = json.loads(path.read_bytes().decode("utf-8"))
+        data = load_json(path.read_bytes().decode("utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"--config file {str(path)!r} is not JSON: {exc}") from None
     if isinstance(data, dict) and "env" in data:

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import ConfigError, EnvConfig, EvaluationConfig, from_mapping
+from safeland.config import ConfigError, EnvConfig, EvaluationConfig, from_mapping, load_json
 from safeland.evaluation.runner import (
     CONTINUOUS_OUTCOMES,
     EPISODE_FIELDS,
@@ -200,7 +200,7 @@ def _csv_cell(value: Any) -> Any:
 
 def _read_json(path: Path) -> Any:
     try:
-        return json.loads(path.read_bytes().decode("utf-8"))
+        return load_json(path.read_bytes().decode("utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"result file {str(path)!r} is not JSON: {exc}") from None
 

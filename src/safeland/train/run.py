@@ -35,6 +35,7 @@ from safeland.config import (
     EnvConfig,
     RewardConfig,
     from_mapping,
+    load_json,
     require,
     reward_preset,
 )
@@ -206,7 +207,7 @@ def _restore_saved_reward_statistics(env: Any, meta: Path) -> None:
         return
     where = f"checkpoint file {str(meta)!r}"
     try:
-        doc = json.loads(meta.read_text())
+        doc = load_json(meta.read_text())
     except ValueError as exc:
         raise CheckpointError(f"{where} is not valid JSON: {exc}") from None
     if not isinstance(doc, dict):
@@ -541,7 +542,7 @@ def _read_run(out: Path) -> dict:
     if not path.is_file():
         raise CheckpointError(f"{str(path)!r} does not exist: {str(out)!r} holds no run to resume")
     try:
-        record = json.loads(path.read_text())
+        record = load_json(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from None
     if not isinstance(record, dict):

@@ -64,6 +64,7 @@ from safeland.config import (
     ConfigError,
     EnvConfig,
     EvaluationConfig,
+    load_json,
     load_yaml,
     require,
 )
@@ -492,7 +493,7 @@ class SweepDir:
                 "(run safeland sweep SPEC.yaml --out DIR first)"
             )
         try:
-            return Sweep.from_dict(json.loads(self.record.read_text()))
+            return Sweep.from_dict(load_json(self.record.read_text()))
         except (json.JSONDecodeError, KeyError, TypeError, ConfigError) as exc:
             raise ValueError(f"sweep record {str(self.record)!r} is damaged: {exc}") from None
 
