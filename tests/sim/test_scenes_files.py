@@ -145,6 +145,22 @@ def test_yaml_aliases_in_scene_and_classes_files_are_refused(ortho):
         make_scene(SceneConfig(name=str(d / "deep.json")))
 
 
+def test_only_png_jpeg_and_tiff_are_decoded(ortho, monkeypatch):
+    # An EPS file is decoded by running Ghostscript, a PostScript interpreter: a scene image
+    # named .png but holding PostScript must be refused before any decoder runs it.
+    from PIL import EpsImagePlugin
+
+    _, d = ortho
+    ran = []
+    monkeypatch.setattr(EpsImagePlugin, "Ghostscript", lambda *a, **k: ran.append(a))
+    (d / "photo.png").write_text("%!PS-Adobe-3.0 EPSF-3.0\n%%BoundingBox: 0 0 8 8\nshowpage\n")
+    with pytest.raises(
+        ConfigError, match=r"photo\.png.*not a readable image \(PNG, JPEG or TIFF\)"
+    ):
+        make_scene(_cfg(d, image=str(d / "photo.png")))
+    assert not ran
+
+
 def test_missing_metres_named(ortho):
     _, d = ortho
     with pytest.raises(ConfigError, match=r"ortho\.png.*metres"):

@@ -68,16 +68,21 @@ def _pillow():
     return Image
 
 
+IMAGE_FORMATS = ("PNG", "JPEG", "TIFF")
+"""The Pillow formats a file scene's images are decoded as, whatever their names say: other
+decoders are not run on them (Pillow's EPS reader, for one, runs Ghostscript)."""
+
+
 def _read_image(path: str, what: str, max_pixels: int):
-    """The image at ``path``, refused before decoding when its header announces more than
-    ``max_pixels`` pixels (:attr:`SceneConfig.max_image_pixels`)."""
+    """The image at ``path`` (one of :data:`IMAGE_FORMATS`), refused before decoding when its
+    header announces more than ``max_pixels`` pixels (:attr:`SceneConfig.max_image_pixels`)."""
     Image = _pillow()
     if not os.path.isfile(path):
         raise ConfigError(f"{what} file {path!r} does not exist")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # checked below
-            with Image.open(path) as im:  # reads the header only
+            with Image.open(path, formats=IMAGE_FORMATS) as im:  # reads the header only
                 width, height = im.size
                 if width * height > max_pixels:
                     raise ConfigError(
@@ -94,7 +99,10 @@ def _read_image(path: str, what: str, max_pixels: int):
             f"{max_pixels})"
         ) from None
     except Exception as exc:  # Pillow raises several types for bad files
-        raise ConfigError(f"{what} file {path!r} is not a readable image: {exc}") from None
+        raise ConfigError(
+            f"{what} file {path!r} is not a readable image ({', '.join(IMAGE_FORMATS[:-1])} "
+            f"or {IMAGE_FORMATS[-1]}): {exc}"
+        ) from None
 
 
 def _read_mapping(path: str, what: str) -> Any:
