@@ -57,6 +57,23 @@ def test_scene_file_with_relative_paths(ortho, tmp_path):
     assert loaded.extent == (-20.0, 20.0, -20.0, 20.0)
 
 
+@pytest.mark.parametrize("outside", ["../ortho.png", "sub/../../ortho.png", "ABSOLUTE"])
+def test_scene_file_paths_stay_in_its_folder(ortho, outside):
+    _, d = ortho
+    (d / "site").mkdir()
+    image = str(d / "ortho.png") if outside == "ABSOLUTE" else outside
+    (d / "site" / "scene.json").write_text(
+        json.dumps({"image": image, "safe_mask": "mask.png", "metres": 40})
+    )
+    with pytest.raises(ConfigError, match=r"scene\.json.*'image'.*inside the scene file's folder"):
+        make_scene(SceneConfig(name=str(d / "site" / "scene.json")))
+    (d / "site" / "scene.json").write_text(  # an absolute path inside the folder is fine
+        json.dumps({"image": str(d / "site" / "o.png"), "safe_mask": "o.png", "metres": 40})
+    )
+    with pytest.raises(ConfigError, match=r"o\.png.*does not exist"):
+        make_scene(SceneConfig(name=str(d / "site" / "scene.json")))
+
+
 def test_label_image_with_class_mapping_yaml(tmp_path):
     labels = np.zeros((20, 30), np.uint8)
     labels[:, 10:20] = 1  # grass

@@ -14,7 +14,8 @@ covering ``metres = (width, height)`` of ground centred on the origin, plus eith
   (an id may be an integer, an ``[r, g, b]`` list or a ``"#rrggbb"`` string).
 
 A scene file (``*.json``, ``*.yaml``, ``*.yml``) holds the same fields, with paths relative
-to the scene file::
+to the scene file's folder and inside it (no ``..`` out of it, no absolute path elsewhere;
+a symbolic link in the folder is followed)::
 
     image: ortho.tif
     labels: labels.png
@@ -140,7 +141,13 @@ def read_scene_file(path: str) -> dict[str, Any]:
     out = dict(data)
     for key in ("image", "safe_mask", "labels", "classes"):
         if out.get(key) is not None:
-            out[key] = os.path.join(base, str(out[key]))
+            full = os.path.normpath(os.path.join(base, str(out[key])))
+            if not isinstance(out[key], str) or os.path.commonpath([base, full]) != base:
+                raise ConfigError(
+                    f"scene file {path!r}: {key!r} must be a path inside the scene file's "
+                    f"folder {base!r}, got {out[key]!r}"
+                )
+            out[key] = full
     if out.get("metres") is not None:
         m = out["metres"]
         out["metres"] = (float(m), float(m)) if isinstance(m, (int, float)) else tuple(m)
