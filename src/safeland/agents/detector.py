@@ -13,12 +13,14 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from safeland.agents.model_file import check_unpacked_size
 from safeland.config import ConfigError
 
 try:
@@ -174,6 +176,13 @@ def load_segmenter(path: str | Path) -> tuple[SafeGroundNet, dict[str, Any]]:
         raise SegmenterFileError(f"{where} does not exist")
     if path.stat().st_size > MAX_SEGMENTER_BYTES:
         raise SegmenterFileError(f"{where} is larger than {MAX_SEGMENTER_BYTES} bytes")
+    try:
+        with zipfile.ZipFile(path) as zf:  # torch's file format; a record may be deflated
+            check_unpacked_size(zf, where, MAX_SEGMENTER_BYTES, SegmenterFileError)
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise SegmenterFileError(
+            f"{where} is not a safeland segmenter ({type(exc).__name__})"
+        ) from None
     try:
         doc = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - any unreadable file gets the same one line

@@ -31,7 +31,14 @@ import numpy as np
 
 from safeland.config import MAX_MODEL_BYTES, CameraConfig, load_json
 
-__all__ = ["ModelFile", "ModelFileError", "read_model_file", "load_model", "algorithm_of"]
+__all__ = [
+    "ModelFile",
+    "ModelFileError",
+    "read_model_file",
+    "load_model",
+    "algorithm_of",
+    "check_unpacked_size",
+]
 
 _MEMBERS = ("data", "policy.pth")
 """Members every SB3 model zip has."""
@@ -55,6 +62,17 @@ class ModelFile:
         return ModelFileError(f"model file {str(self.path)!r}: entry {entry!r} {why}")
 
 
+def check_unpacked_size(
+    zf: zipfile.ZipFile, where: str, max_bytes: int, error: type[ValueError] = ModelFileError
+) -> None:
+    """Refuse (``error`` naming ``where``) a zip whose members declare more than
+    ``max_bytes`` unpacked in all: zipfile and torch allocate what a member declares, and a
+    deflated member may declare a thousand times its packed size (a decompression bomb)."""
+    unpacked = sum(i.file_size for i in zf.infolist())
+    if unpacked > max_bytes:
+        raise error(f"{where} unpacks to {unpacked} bytes, over {max_bytes}")
+
+
 def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> ModelFile:
     """Read ``path`` into memory (at most ``max_bytes``), hash it and parse its ``data``."""
     path = Path(path)
@@ -73,11 +91,7 @@ def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> Model
                     f"model file {str(path)!r} is not a Stable-Baselines3 model zip "
                     f"(missing {missing})"
                 )
-            unpacked = sum(i.file_size for i in infos.values())
-            if unpacked > max_bytes:
-                raise ModelFileError(
-                    f"model file {str(path)!r} unpacks to {unpacked} bytes, over {max_bytes}"
-                )
+            check_unpacked_size(zf, f"model file {str(path)!r}", max_bytes)
             bad = zf.testzip()
             if bad is not None:
                 raise ModelFileError(f"model file {str(path)!r} is corrupted (member {bad!r})")
