@@ -92,3 +92,33 @@ def past_the_walls_scene(tmp_path) -> Path:
 def past_the_walls_writer():
     """:func:`write_past_the_walls_scene` itself, for scenes with walls of their own."""
     return write_past_the_walls_scene
+
+
+def write_torch_bomb(path: Path, doc: dict, elements: int) -> Path:
+    """``torch.save(doc)`` to ``path`` with its one 1000-element float tensor grown to
+    ``elements`` zeros and every record deflated: ``4 * elements`` bytes of tensor that pack
+    into about a thousandth of that (a decompression bomb torch inflates as it loads)."""
+    import io
+    import struct
+    import zipfile
+
+    import torch
+
+    buf = io.BytesIO()
+    torch.save(doc, buf)
+    with zipfile.ZipFile(buf) as zin:
+        members = {i.filename: zin.read(i) for i in zin.infolist()}
+    pkl = next(k for k in members if k.endswith("data.pkl"))
+    assert members[pkl].count(b"M\xe8\x03") == 2  # the tensor's size and its storage's
+    members[pkl] = members[pkl].replace(b"M\xe8\x03", b"J" + struct.pack("<i", elements))
+    members[pkl.replace("data.pkl", "data/0")] = bytes(4 * elements)
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as zout:
+        for name, blob in members.items():
+            zout.writestr(name, blob)
+    return path
+
+
+@pytest.fixture()
+def torch_bomb():
+    """:func:`write_torch_bomb` itself."""
+    return write_torch_bomb

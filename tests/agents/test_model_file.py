@@ -172,3 +172,20 @@ def test_data_nested_past_the_recursion_limit_is_named(tmp_path):
             zout.writestr(name, blob)
     with pytest.raises(ModelFileError, match=r"deep\.zip.*entry 'data'.*nested too deeply"):
         read_model_file(tmp_path / "deep.zip")
+
+
+def test_a_decompression_bomb_inside_a_tensor_member_is_refused(tmp_path, torch_bomb):
+    # Each .pth member is itself a torch zip, whose records torch inflates: the bound on the
+    # model zip's own members must cover what the members inside them unpack to.
+    import torch
+
+    with zipfile.ZipFile(SHIPPED) as zin:
+        members = {n: zin.read(n) for n in zin.namelist()}
+    members["pytorch_variables.pth"] = torch_bomb(
+        tmp_path / "vars.pth", {"x": torch.zeros(1000)}, 20_000_000
+    ).read_bytes()
+    with zipfile.ZipFile(tmp_path / "bomb.zip", "w") as zout:
+        for name, blob in members.items():
+            zout.writestr(name, blob)
+    with pytest.raises(ModelFileError, match=r"bomb\.zip.*'pytorch_variables\.pth' unpacks to"):
+        read_model_file(tmp_path / "bomb.zip", max_bytes=10_000_000)

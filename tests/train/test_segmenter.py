@@ -146,30 +146,14 @@ def test_load_refuses_bad_files_with_one_line(tmp_path, doc, match):
     assert "\n" not in str(info.value) and "bad.pt" in str(info.value)
 
 
-def test_load_refuses_a_decompression_bomb_before_inflating_it(tmp_path):
+def test_load_refuses_a_decompression_bomb_before_inflating_it(tmp_path, torch_bomb):
     # torch reads deflated records and allocates the size a record declares: 80 MB of zeros
     # pack into 80 kB, and a file can declare far more.
-    import io
-    import struct
-    import zipfile
-
     from safeland.agents.detector import MAX_SEGMENTER_BYTES
 
-    n = 20_000_000
-    buf = io.BytesIO()
-    torch.save(
-        {"format": "safeland-segmenter/1", "arch": {}, "state_dict": {"w": torch.zeros(1000)}}, buf
-    )
-    with zipfile.ZipFile(buf) as zin:
-        members = {i.filename: zin.read(i) for i in zin.infolist()}
-    pkl = next(k for k in members if k.endswith("data.pkl"))
-    members[pkl] = members[pkl].replace(b"M\xe8\x03", b"J" + struct.pack("<i", n))  # 1000 -> n
-    members[pkl.replace("data.pkl", "data/0")] = bytes(4 * n)
-    path = tmp_path / "bomb.pt"
-    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as zout:
-        for name, blob in members.items():
-            zout.writestr(name, blob)
-    assert path.stat().st_size < 1_000_000 < MAX_SEGMENTER_BYTES < 4 * n
+    doc = {"format": "safeland-segmenter/1", "arch": {}, "state_dict": {"w": torch.zeros(1000)}}
+    path = torch_bomb(tmp_path / "bomb.pt", doc, 20_000_000)
+    assert path.stat().st_size < 1_000_000 < MAX_SEGMENTER_BYTES < 80_000_000
     with pytest.raises(SegmenterFileError, match=r"bomb\.pt.*unpacks to \d+ bytes, over"):
         load_segmenter(path)
 

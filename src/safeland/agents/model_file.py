@@ -63,14 +63,21 @@ class ModelFile:
 
 
 def check_unpacked_size(
-    zf: zipfile.ZipFile, where: str, max_bytes: int, error: type[ValueError] = ModelFileError
-) -> None:
-    """Refuse (``error`` naming ``where``) a zip whose members declare more than
-    ``max_bytes`` unpacked in all: zipfile and torch allocate what a member declares, and a
-    deflated member may declare a thousand times its packed size (a decompression bomb)."""
-    unpacked = sum(i.file_size for i in zf.infolist())
+    zf: zipfile.ZipFile,
+    where: str,
+    max_bytes: int,
+    error: type[ValueError] = ModelFileError,
+    before: int = 0,
+) -> int:
+    """``before`` plus what the members of ``zf`` declare they unpack to; refused (``error``
+    naming ``where``) over ``max_bytes``: zipfile and torch allocate what a member declares,
+    and a deflated member may declare a thousand times its packed size (a decompression
+    bomb)."""
+    unpacked = before + sum(i.file_size for i in zf.infolist())
     if unpacked > max_bytes:
-        raise error(f"{where} unpacks to {unpacked} bytes, over {max_bytes}")
+        more = " with the members before it" if before else ""
+        raise error(f"{where} unpacks to {unpacked} bytes{more}, over {max_bytes}")
+    return unpacked
 
 
 def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> ModelFile:
@@ -91,10 +98,17 @@ def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> Model
                     f"model file {str(path)!r} is not a Stable-Baselines3 model zip "
                     f"(missing {missing})"
                 )
-            check_unpacked_size(zf, f"model file {str(path)!r}", max_bytes)
+            unpacked = check_unpacked_size(zf, f"model file {str(path)!r}", max_bytes)
             bad = zf.testzip()
             if bad is not None:
                 raise ModelFileError(f"model file {str(path)!r} is corrupted (member {bad!r})")
+            for name in (n for n in infos if n.endswith(".pth")):  # torch zips, loaded by SB3
+                where = f"model file {str(path)!r}: entry {name!r}"
+                try:
+                    with zipfile.ZipFile(io.BytesIO(zf.read(name))) as inner:
+                        unpacked = check_unpacked_size(inner, where, max_bytes, before=unpacked)
+                except zipfile.BadZipFile:
+                    raise ModelFileError(f"{where} is not a torch zip file") from None
             text = zf.read("data").decode("utf-8")
     except (zipfile.BadZipFile, EOFError, OSError, UnicodeDecodeError) as exc:
         raise ModelFileError(
