@@ -92,6 +92,33 @@ def test_label_image_with_class_mapping_yaml(tmp_path):
     assert sc.safe.sum() == 10 * 17
 
 
+@pytest.mark.parametrize("colour", [False, True])
+def test_label_images_are_mapped_in_a_few_bytes_a_pixel(tmp_path, colour):
+    # SceneConfig.max_image_pixels (50 megapixels) is sized for about 1.5 GB of arrays: the
+    # mapping from class ids to safe must not hold int64 copies of the label image.
+    import tracemalloc
+
+    from safeland.sim.scenes.files import _safe_from_labels
+
+    ids = np.random.default_rng(0).integers(0, 3, (500, 1000)).astype(np.uint8)
+    if colour:
+        palette = np.array([(0, 0, 0), (0, 128, 0), (128, 64, 128)], np.uint8)
+        labels = Image.fromarray(palette[ids])
+        mapping = {str(i): {"id": c.tolist(), "safe": i == 1} for i, c in enumerate(palette)}
+    else:
+        labels = Image.fromarray(ids)
+        mapping = {"0": False, "1": True, "2": False}
+    (tmp_path / "c.json").write_text(json.dumps(mapping))
+    tracemalloc.start()
+    try:
+        safe = _safe_from_labels(labels, str(tmp_path / "c.json"), "l.png")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert np.array_equal(safe, ids == 1)
+    assert peak <= 16 * ids.size, f"{peak / ids.size:.1f} bytes a pixel"
+
+
 def test_colour_label_image_with_hex_ids(tmp_path):
     lab = np.zeros((8, 8, 3), np.uint8)
     lab[:, :4] = (0, 128, 0)

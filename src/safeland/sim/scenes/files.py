@@ -206,9 +206,13 @@ def _safe_from_labels(labels_img, classes_path: str, labels_path: str) -> np.nda
     rgb_keys = {k for k in mapping if isinstance(k, tuple)}
     if rgb_keys and len(rgb_keys) != len(mapping):
         raise ConfigError(f"classes file {classes_path!r} mixes integer and colour ids")
+    # Ids in 4 bytes a pixel at most (not int64 copies): max_image_pixels bounds these arrays.
     if rgb_keys:
-        arr = np.asarray(labels_img.convert("RGB"), dtype=np.int64)
-        ids = (arr[..., 0] << 16) | (arr[..., 1] << 8) | arr[..., 2]
+        arr = np.asarray(labels_img.convert("RGB"))
+        ids = arr[..., 0].astype(np.uint32) << 16
+        ids |= arr[..., 1].astype(np.uint32) << 8
+        ids |= arr[..., 2]
+        del arr
         table = {(r << 16) | (g << 8) | b: s for (r, g, b), s in mapping.items()}  # type: ignore[misc]
     else:
         if labels_img.mode in ("RGB", "RGBA"):
@@ -216,9 +220,11 @@ def _safe_from_labels(labels_img, classes_path: str, labels_path: str) -> np.nda
                 f"labels file {labels_path!r} is a colour image; give its classes as "
                 f"[r, g, b] or '#rrggbb' ids in {classes_path!r}"
             )
-        ids = np.asarray(labels_img, dtype=np.int64)
+        ids = np.asarray(labels_img)
+        if ids.dtype.kind not in "ui":  # a bilevel or float image
+            ids = ids.astype(np.int64)
         table = dict(mapping)  # type: ignore[arg-type]
-    values, inverse = np.unique(ids, return_inverse=True)
+    values = np.unique(ids)
     unknown = [int(v) for v in values if int(v) not in table]
     if unknown:
         shown = [f"#{v:06x}" if rgb_keys else str(v) for v in unknown[:8]] + (
@@ -228,8 +234,7 @@ def _safe_from_labels(labels_img, classes_path: str, labels_path: str) -> np.nda
             f"labels file {labels_path!r} holds class id(s) {', '.join(shown)} that "
             f"classes file {classes_path!r} does not map to safe or unsafe"
         )
-    lookup = np.array([table[int(v)] for v in values], dtype=bool)
-    return lookup[inverse.reshape(ids.shape)]
+    return np.isin(ids, [v for v in values if table[int(v)]])
 
 
 def load_file_scene(config: SceneConfig) -> Scene:
