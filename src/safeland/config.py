@@ -56,6 +56,7 @@ __all__ = [
     "field_types",
     "replace_fields",
     "from_mapping",
+    "check_unpacked_size",
     "load_json",
     "load_yaml",
     "TEST_ACTIONS",
@@ -108,6 +109,24 @@ def load_yaml(text: str) -> Any:
         return yaml.load(text, Loader=_NoAliases)  # noqa: S506 - a SafeLoader
     except RecursionError:
         raise yaml.YAMLError("nested too deeply") from None
+
+
+def check_unpacked_size(
+    zf: Any,
+    where: str,
+    max_bytes: int,
+    error: type[ValueError] = ConfigError,
+    before: int = 0,
+) -> int:
+    """``before`` plus what the members of the :class:`zipfile.ZipFile` ``zf`` declare they
+    unpack to; refused (``error`` naming ``where``) over ``max_bytes``: zipfile and torch
+    allocate what a member declares, and a deflated member may declare a thousand times its
+    packed size (a decompression bomb)."""
+    unpacked = before + sum(i.file_size for i in zf.infolist())
+    if unpacked > max_bytes:
+        more = " with the members before it" if before else ""
+        raise error(f"{where} unpacks to {unpacked} bytes{more}, over {max_bytes}")
+    return unpacked
 
 
 @functools.cache

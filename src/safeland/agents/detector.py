@@ -20,8 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.agents.model_file import check_unpacked_size
-from safeland.config import ConfigError
+from safeland.config import ConfigError, check_unpacked_size
 
 try:
     import torch

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import MAX_MODEL_BYTES, CameraConfig, load_json
+from safeland.config import MAX_MODEL_BYTES, CameraConfig, check_unpacked_size, load_json
 
 __all__ = [
     "ModelFile",
@@ -37,7 +37,6 @@ __all__ = [
     "read_model_file",
     "load_model",
     "algorithm_of",
-    "check_unpacked_size",
 ]
 
 _MEMBERS = ("data", "policy.pth")
@@ -62,24 +61,6 @@ class ModelFile:
         return ModelFileError(f"model file {str(self.path)!r}: entry {entry!r} {why}")
 
 
-def check_unpacked_size(
-    zf: zipfile.ZipFile,
-    where: str,
-    max_bytes: int,
-    error: type[ValueError] = ModelFileError,
-    before: int = 0,
-) -> int:
-    """``before`` plus what the members of ``zf`` declare they unpack to; refused (``error``
-    naming ``where``) over ``max_bytes``: zipfile and torch allocate what a member declares,
-    and a deflated member may declare a thousand times its packed size (a decompression
-    bomb)."""
-    unpacked = before + sum(i.file_size for i in zf.infolist())
-    if unpacked > max_bytes:
-        more = " with the members before it" if before else ""
-        raise error(f"{where} unpacks to {unpacked} bytes{more}, over {max_bytes}")
-    return unpacked
-
-
 def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> ModelFile:
     """Read ``path`` into memory (at most ``max_bytes``), hash it and parse its ``data``."""
     path = Path(path)
@@ -98,7 +79,8 @@ def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> Model
                     f"model file {str(path)!r} is not a Stable-Baselines3 model zip "
                     f"(missing {missing})"
                 )
-            unpacked = check_unpacked_size(zf, f"model file {str(path)!r}", max_bytes)
+            where = f"model file {str(path)!r}"
+            unpacked = check_unpacked_size(zf, where, max_bytes, ModelFileError)
             bad = zf.testzip()
             if bad is not None:
                 raise ModelFileError(f"model file {str(path)!r} is corrupted (member {bad!r})")
@@ -106,7 +88,9 @@ def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> Model
                 where = f"model file {str(path)!r}: entry {name!r}"
                 try:
                     with zipfile.ZipFile(io.BytesIO(zf.read(name))) as inner:
-                        unpacked = check_unpacked_size(inner, where, max_bytes, before=unpacked)
+                        unpacked = check_unpacked_size(
+                            inner, where, max_bytes, ModelFileError, unpacked
+                        )
                 except zipfile.BadZipFile:
                     raise ModelFileError(f"{where} is not a torch zip file") from None
             text = zf.read("data").decode("utf-8")
