@@ -146,6 +146,9 @@ def _bin_settings(mode):
     return build
 
 
+MANY_ENTRIES = struct.pack("<4s4H2LH", b"PK\x05\x06", 0, 0, 65535, 65535, 0, 0, 0)
+"""A zip end record declaring 65,535 entries (a zip of empty members, as zipfile opens it)."""
+
 OBS_BOX = {":type:": "<class 'gymnasium.spaces.box.Box'>", ":serialized:": "gASVAAAA"}
 # fmt: off
 CASES = {
@@ -225,6 +228,11 @@ CASES = {
     "agent-not-zip": (agent(lambda i: _write(i, "m.zip", "text")), ["m.zip", "not a readable"]),
     "agent-truncated": (agent(lambda i: _write(i, "m.zip", SHIPPED.read_bytes()[:5000])),
                         ["m.zip"]),
+    "agent-many-entries": (agent(lambda i: _write(i, "m.zip", MANY_ENTRIES)),
+                           ["m.zip", "declares 65535 zip entries, over 4096"]),
+    "agent-segmenter-many-entries": (
+        agent(lambda i: "explicit-learned:" + _write(i, "seg.pt", MANY_ENTRIES)),
+        ["seg.pt", "declares 65535 zip entries, over 4096"]),
     "agent-no-data": (agent(lambda i: str(rezip(SHIPPED, i / "m.zip", drop="data"))),
                       ["m.zip", "missing ['data']"]),
     "agent-data-not-json": (agent(lambda i: str(rezip(SHIPPED, i / "m.zip", data_text="{"))),

@@ -1,12 +1,15 @@
 import pytest
 
 from safeland.config import (
+    MAX_ZIP_DIRECTORY_BYTES,
+    MAX_ZIP_ENTRIES,
     REWARD_PRESETS,
     CameraConfig,
     ConfigError,
     EnvConfig,
     MotionConfig,
     TaskConfig,
+    check_zip_entries,
     load_json,
     load_yaml,
     require,
@@ -124,6 +127,48 @@ def test_documents_refuse_aliases_and_nesting_past_the_recursion_limit():
     for text in ("[" * 100_000 + "]" * 100_000, b"[" * 100_000):
         with pytest.raises(json.JSONDecodeError, match="nested too deeply"):
             load_json(text)
+
+
+def _eocd(entries: int, directory: int, comment: bytes = b"") -> bytes:
+    """An end-of-central-directory record (APPNOTE 4.3.16) declaring ``entries``."""
+    import struct
+
+    return struct.pack("<4s4H2LH", b"PK\x05\x06", 0, 0, entries, entries, directory, 0,
+                       len(comment)) + comment  # fmt: skip
+
+
+def _zip64_end(entries: int, directory: int) -> bytes:
+    """A ZIP64 end record, its locator and the plain record that defers to them."""
+    import struct
+
+    record = struct.pack("<4sQ2H2L4Q", b"PK\x06\x06", 44, 45, 45, 0, 0, entries, entries,
+                         directory, 0)  # fmt: skip
+    locator = struct.pack("<4sLQL", b"PK\x06\x07", 0, 0, 1)
+    return record + locator + _eocd(0xFFFF, 0xFFFFFFFF)
+
+
+def test_zip_entry_count_is_read_from_the_end_records_before_zipfile_parses_them():
+    import io
+    import zipfile
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for i in range(3):
+            zf.writestr(f"m{i}", b"x")
+    assert check_zip_entries(io.BytesIO(buf.getvalue()), "f") == 3
+    too_many = MAX_ZIP_ENTRIES + 1
+    cases = [
+        (_eocd(too_many, 0), rf"^f declares {too_many} zip entries, over {MAX_ZIP_ENTRIES}$"),
+        (_eocd(too_many, 0, b"a comment"), "declares"),
+        (_zip64_end(13_000_000, 0), r"declares 13000000 zip entries, over"),
+        (_eocd(1, MAX_ZIP_DIRECTORY_BYTES + 1), rf"directory of {MAX_ZIP_DIRECTORY_BYTES + 1} "
+         rf"bytes, over {MAX_ZIP_DIRECTORY_BYTES}"),
+    ]  # fmt: skip
+    for raw, match in cases:
+        with pytest.raises(ConfigError, match=match):
+            check_zip_entries(io.BytesIO(raw), "f")
+    with pytest.raises(zipfile.BadZipFile, match="^f has no end-of-central-directory record$"):
+        check_zip_entries(io.BytesIO(b"not a zip"), "f")
 
 
 def test_fields_are_checked_and_normalised_from_their_annotations():

@@ -21,8 +21,10 @@ import functools
 import json
 import math
 import numbers
+import struct
 import types
 import typing
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -48,6 +50,8 @@ __all__ = [
     "WALL_CONTACTS",
     "ACTION_SPACES",
     "MAX_MODEL_BYTES",
+    "MAX_ZIP_ENTRIES",
+    "MAX_ZIP_DIRECTORY_BYTES",
     "MAX_RECORDED_STEPS",
     "MAX_ROLLOUT_BYTES",
     "EvaluationConfig",
@@ -57,6 +61,7 @@ __all__ = [
     "replace_fields",
     "from_mapping",
     "check_unpacked_size",
+    "check_zip_entries",
     "load_json",
     "load_yaml",
     "TEST_ACTIONS",
@@ -127,6 +132,70 @@ def check_unpacked_size(
         more = " with the members before it" if before else ""
         raise error(f"{where} unpacks to {unpacked} bytes{more}, over {max_bytes}")
     return unpacked
+
+
+_EOCD = struct.Struct("<4s4H2LH")
+"""End of central directory record (APPNOTE 4.3.16): signature, disk numbers, entries on
+this disk and in all, directory size and offset, comment length; 22 bytes."""
+_ZIP64_LOCATOR = struct.Struct("<4sLQL")
+"""ZIP64 end of central directory locator (APPNOTE 4.3.15), just before the record above."""
+_ZIP64_EOCD = struct.Struct("<4sQ2H2L4Q")
+"""ZIP64 end of central directory record (APPNOTE 4.3.14), its fixed 56 bytes."""
+
+
+def _zip_end_records(f: Any) -> list[tuple[int, int]] | None:
+    """``(entries, directory bytes)`` of every end record of the seekable binary file ``f``
+    (the plain one and, when a ZIP64 locator precedes it, the ZIP64 record, read both where
+    the locator points and just before it); None when ``f`` has no end record."""
+    size = f.seek(0, 2)
+    start = max(0, size - _EOCD.size - 0xFFFF)  # the record, then a comment of at most 64 KiB
+    f.seek(start)
+    tail = f.read()
+    at = len(tail) - _EOCD.size
+    if at < 0 or tail[at : at + 4] != b"PK\x05\x06" or tail[-2:] != b"\0\0":
+        at = tail.rfind(b"PK\x05\x06")
+    if at < 0 or at + _EOCD.size > len(tail):
+        return None
+    _, _, _, here, total, directory, _, _ = _EOCD.unpack_from(tail, at)
+    end = start + at
+    records = []
+    if end >= _ZIP64_LOCATOR.size:
+        f.seek(end - _ZIP64_LOCATOR.size)
+        sig, _, offset, _ = _ZIP64_LOCATOR.unpack(f.read(_ZIP64_LOCATOR.size))
+        if sig == b"PK\x06\x07":
+            for pos in {offset, end - _ZIP64_LOCATOR.size - _ZIP64_EOCD.size}:
+                if 0 <= pos <= size - _ZIP64_EOCD.size:
+                    f.seek(pos)
+                    sig, *_, here, total, directory, _ = _ZIP64_EOCD.unpack(
+                        f.read(_ZIP64_EOCD.size)
+                    )
+                    if sig == b"PK\x06\x06":
+                        records.append((max(here, total), directory))
+    if records:  # the plain record's all-ones fields defer to the ZIP64 record's
+        here, total = (0 if n == 0xFFFF else n for n in (here, total))
+        directory = 0 if directory == 0xFFFFFFFF else directory
+    return [(max(here, total), directory), *records]
+
+
+def check_zip_entries(f: Any, where: str, error: type[ValueError] = ConfigError) -> int:
+    """The number of entries the zip in the seekable binary file ``f`` declares, read from
+    its end records before :class:`zipfile.ZipFile` (or torch) parses its central directory
+    and builds a record of every entry; refused (``error`` naming ``where``) over
+    :data:`MAX_ZIP_ENTRIES`, with a directory over :data:`MAX_ZIP_DIRECTORY_BYTES` (zipfile
+    reads as many entries as the directory's bytes hold, whatever the count says); without
+    an end record, :class:`zipfile.BadZipFile`, as zipfile raises. ``f`` is left at its
+    start."""
+    records = _zip_end_records(f)
+    f.seek(0)
+    if records is None:  # the reader's own message for a file that is not a zip
+        raise zipfile.BadZipFile(f"{where} has no end-of-central-directory record")
+    for entries, directory in records:
+        if entries > MAX_ZIP_ENTRIES:
+            raise error(f"{where} declares {entries} zip entries, over {MAX_ZIP_ENTRIES}")
+        if directory > MAX_ZIP_DIRECTORY_BYTES:
+            raise error(f"{where} declares a zip directory of {directory} bytes, over "
+                        f"{MAX_ZIP_DIRECTORY_BYTES}")  # fmt: skip
+    return max(entries for entries, _ in records)
 
 
 @functools.cache
@@ -271,6 +340,17 @@ the ``fast`` preset's 2,048 samples of a 64 x 64 camera take 100 MB."""
 MAX_MODEL_BYTES = 1 << 30
 """Largest model ``.zip`` loaded (and the most its members may unpack to), bytes: 1 GiB, well
 above a thesis-preset policy with its frozen MobileNetV2 (about 30 MB)."""
+
+MAX_ZIP_ENTRIES = 4096
+"""Most entries a zip file read (a model zip, each ``.pth`` member inside it, a segmenter
+file) may declare, checked on its end record before the zip is opened: opening one builds a
+record of every entry, and 1 GiB of empty members is 13 M of them (several GB). An SB3 model
+zip has 6, a torch file one per tensor and a few more (a few hundred with MobileNetV2)."""
+
+MAX_ZIP_DIRECTORY_BYTES = 1 << 21
+"""Most bytes of a zip file's central directory (:data:`MAX_ZIP_ENTRIES` entries of 512
+bytes, the 46 of a record and a long name): 2 MiB, at most 45,000 minimal records (tens of
+MB) however many entries the end record claims. Real files hold about 65 bytes an entry."""
 
 
 @dataclass(frozen=True)

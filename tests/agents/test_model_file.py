@@ -189,3 +189,32 @@ def test_a_decompression_bomb_inside_a_tensor_member_is_refused(tmp_path, torch_
             zout.writestr(name, blob)
     with pytest.raises(ModelFileError, match=r"bomb\.zip.*'pytorch_variables\.pth' unpacks to"):
         read_model_file(tmp_path / "bomb.zip", max_bytes=10_000_000)
+
+
+def _many_members(count: int) -> bytes:
+    """A zip of ``count`` empty members."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for i in range(count):
+            zf.writestr(str(i), b"")
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("member", [None, "pytorch_variables.pth"])
+def test_a_zip_of_more_entries_than_the_limit_is_refused_before_it_is_parsed(tmp_path, member):
+    # zipfile builds a record of every entry of the central directory when it opens a zip: at
+    # the 1 GiB size limit, empty members make 13 M records and several GB of memory.
+    from safeland.config import MAX_ZIP_ENTRIES
+
+    with zipfile.ZipFile(SHIPPED) as zin:
+        members = {n: zin.read(n) for n in zin.namelist()}
+    if member is None:
+        members.update((f"extra/{i}", b"") for i in range(MAX_ZIP_ENTRIES))
+    else:
+        members[member] = _many_members(MAX_ZIP_ENTRIES + 1)
+    with zipfile.ZipFile(tmp_path / "many.zip", "w") as zout:
+        for name, blob in members.items():
+            zout.writestr(name, blob)
+    where = r"many\.zip'" + ("" if member is None else rf": entry '{member}'")
+    with pytest.raises(ModelFileError, match=rf"{where} declares \d+ zip entries, over 4096$"):
+        read_model_file(tmp_path / "many.zip")

@@ -158,6 +158,21 @@ def test_load_refuses_a_decompression_bomb_before_inflating_it(tmp_path, torch_b
         load_segmenter(path)
 
 
+def test_load_refuses_more_zip_entries_than_the_limit_before_parsing_them(tmp_path):
+    import struct
+
+    # The end record of a ZIP64 archive declaring 13 M entries, as a 1 GiB file of empty
+    # members would: torch and zipfile would build a record of each.
+    record = struct.pack("<4sQ2H2L4Q", b"PK\x06\x06", 44, 45, 45, 0, 0, 13_000_000,
+                         13_000_000, 0, 0)  # fmt: skip
+    locator = struct.pack("<4sLQL", b"PK\x06\x07", 0, 0, 1)
+    eocd = struct.pack("<4s4H2LH", b"PK\x05\x06", 0, 0, 0xFFFF, 0xFFFF, 0xFFFFFFFF, 0, 0)
+    path = tmp_path / "many.pt"
+    path.write_bytes(record + locator + eocd)
+    with pytest.raises(SegmenterFileError, match=r"many\.pt' declares 13000000 zip entries"):
+        load_segmenter(path)
+
+
 def test_load_refuses_a_missing_file(tmp_path):
     with pytest.raises(SegmenterFileError, match="does not exist"):
         load_segmenter(tmp_path / "none.pt")
