@@ -17,6 +17,8 @@ from pathlib import Path
 import pytest
 
 from safeland.cli import main
+from safeland.config import MAX_RECORD_BYTES as RECORD_LIMIT
+from safeland.config import MAX_TEXT_FILE_BYTES as TEXT_LIMIT
 
 SHIPPED = Path(__file__).resolve().parents[1] / "src/safeland/data/fast-checkerboard-64.zip"
 QUICK = ["--episodes", "1", "--num-envs", "1", "--no-progress"]
@@ -66,6 +68,15 @@ def _write(base: Path, name: str, content) -> str:
         path.write_bytes(content)
     else:
         path.write_text(content if isinstance(content, str) else json.dumps(content))
+    return str(path)
+
+
+def _sparse(base: Path, name: str, size: int) -> str:
+    """A file of ``size`` zero bytes that takes no disk space (``truncate``)."""
+    path = base / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "wb") as fh:
+        fh.truncate(size)
     return str(path)
 
 
@@ -171,6 +182,8 @@ CASES = {
     "config-not-json": (config_file("{"), ["cfg.json", "not JSON"]),
     "config-not-utf8": (config_file(b"\xff\xfe\x00"), ["cfg.json", "not JSON"]),
     "config-deep": (config_file("[" * 100_000), ["cfg.json", "nested too deeply"]),
+    "config-too-big": (lambda i, o: evaluate("--config", _sparse(i, "cfg.json", 4 << 30))(i, o),
+                       ["cfg.json", f"must be at most {TEXT_LIMIT} bytes, got {4 << 30}"]),
     "config-missing": (evaluate("--config", "/nonexistent/cfg.json"), ["cfg.json"]),
     "config-camera-huge": (config_file({"camera": {"width": 100000}}), ["max_pixels"]),
     "config-scene-name-number": (config_file({"scene": {"name": 5}}), ["SceneConfig.name"]),
@@ -218,6 +231,9 @@ CASES = {
             "image": _write(i, "photo.png", "text"), "safe_mask": "photo.png",
             "metres": [10, 10]}))(i, o),
         ["photo.png", "not a readable image"]),
+    "scene-file-too-big": (
+        lambda i, o: evaluate("--scene", _sparse(i, "site.json", TEXT_LIMIT + 1))(i, o),
+        ["site.json", f"must be at most {TEXT_LIMIT} bytes"]),
     "scene-file-no-image": (evaluate("--env", "scene__name=file"), ["SceneConfig.image"]),
     "train-scenes-overlap": (evaluate("--scene", "urban:3", "--train-scenes", "urban:0-9"),
                              ["disjoint"]),
@@ -317,6 +333,10 @@ CASES = {
     "train-resume-not-json": (run_dir(text="{"), ["run.json", "not valid JSON"]),
     "train-resume-list": (run_dir(text="[1]"), ["run.json", "JSON object"]),
     "train-resume-deep": (run_dir(text="[" * 100_000), ["run.json", "nested too deeply"]),
+    "train-resume-too-big": (
+        lambda i, o: ["train", "--resume", "--no-progress", "--out",
+                      str(Path(_sparse(i, "run/run.json", RECORD_LIMIT + 1)).parent)],
+        ["run.json", f"must be at most {RECORD_LIMIT} bytes"]),
     "train-resume-seed": (run_dir({"seed": "abc"}), ["run.json", "seed"]),
     "train-resume-seed-big": (run_dir({"seed": 10**9}), ["run.json", "seed"]),
     "train-resume-preset": (run_dir({"preset": {"foo": 1}}), ["run.json", "'foo'"]),
@@ -335,6 +355,9 @@ CASES = {
     "plot-summary-truncated": (_plot_dir(_truncate("summary.json")), ["summary.json"]),
     "plot-summary-deep": (_plot_dir(lambda d: (d / "summary.json").write_text("[" * 10**5)),
                           ["summary.json", "nested too deeply"]),
+    "plot-summary-too-big": (
+        _plot_dir(lambda d: _sparse(d, "summary.json", RECORD_LIMIT + 1)),
+        ["summary.json", f"must be at most {RECORD_LIMIT} bytes"]),
     "plot-config-bad": (_plot_dir(lambda d: (d / "config.json").write_text('{"env": 5}')),
                         ["config.json", "EnvConfig"]),
     "plot-episode-range": (lambda i, o: [*_plot_dir(lambda d: None)(i, o), "--episode", "7"],
@@ -361,6 +384,8 @@ CASES = {
                             ["s.yaml", "reset_area"]),
     "settings-suffix": (settings("backend: unrealcv\n", ".txt"), ["s.txt"]),
     "settings-yaml-syntax": (settings("backend: [unrealcv\n"), ["s.yaml", "YAML"]),
+    "settings-too-big": (lambda i, o: ["check-backend", _sparse(i, "s.yaml", TEXT_LIMIT + 1)],
+                         ["s.yaml", f"must be at most {TEXT_LIMIT} bytes"]),
     "settings-bin-missing": (_bin_settings("missing"), ["Game.sh", "does not exist"]),
     "settings-bin-not-executable": (_bin_settings("plain"), ["Game.sh", "not executable"]),
     "check-backend-episodes": (lambda i, o: ["check-backend", "s.yaml", "--episodes", "0"],

@@ -1,6 +1,7 @@
 import pytest
 
 from safeland.config import (
+    MAX_TEXT_FILE_BYTES,
     MAX_ZIP_DIRECTORY_BYTES,
     MAX_ZIP_ENTRIES,
     REWARD_PRESETS,
@@ -12,6 +13,7 @@ from safeland.config import (
     check_zip_entries,
     load_json,
     load_yaml,
+    read_user_text,
     require,
     reward_preset,
 )
@@ -127,6 +129,19 @@ def test_documents_refuse_aliases_and_nesting_past_the_recursion_limit():
     for text in ("[" * 100_000 + "]" * 100_000, b"[" * 100_000):
         with pytest.raises(json.JSONDecodeError, match="nested too deeply"):
             load_json(text)
+
+
+def test_a_user_text_file_over_its_limit_is_refused_before_it_is_read(tmp_path):
+    path = tmp_path / "big.json"
+    path.write_text('{"a": 1}')
+    assert read_user_text(path, 8, "scene file") == '{"a": 1}'
+    with pytest.raises(ConfigError, match=r"^scene file '.*big\.json' must be at most 7 bytes, "
+                       r"got 8$"):  # fmt: skip
+        read_user_text(path, 7, "scene file")
+    with open(path, "wb") as fh:  # a sparse file: no gigabytes written
+        fh.truncate(4 << 30)
+    with pytest.raises(KeyError, match=rf"big\.json' must be at most {MAX_TEXT_FILE_BYTES} "):
+        read_user_text(path, MAX_TEXT_FILE_BYTES, "scene file", KeyError)
 
 
 def _eocd(entries: int, directory: int, comment: bytes = b"") -> bytes:

@@ -21,6 +21,7 @@ import functools
 import json
 import math
 import numbers
+import os
 import struct
 import types
 import typing
@@ -51,6 +52,8 @@ __all__ = [
     "ACTION_SPACES",
     "MAX_MODEL_BYTES",
     "MAX_ZIP_ENTRIES",
+    "MAX_TEXT_FILE_BYTES",
+    "MAX_RECORD_BYTES",
     "MAX_ZIP_DIRECTORY_BYTES",
     "MAX_RECORDED_STEPS",
     "MAX_ROLLOUT_BYTES",
@@ -64,6 +67,7 @@ __all__ = [
     "check_zip_entries",
     "load_json",
     "load_yaml",
+    "read_user_text",
     "TEST_ACTIONS",
     "Protocol",
     "PROTOCOLS",
@@ -80,6 +84,24 @@ def require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
     <value!r>"``: the check every config and options dataclass validates its fields with."""
     if not ok:
         raise ConfigError(f"{field_name} must be {allowed}, got {value!r}")
+
+
+def read_user_text(
+    path: str | os.PathLike, max_bytes: int, what: str, error: type[ValueError] = ConfigError
+) -> str:
+    """The UTF-8 text of the file ``path`` a user passes in, refused (``error``: ``"<what>
+    '<path>' must be at most <max_bytes> bytes, got <size>"``) over ``max_bytes`` before it is
+    read: parsing JSON or YAML costs 10 to 20 times the text's size in memory. At most
+    ``max_bytes + 1`` bytes are read, so a file that grows meanwhile, or is no regular file,
+    is refused as well. ``OSError`` and ``UnicodeDecodeError`` as reading raises them."""
+    size = os.stat(path).st_size
+    if size <= max_bytes:
+        with open(path, "rb") as fh:
+            data = fh.read(max_bytes + 1)
+        size = max(size, len(data))
+    if size > max_bytes:
+        raise error(f"{what} {str(path)!r} must be at most {max_bytes} bytes, got {size}")
+    return data.decode("utf-8")
 
 
 def load_json(text: str | bytes) -> Any:
@@ -346,6 +368,18 @@ MAX_ZIP_ENTRIES = 4096
 file) may declare, checked on its end record before the zip is opened: opening one builds a
 record of every entry, and 1 GiB of empty members is 13 M of them (several GB). An SB3 model
 zip has 6, a torch file one per tensor and a few more (a few hundred with MobileNetV2)."""
+
+MAX_TEXT_FILE_BYTES = 1 << 20
+"""Largest JSON or YAML file a user writes that is read (a scene descriptor, a classes file,
+a backend settings file, a ``--config`` file), bytes: 1 MiB, parsed in 10 to 20 MiB; the
+project's own are a few kilobytes (an evaluation's ``config.json``: about 3 kB)."""
+
+MAX_RECORD_BYTES = 1 << 24
+"""Largest record safeland writes and reads back (``run.json``, ``checkpoint.json``, an
+evaluation's ``summary.json`` and ``config.json``, a sweep's record),
+bytes: 16 MiB, parsed in at most a few hundred MB. Real ones are 1 to 10 kB (a ``run.json``
+with its segments about 9 kB, a summary about 1 kB a family); they grow with resumed segments,
+compared agents and a sweep's trials (at most 512), not with episodes."""
 
 MAX_ZIP_DIRECTORY_BYTES = 1 << 21
 """Most bytes of a zip file's central directory (:data:`MAX_ZIP_ENTRIES` entries of 512

@@ -12,7 +12,7 @@ from safeland.backends.settings import (
     load_settings,
     settings_from_dict,
 )
-from safeland.config import ConfigError, EnvConfig
+from safeland.config import MAX_TEXT_FILE_BYTES, ConfigError, EnvConfig
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
@@ -127,6 +127,11 @@ def test_bad_files(tmp_path):
     (tmp_path / "s.yaml").write_text("port: [1, 2\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
         load_settings(tmp_path / "s.yaml")
+    with open(tmp_path / "s.json", "wb") as fh:  # sparse: no disk space
+        fh.truncate(MAX_TEXT_FILE_BYTES + 1)
+    limit = rf"must be at most {MAX_TEXT_FILE_BYTES} bytes, got {MAX_TEXT_FILE_BYTES + 1}$"
+    with pytest.raises(ConfigError, match=rf"^settings file '.*s\.json' {limit}"):
+        load_settings(tmp_path / "s.json")
 
 
 def test_backend_options_replace_fields_of_the_given_or_default_options():

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from safeland.agents import RandomDownAgent
-from safeland.config import EnvConfig, EvaluationConfig
+from safeland.config import MAX_RECORD_BYTES, EnvConfig, EvaluationConfig
 from safeland.evaluation import evaluate, read_result, read_summary, write_result
 from safeland.evaluation.results import RESULT_FILES, markdown_table, prepare_output_dir
 from safeland.evaluation.runner import EPISODE_FIELDS, STEP_FIELDS
@@ -71,6 +71,16 @@ def test_existing_directory_is_never_overwritten_silently(result, tmp_path):
 def test_reading_a_non_result_directory_names_the_file(tmp_path):
     with pytest.raises(FileNotFoundError, match="summary.json.*not an evaluation directory"):
         read_result(tmp_path)
+
+
+@pytest.mark.parametrize("name", ["summary.json", "config.json"])
+def test_a_result_file_over_the_size_limit_is_refused_naming_it(result, tmp_path, name):
+    out = write_result(result, tmp_path / "run")
+    with open(out / name, "r+b") as fh:  # grown sparse: no disk space
+        fh.truncate(MAX_RECORD_BYTES + 1)
+    with pytest.raises(ValueError, match=rf"^result file '.*{name}' must be at most "
+                       rf"{MAX_RECORD_BYTES} bytes, got {MAX_RECORD_BYTES + 1}$"):  # fmt: skip
+        read_result(out)
 
 
 def test_a_continuous_result_round_trips_with_its_velocities(tmp_path):

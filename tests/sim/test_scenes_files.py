@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from safeland.config import CameraConfig, ConfigError, SceneConfig
+from safeland.config import MAX_TEXT_FILE_BYTES, CameraConfig, ConfigError, SceneConfig
 from safeland.sim.camera import render
 from safeland.sim.scene import Scene
 from safeland.sim.scenes import family_scene
@@ -187,6 +187,27 @@ def test_yaml_aliases_in_scene_and_classes_files_are_refused(ortho):
     (d / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
     with pytest.raises(ConfigError, match=r"deep\.json.*cannot be parsed.*nested too deeply"):
         make_scene(SceneConfig(name=str(d / "deep.json")))
+
+
+def _sparse(path, size):
+    """A file of ``size`` zero bytes that takes no disk space (``truncate``)."""
+    with open(path, "wb") as fh:
+        fh.truncate(size)
+    return path
+
+
+def test_scene_and_classes_files_over_the_size_limit_are_refused(ortho):
+    _, d = ortho
+    big = MAX_TEXT_FILE_BYTES + 1
+    limit = rf"must be at most {MAX_TEXT_FILE_BYTES} bytes, got {big}"
+    _sparse(d / "scene.yaml", big)
+    with pytest.raises(ConfigError, match=rf"^scene file '.*scene\.yaml' {limit}$"):
+        make_scene(SceneConfig(name=str(d / "scene.yaml")))
+    Image.fromarray(np.zeros((2, 2), np.uint8)).save(d / "l.png")
+    cfg = SceneConfig(name="file", image=str(d / "l.png"), labels=str(d / "l.png"),
+                      classes=str(_sparse(d / "c.json", big)), metres=(2, 2))  # fmt: skip
+    with pytest.raises(ConfigError, match=rf"^classes file '.*c\.json' {limit}$"):
+        make_scene(cfg)
 
 
 def test_only_png_jpeg_and_tiff_are_decoded(ortho, monkeypatch):

@@ -115,6 +115,16 @@ def test_resume_without_a_run(tmp_path):
         train(TINY, tmp_path, resume=True, progress=False)
 
 
+def test_resume_refuses_a_run_record_over_the_size_limit(tmp_path):
+    from safeland.config import MAX_RECORD_BYTES
+
+    with open(tmp_path / "run.json", "wb") as fh:  # sparse: no disk space
+        fh.truncate(MAX_RECORD_BYTES + 1)
+    with pytest.raises(CheckpointError, match=rf"^run record '.*run\.json' must be at most "
+                       rf"{MAX_RECORD_BYTES} bytes, got {MAX_RECORD_BYTES + 1}$"):  # fmt: skip
+        train(TINY, tmp_path, resume=True, progress=False)
+
+
 def test_cli_rejects_bad_names(tmp_path, capsys):
     assert main(["train", "--preset", "slow", "--out", str(tmp_path / "a")]) == 2
     assert "thesis" in capsys.readouterr().err
@@ -424,13 +434,18 @@ def test_bad_reward_statistics_name_the_file(stats):
 
 
 @pytest.mark.parametrize("text, match", [("{not json", "is not valid JSON"),
-                                         ("[1, 2]", "is not a JSON object")])  # fmt: skip
+                                         ("[1, 2]", "is not a JSON object"),
+                                         (None, "must be at most 16777216 bytes")])  # fmt: skip
 def test_a_broken_checkpoint_json_names_the_file_on_resume(tmp_path, text, match):
     out = tmp_path / "run"
     preset = TINY.replace(normalize_reward=True)
     train(preset, out, seed=1, total_steps=64, progress=False)
     (out / "model.zip").unlink()  # as if stopped after its last checkpoint
-    (out / "checkpoint.json").write_text(text)
+    if text is None:  # over the size limit, sparse
+        with open(out / "checkpoint.json", "r+b") as fh:
+            fh.truncate((16 << 20) + 1)
+    else:
+        (out / "checkpoint.json").write_text(text)
     with pytest.raises(CheckpointError, match=f"checkpoint file .*checkpoint.json.* {match}"):
         train(preset, out, resume=True, total_steps=128, progress=False)
 

@@ -22,11 +22,13 @@ from pathlib import Path
 from typing import Any
 
 from safeland.config import (
+    MAX_TEXT_FILE_BYTES,
     ConfigError,
     EnvConfig,
     check_fields,
     load_json,
     load_yaml,
+    read_user_text,
     replace_fields,
     require,
 )
@@ -364,7 +366,10 @@ def load_settings(path: str | os.PathLike) -> EngineSettings:
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"settings file {str(p)!r} does not exist")
-    text = p.read_text(encoding="utf-8")
+    try:
+        text = read_user_text(p, MAX_TEXT_FILE_BYTES, "settings file")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"settings file {str(p)!r} is not UTF-8 text: {exc}") from None
     suffix = p.suffix.lower()
     if suffix in (".yaml", ".yml"):
         try:

@@ -8,11 +8,13 @@ from pathlib import Path
 
 from safeland.cli._assignments import parse_env_overrides
 from safeland.config import (
+    MAX_TEXT_FILE_BYTES,
     REWARD_PRESETS,
     ConfigError,
     EnvConfig,
     EvaluationConfig,
     load_json,
+    read_user_text,
 )
 from safeland.evaluation.seeds import EVALUATION_SEED_OFFSET, EVALUATION_SEED_STRIDE
 
@@ -115,7 +117,7 @@ def read_config_file(path: Path) -> EnvConfig:
     if not path.is_file():
         raise FileNotFoundError(f"--config file {str(path)!r} does not exist")
     try:
-        data = load_json(path.read_bytes().decode("utf-8"))
+        data = load_json(read_user_text(path, MAX_TEXT_FILE_BYTES, "--config file"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"--config file {str(path)!r} is not JSON: {exc}") from None
     if isinstance(data, dict) and "env" in data:

@@ -26,7 +26,15 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import ConfigError, EnvConfig, EvaluationConfig, from_mapping, load_json
+from safeland.config import (
+    MAX_RECORD_BYTES,
+    ConfigError,
+    EnvConfig,
+    EvaluationConfig,
+    from_mapping,
+    load_json,
+    read_user_text,
+)
 from safeland.evaluation.runner import (
     CONTINUOUS_OUTCOMES,
     EPISODE_FIELDS,
@@ -200,7 +208,7 @@ def _csv_cell(value: Any) -> Any:
 
 def _read_json(path: Path) -> Any:
     try:
-        return load_json(path.read_bytes().decode("utf-8"))
+        return load_json(read_user_text(path, MAX_RECORD_BYTES, "result file", ValueError))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"result file {str(path)!r} is not JSON: {exc}") from None
 

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from safeland.config import (
+    MAX_RECORD_BYTES,
     MAX_ROLLOUT_BYTES,
     CameraConfig,
     ConfigError,
@@ -36,6 +37,7 @@ from safeland.config import (
     RewardConfig,
     from_mapping,
     load_json,
+    read_user_text,
     require,
     reward_preset,
 )
@@ -207,7 +209,9 @@ def _restore_saved_reward_statistics(env: Any, meta: Path) -> None:
         return
     where = f"checkpoint file {str(meta)!r}"
     try:
-        doc = load_json(meta.read_text())
+        doc = load_json(read_user_text(meta, MAX_RECORD_BYTES, "checkpoint file", CheckpointError))
+    except CheckpointError:  # over the size limit, naming the file
+        raise
     except ValueError as exc:
         raise CheckpointError(f"{where} is not valid JSON: {exc}") from None
     if not isinstance(doc, dict):
@@ -542,7 +546,7 @@ def _read_run(out: Path) -> dict:
     if not path.is_file():
         raise CheckpointError(f"{str(path)!r} does not exist: {str(out)!r} holds no run to resume")
     try:
-        record = load_json(path.read_text())
+        record = load_json(read_user_text(path, MAX_RECORD_BYTES, "run record", CheckpointError))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise CheckpointError(f"run record {str(path)!r} is not valid JSON: {exc}") from None
     if not isinstance(record, dict):

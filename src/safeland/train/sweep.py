@@ -60,12 +60,14 @@ from pathlib import Path
 from typing import Any
 
 from safeland.config import (
+    MAX_RECORD_BYTES,
     REWARD_PRESETS,
     ConfigError,
     EnvConfig,
     EvaluationConfig,
     load_json,
     load_yaml,
+    read_user_text,
     require,
 )
 from safeland.evaluation.stats import wilson_interval
@@ -238,22 +240,17 @@ def read_sweep_file(path: str | Path) -> Sweep:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"sweep file {str(path)!r} does not exist")
-    size = path.stat().st_size
-    if size > MAX_SWEEP_FILE_BYTES:
-        raise ConfigError(
-            f"sweep file {str(path)!r} must be at most {MAX_SWEEP_FILE_BYTES} bytes, got {size}"
-        )
-    data = path.read_bytes()
     try:
         import yaml
     except ImportError as exc:
         raise ImportError(f"sweep files are YAML ({exc}): pip install pyyaml") from None
     try:
-        doc = load_yaml(data.decode("utf-8"))
+        text = read_user_text(path, MAX_SWEEP_FILE_BYTES, "sweep file")
+        doc = load_yaml(text)
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         raise ConfigError(f"sweep file {str(path)!r} is not YAML: {exc}") from None
     try:
-        return parse_sweep(doc, default_name=_slug(path.stem)[:64], source=data)
+        return parse_sweep(doc, default_name=_slug(path.stem)[:64], source=text.encode())
     except ConfigError as exc:
         raise ConfigError(f"sweep file {str(path)!r}: {exc}") from None
 
@@ -492,8 +489,9 @@ class SweepDir:
                 f"{str(self.record)!r} not found: {str(self.root)!r} is not a sweep directory "
                 "(run safeland sweep SPEC.yaml --out DIR first)"
             )
+        text = read_user_text(self.record, MAX_RECORD_BYTES, "sweep record", ValueError)
         try:
-            return Sweep.from_dict(load_json(self.record.read_text()))
+            return Sweep.from_dict(load_json(text))
         except (json.JSONDecodeError, KeyError, TypeError, ConfigError) as exc:
             raise ValueError(f"sweep record {str(self.record)!r} is damaged: {exc}") from None
 
@@ -632,7 +630,7 @@ def _trial_figures(where: SweepDir, trial: Trial) -> dict[str, Any] | None:
     eval_dir, run_json = where.eval_dir(trial), where.run_dir(trial) / "run.json"
     if not (eval_dir / "summary.json").is_file() or not run_json.is_file():
         return None
-    finished = json.loads(run_json.read_text()).get("finished")
+    finished = load_json(read_user_text(run_json, MAX_RECORD_BYTES, "run record")).get("finished")
     if not finished:
         return None
     summary = read_summary(eval_dir)

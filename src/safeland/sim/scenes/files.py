@@ -46,7 +46,14 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import ConfigError, SceneConfig, load_json, load_yaml
+from safeland.config import (
+    MAX_TEXT_FILE_BYTES,
+    ConfigError,
+    SceneConfig,
+    load_json,
+    load_yaml,
+    read_user_text,
+)
 from safeland.sim.scene import Scene, check_walls
 
 __all__ = ["load_file_scene", "read_scene_file", "read_classes", "DESCRIPTOR_SUFFIXES"]
@@ -110,8 +117,7 @@ def _read_mapping(path: str, what: str) -> Any:
     if not os.path.isfile(path):
         raise ConfigError(f"{what} file {path!r} does not exist")
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
+        text = read_user_text(path, MAX_TEXT_FILE_BYTES, f"{what} file")
         if path.lower().endswith((".yaml", ".yml")):
             try:
                 import yaml  # noqa: F401 - load_yaml's
@@ -121,7 +127,7 @@ def _read_mapping(path: str, what: str) -> Any:
                 ) from None
             return load_yaml(text)
         return load_json(text)
-    except ImportError:
+    except (ImportError, ConfigError):  # ConfigError: over the size limit, naming the file
         raise
     except Exception as exc:  # OSError, UnicodeDecodeError, JSON's ValueError, yaml.YAMLError
         raise ConfigError(f"{what} file {path!r} cannot be parsed: {exc}") from None
