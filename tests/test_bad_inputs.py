@@ -358,6 +358,11 @@ CASES = {
     "plot-summary-too-big": (
         _plot_dir(lambda d: _sparse(d, "summary.json", RECORD_LIMIT + 1)),
         ["summary.json", f"must be at most {RECORD_LIMIT} bytes"]),
+    "plot-comparison-shape": (
+        lambda i, o: (main(["compare", "--agents", "just-land", *QUICK, "--out", str(i / "c")]),
+                      _write(i, "c/comparison.json", {"agent": "x"}),
+                      ["plot", str(i / "c"), "--no-video"])[-1],
+        ["comparison.json", "is not a comparison"]),
     "plot-config-bad": (_plot_dir(lambda d: (d / "config.json").write_text('{"env": 5}')),
                         ["config.json", "EnvConfig"]),
     "plot-episode-range": (lambda i, o: [*_plot_dir(lambda d: None)(i, o), "--episode", "7"],

@@ -376,7 +376,7 @@ project's own are a few kilobytes (an evaluation's ``config.json``: about 3 kB).
 
 MAX_RECORD_BYTES = 1 << 24
 """Largest record safeland writes and reads back (``run.json``, ``checkpoint.json``, an
-evaluation's ``summary.json`` and ``config.json``, a sweep's record),
+evaluation's ``summary.json`` and ``config.json``, ``comparison.json``, a sweep's record),
 bytes: 16 MiB, parsed in at most a few hundred MB. Real ones are 1 to 10 kB (a ``run.json``
 with its segments about 9 kB, a summary about 1 kB a family); they grow with resumed segments,
 compared agents and a sweep's trials (at most 512), not with episodes."""

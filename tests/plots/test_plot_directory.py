@@ -30,3 +30,28 @@ def test_comparison_directory_gets_one_bar_chart_and_per_agent_figures(tmp_path)
     )  # fmt: skip
     with pytest.raises(ValueError, match="episode must be in \\[0, 3\\)"):
         plot_directory(tmp_path / "cmp", episode=3)
+
+
+@pytest.mark.parametrize(
+    "text, why",
+    [
+        ("[{", "is not JSON"),
+        ('{"agent": "x"}', "is not a comparison"),
+        ("[]", "is not a comparison"),
+        ('[{"agent": "x"}]', "is not a comparison"),
+        ('[{"agent": "x", "successes": 1, "episodes": 2, "ci95": "wide"}]', "is not a comparison"),
+        (None, "must be at most 16777216 bytes"),
+    ],
+)
+def test_a_bad_comparison_table_is_one_line_naming_it(tmp_path, text, why):
+    compare([JustLandAgent()], tmp_path / "cmp", CFG, EV, progress=False)
+    table = tmp_path / "cmp" / "comparison.json"
+    if text is None:  # over the size limit, sparse
+        with open(table, "r+b") as fh:
+            fh.truncate((16 << 20) + 1)
+    else:
+        table.write_text(text)
+    with pytest.raises(ValueError, match=rf"^result file '.*comparison\.json' {why}") as info:
+        plot_directory(tmp_path / "cmp", video=False)
+    assert "\n" not in str(info.value)
+    assert not (tmp_path / "cmp" / "figures").exists()

@@ -52,6 +52,7 @@ __all__ = [
     "write_result_files",
     "read_result",
     "read_summary",
+    "read_comparison",
     "markdown_table",
     "write_table",
 ]
@@ -226,6 +227,34 @@ def read_summary(directory: str | Path) -> dict[str, Any]:
     if not isinstance(summary, dict) or not isinstance(summary.get("agent"), str):
         raise ValueError(f"result file {str(path)!r} is not a summary (no agent name)")
     return summary
+
+
+def _is_tally(summary: Any) -> bool:
+    """Whether ``summary`` has the agent name, counts and interval a comparison draws."""
+    if not isinstance(summary, dict):
+        return False
+    counts, ci = [summary.get("successes"), summary.get("episodes")], summary.get("ci95")
+    return (
+        isinstance(summary.get("agent"), str)
+        and all(isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in counts)
+        and isinstance(ci, list) and len(ci) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in ci)
+    )  # fmt: skip
+
+
+def read_comparison(path: str | Path) -> list[dict[str, Any]]:
+    """The summaries of a comparison table (``DIR/comparison.json``, as :func:`write_table`
+    writes it); ValueError naming the file when it is not JSON, over
+    :data:`~safeland.config.MAX_RECORD_BYTES`, or not a non-empty list of summaries each with
+    its agent name, successes, episodes and ci95."""
+    path = Path(path)
+    table = _read_json(path)
+    if not (isinstance(table, list) and table and all(_is_tally(s) for s in table)):
+        raise ValueError(
+            f"result file {str(path)!r} is not a comparison (a non-empty list of summaries, "
+            "each with agent, successes, episodes and ci95 [low, high])"
+        )
+    return table
 
 
 def _read_trajectories(path: Path) -> tuple[dict, np.ndarray, dict]:

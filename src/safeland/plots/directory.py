@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from safeland.evaluation.compare import COMPARISON_STEM
-from safeland.evaluation.results import read_result, read_summary
+from safeland.evaluation.results import read_comparison, read_result, read_summary
 from safeland.plots.figures import (
     episode_video,
     reward_per_step_figure,
@@ -52,7 +51,7 @@ def plot_directory(
     directory = Path(directory)
     table = directory / f"{COMPARISON_STEM}.json"
     if table.is_file():
-        summaries = json.loads(table.read_text())
+        summaries = read_comparison(table)
         paths = [success_bars_figure(summaries, directory / "figures" / FIGURE_FILES["success"])]
         for sub in sorted(p for p in directory.iterdir() if (p / "summary.json").is_file()):
             paths += _plot_evaluation(sub, episode, video)
