@@ -121,3 +121,20 @@ def test_a_run_stopped_before_its_first_checkpoint_starts_again(tmp_path):
     with pytest.raises(FileExistsError):
         tiny_job(other).run(progress=False)
     assert (other / "notes.txt").read_text() == "mine"
+
+
+def test_steps_done_does_not_read_a_run_record_over_the_size_limit(tmp_path):
+    import tracemalloc
+
+    from safeland.config import MAX_RECORD_BYTES
+
+    job = tiny_job(tmp_path / "run")
+    job.out.mkdir()
+    with open(job.out / "run.json", "wb") as fh:  # sparse: no disk space
+        fh.truncate(4 * MAX_RECORD_BYTES)
+    tracemalloc.start()
+    try:
+        assert job.steps_done() == 0
+        assert tracemalloc.get_traced_memory()[1] < MAX_RECORD_BYTES
+    finally:
+        tracemalloc.stop()

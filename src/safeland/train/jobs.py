@@ -14,7 +14,6 @@ runs report their step counts to it after every PPO rollout.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -22,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from safeland.config import EnvConfig, RewardConfig
+from safeland.config import MAX_RECORD_BYTES, EnvConfig, RewardConfig, load_json, read_user_text
 from safeland.train.presets import TrainPreset
 from safeland.train.run import CHECKPOINT as _CHECKPOINT
 from safeland.train.run import MODEL as _MODEL
@@ -58,7 +57,9 @@ class TrainJob:
         if self.finished():
             return self.total_steps
         try:
-            record = json.loads((Path(self.out) / _RUN).read_text())
+            record = load_json(
+                read_user_text(Path(self.out) / _RUN, MAX_RECORD_BYTES, "run record")
+            )
             return int(record.get("checkpoint_steps") or 0)
         except (OSError, ValueError, TypeError):
             return 0

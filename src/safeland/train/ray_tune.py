@@ -30,7 +30,6 @@ Ray is imported only here (``pip install 'safeland[ray]'``).
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -39,6 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+from safeland.config import MAX_RECORD_BYTES, load_json, read_user_text
 from safeland.train.run import CHECKPOINT, CHECKPOINT_META, MODEL, RUN_FILE
 
 __all__ = [
@@ -115,7 +115,8 @@ def start_ray(address: str | None = None, num_cpus: int | None = None) -> bool:
 def _steps(path: Path) -> int:
     """The step count of a ``checkpoint.json`` (-1 when there is none)."""
     try:
-        return int(json.loads(path.read_text())["num_timesteps"])
+        text = read_user_text(path, MAX_RECORD_BYTES, "checkpoint file")
+        return int(load_json(text)["num_timesteps"])
     except (OSError, ValueError, KeyError, TypeError):
         return -1
 

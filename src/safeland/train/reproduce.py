@@ -16,7 +16,6 @@ interrupted ones.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,7 +23,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from safeland.config import EnvConfig, EvaluationConfig, Protocol
+from safeland.config import (
+    MAX_RECORD_BYTES,
+    EnvConfig,
+    EvaluationConfig,
+    Protocol,
+    load_json,
+    read_user_text,
+)
 from safeland.config import protocol as protocol_named
 from safeland.train.findings import THESIS_BASELINES, THESIS_REWARDS, Finding, findings, pooled
 from safeland.train.presets import TrainPreset, train_preset
@@ -253,7 +259,7 @@ def evaluate_arm(study: Study, arm: Arm, runs: dict[str, list[Path]]) -> ArmResu
     for reward, dirs in runs.items():
         cfg = study.env_config(reward)
         for run_dir in dirs:
-            record = json.loads((run_dir / "run.json").read_text())
+            record = load_json(read_user_text(run_dir / "run.json", MAX_RECORD_BYTES, "run record"))
             result.train_s.setdefault(reward, []).append(record["finished"]["wall_s"])
             agent = make_agent(run_dir / "model.zip")
             for mode in study.protocol.test_actions:

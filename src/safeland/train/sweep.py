@@ -553,7 +553,7 @@ def run_trial(
     run_dir, eval_dir = where.run_dir(trial), where.eval_dir(trial)
     trial.train_job(run_dir).run(progress=progress, on_checkpoint=on_checkpoint)
     summary = evaluate_trial(trial, run_dir, eval_dir)
-    record = json.loads((run_dir / "run.json").read_text())
+    record = load_json(read_user_text(run_dir / "run.json", MAX_RECORD_BYTES, "run record"))
     finished = record.get("finished") or {}
     return {
         "num_timesteps": finished.get("num_timesteps", record.get("checkpoint_steps")),
