@@ -9,6 +9,7 @@ from safeland.config import (
     ConfigError,
     EnvConfig,
     MotionConfig,
+    SceneConfig,
     TaskConfig,
     check_zip_entries,
     load_json,
@@ -234,3 +235,9 @@ def test_records_without_the_continuous_sections_load_with_their_defaults():
     assert cfg.dynamics == DynamicsConfig() and cfg.wind == WindConfig()
     windy = EnvConfig().replace(motion__action_space="continuous", wind="breeze")
     assert EnvConfig.from_dict(windy.to_dict()) == windy
+
+
+@pytest.mark.parametrize("field", ["cell_size", "size", "texels_per_metre"])
+def test_an_absurd_scene_size_is_refused_by_the_texel_limit_not_an_overflow(field):
+    with pytest.raises(ConfigError, match="max_image_pixels"):
+        SceneConfig(**{field: 1e200})

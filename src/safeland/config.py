@@ -502,7 +502,8 @@ class SceneConfig:
         )
         require(self.margin >= 0, "SceneConfig.margin", ">= 0 metres", self.margin)
         side = max(self.size, self.cells * self.cell_size + 2 * self.margin)
-        texels = (side * self.texels_per_metre) ** 2
+        per_side = side * self.texels_per_metre
+        texels = per_side * per_side  # inf, not OverflowError, for an absurd size
         require(
             texels <= self.max_image_pixels,
             "SceneConfig.texels_per_metre x ground side",
