@@ -29,6 +29,17 @@ def test_evaluate_writes_results_and_refuses_to_overwrite(tmp_path, capsys):
     assert code == 0 and json.loads((out / "summary.json").read_text())["agent"] == "random"
 
 
+def test_evaluate_help_names_every_kind_of_agent(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "1000")  # argparse wraps at hyphens on narrow terminals
+    with pytest.raises(SystemExit) as exit_:
+        main(["evaluate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert exit_.value.code == 0
+    kinds = ("random-down", "just-land", "explicit-lsd", "explicit-learned:FILE.pt", "PATH.zip")
+    for agent in kinds:
+        assert agent in text
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [

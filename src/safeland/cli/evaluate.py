@@ -11,7 +11,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--agent",
         required=True,
-        help="random, random-down, just-land, explicit-lsd, or PATH.zip of a saved SB3 model",
+        help="random, random-down, just-land, explicit-lsd, explicit-learned:FILE.pt (the planner "
+        "on a detector from safeland train-segmenter), or PATH.zip of a saved SB3 model",
     )
     add_episode_arguments(parser)
 
