@@ -26,7 +26,7 @@ __all__ = [
 
 
 def fov_reward(l: np.ndarray) -> np.ndarray:  # noqa: E741 - the thesis's symbol
-    """Field-of-view reward, thesis eq. 4.1, unitless, in about [-1.64, 1.19] for l in [0, 1].
+    """Field-of-view reward, thesis eq. 4.1, unitless, in about [-1.32, 0.99] for l in [0, 1].
 
     R_FOV(l) = tanh((2 pi l - pi) / 9) + tanh((2 pi l - 1.5 pi) / 2)
     """
