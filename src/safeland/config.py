@@ -453,7 +453,9 @@ class SceneConfig:
     names is built: ``urban:0-99999999`` is refused at once)."""
     max_image_pixels: int = 50_000_000
     """Most pixels (width x height) of a file scene's image, mask or label image, read from
-    the file's header before anything is decoded (50 megapixels: about 1.5 GB of arrays)."""
+    the file's header before anything is decoded (50 megapixels: about 3 GB at the peak of
+    loading, about 58 bytes a pixel, and 10 bytes a pixel kept; measured with tracemalloc on
+    a 4-megapixel image and mask)."""
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -94,7 +94,7 @@ def test_label_image_with_class_mapping_yaml(tmp_path):
 
 @pytest.mark.parametrize("colour", [False, True])
 def test_label_images_are_mapped_in_a_few_bytes_a_pixel(tmp_path, colour):
-    # SceneConfig.max_image_pixels (50 megapixels) is sized for about 1.5 GB of arrays: the
+    # SceneConfig.max_image_pixels (50 megapixels) bounds loading to about 3 GB of arrays: the
     # mapping from class ids to safe must not hold int64 copies of the label image.
     import tracemalloc
 
