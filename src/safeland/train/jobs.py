@@ -21,11 +21,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from safeland.config import MAX_RECORD_BYTES, EnvConfig, RewardConfig, load_json, read_user_text
+from safeland.config import EnvConfig, RewardConfig
 from safeland.train.presets import TrainPreset
 from safeland.train.run import CHECKPOINT as _CHECKPOINT
 from safeland.train.run import MODEL as _MODEL
 from safeland.train.run import RUN_FILE as _RUN
+from safeland.train.run import read_run_record
 
 __all__ = ["TrainJob", "run_jobs", "default_workers", "available_cores", "clear_unstarted_run"]
 
@@ -57,10 +58,7 @@ class TrainJob:
         if self.finished():
             return self.total_steps
         try:
-            record = load_json(
-                read_user_text(Path(self.out) / _RUN, MAX_RECORD_BYTES, "run record")
-            )
-            return int(record.get("checkpoint_steps") or 0)
+            return int(read_run_record(self.out).get("checkpoint_steps") or 0)
         except (OSError, ValueError, TypeError):
             return 0
 

@@ -23,14 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from safeland.config import (
-    MAX_RECORD_BYTES,
-    EnvConfig,
-    EvaluationConfig,
-    Protocol,
-    load_json,
-    read_user_text,
-)
+from safeland.config import EnvConfig, EvaluationConfig, Protocol
 from safeland.config import protocol as protocol_named
 from safeland.train.findings import THESIS_BASELINES, THESIS_REWARDS, Finding, findings, pooled
 from safeland.train.presets import TrainPreset, train_preset
@@ -254,12 +247,13 @@ def evaluate_arm(study: Study, arm: Arm, runs: dict[str, list[Path]]) -> ArmResu
     from safeland.agents import make_agent
     from safeland.evaluation.results import write_result
     from safeland.evaluation.runner import evaluate
+    from safeland.train.run import read_run_record
 
     result = ArmResult(arm)
     for reward, dirs in runs.items():
         cfg = study.env_config(reward)
         for run_dir in dirs:
-            record = load_json(read_user_text(run_dir / "run.json", MAX_RECORD_BYTES, "run record"))
+            record = read_run_record(run_dir)
             result.train_s.setdefault(reward, []).append(record["finished"]["wall_s"])
             agent = make_agent(run_dir / "model.zip")
             for mode in study.protocol.test_actions:

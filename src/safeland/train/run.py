@@ -54,6 +54,7 @@ __all__ = [
     "build_model",
     "make_training_env",
     "load_checkpoint",
+    "read_run_record",
     "package_versions",
     "git_commit",
 ]
@@ -541,10 +542,14 @@ def check_rollout_size(preset: TrainPreset, config: EnvConfig) -> None:
     )
 
 
-def _read_run(out: Path) -> dict:
+def read_run_record(out: str | Path) -> dict:
+    """The record ``out/run.json`` of the run directory ``out`` (:data:`RUN_FILE`), read
+    within :data:`~safeland.config.MAX_RECORD_BYTES`; :class:`CheckpointError` naming the file
+    when it is missing, too large, not JSON or not a JSON object."""
+    out = Path(out)
     path = out / RUN_FILE
     if not path.is_file():
-        raise CheckpointError(f"{str(path)!r} does not exist: {str(out)!r} holds no run to resume")
+        raise CheckpointError(f"{str(path)!r} does not exist: {str(out)!r} holds no run record")
     try:
         record = load_json(read_user_text(path, MAX_RECORD_BYTES, "run record", CheckpointError))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -605,7 +610,7 @@ class _Plan:
 def _resumed_plan(out: Path, total_steps: int | None) -> _Plan:
     """The plan of the run recorded in ``out`` (every field checked, :func:`_resumed`), up to
     ``total_steps`` (default its budget)."""
-    record = _read_run(out)
+    record = read_run_record(out)
     preset, reward, seed, env_config, encoder, mobilenet_weights = _resumed(out, record)
     budget = int(total_steps if total_steps is not None else record["total_steps"])
     return _Plan(preset, reward, seed, env_config, budget, encoder, mobilenet_weights, None, record)

@@ -549,11 +549,13 @@ def run_trial(
 ) -> dict[str, Any]:
     """Train (or resume, or reuse) and evaluate one trial of the sweep in ``root``; returns
     the figures a scheduler reports: steps, successes, episodes, success rate."""
+    from safeland.train.run import read_run_record
+
     where = SweepDir(Path(root))
     run_dir, eval_dir = where.run_dir(trial), where.eval_dir(trial)
     trial.train_job(run_dir).run(progress=progress, on_checkpoint=on_checkpoint)
     summary = evaluate_trial(trial, run_dir, eval_dir)
-    record = load_json(read_user_text(run_dir / "run.json", MAX_RECORD_BYTES, "run record"))
+    record = read_run_record(run_dir)
     finished = record.get("finished") or {}
     return {
         "num_timesteps": finished.get("num_timesteps", record.get("checkpoint_steps")),
@@ -626,11 +628,12 @@ def run_sweep(
 def _trial_figures(where: SweepDir, trial: Trial) -> dict[str, Any] | None:
     """A finished trial's evaluation summary and training figures, or None."""
     from safeland.evaluation.results import read_summary
+    from safeland.train.run import RUN_FILE, read_run_record
 
-    eval_dir, run_json = where.eval_dir(trial), where.run_dir(trial) / "run.json"
-    if not (eval_dir / "summary.json").is_file() or not run_json.is_file():
+    run_dir, eval_dir = where.run_dir(trial), where.eval_dir(trial)
+    if not (eval_dir / "summary.json").is_file() or not (run_dir / RUN_FILE).is_file():
         return None
-    finished = load_json(read_user_text(run_json, MAX_RECORD_BYTES, "run record")).get("finished")
+    finished = read_run_record(run_dir).get("finished")
     if not finished:
         return None
     summary = read_summary(eval_dir)
