@@ -65,6 +65,7 @@ __all__ = [
     "from_mapping",
     "check_unpacked_size",
     "check_zip_entries",
+    "open_zip",
     "load_json",
     "load_yaml",
     "read_user_text",
@@ -218,6 +219,14 @@ def check_zip_entries(f: Any, where: str, error: type[ValueError] = ConfigError)
             raise error(f"{where} declares a zip directory of {directory} bytes, over "
                         f"{MAX_ZIP_DIRECTORY_BYTES}")  # fmt: skip
     return max(entries for entries, _ in records)
+
+
+def open_zip(f: Any, where: str, error: type[ValueError] = ConfigError) -> zipfile.ZipFile:
+    """:class:`zipfile.ZipFile` over the seekable binary file ``f`` a user passes in, opened
+    only once :func:`check_zip_entries` has bounded the entries it declares (``error`` naming
+    ``where`` otherwise): the one way such a zip is opened."""
+    check_zip_entries(f, where, error)
+    return zipfile.ZipFile(f)
 
 
 @functools.cache

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import ConfigError, check_unpacked_size, check_zip_entries
+from safeland.config import ConfigError, check_unpacked_size, open_zip
 
 try:
     import torch
@@ -176,10 +176,9 @@ def load_segmenter(path: str | Path) -> tuple[SafeGroundNet, dict[str, Any]]:
     if path.stat().st_size > MAX_SEGMENTER_BYTES:
         raise SegmenterFileError(f"{where} is larger than {MAX_SEGMENTER_BYTES} bytes")
     try:
-        with open(path, "rb") as f:
-            check_zip_entries(f, where, SegmenterFileError)
-            with zipfile.ZipFile(f) as zf:  # torch's file format; a record may be deflated
-                check_unpacked_size(zf, where, MAX_SEGMENTER_BYTES, SegmenterFileError)
+        with open(path, "rb") as f, open_zip(f, where, SegmenterFileError) as zf:
+            # torch's file format; a record may be deflated
+            check_unpacked_size(zf, where, MAX_SEGMENTER_BYTES, SegmenterFileError)
     except (zipfile.BadZipFile, OSError) as exc:
         raise SegmenterFileError(
             f"{where} is not a safeland segmenter ({type(exc).__name__})"

@@ -33,8 +33,8 @@ from safeland.config import (
     MAX_MODEL_BYTES,
     CameraConfig,
     check_unpacked_size,
-    check_zip_entries,
     load_json,
+    open_zip,
 )
 
 __all__ = [
@@ -77,8 +77,7 @@ def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> Model
         raise ModelFileError(f"model file {str(path)!r} is {size} bytes, over {max_bytes}")
     raw = path.read_bytes()
     try:
-        check_zip_entries(io.BytesIO(raw), f"model file {str(path)!r}", ModelFileError)
-        with zipfile.ZipFile(io.BytesIO(raw)) as zf:
+        with open_zip(io.BytesIO(raw), f"model file {str(path)!r}", ModelFileError) as zf:
             infos = {i.filename: i for i in zf.infolist()}
             missing = [m for m in _MEMBERS if m not in infos]
             if missing:
@@ -94,9 +93,7 @@ def read_model_file(path: str | Path, max_bytes: int = MAX_MODEL_BYTES) -> Model
             for name in (n for n in infos if n.endswith(".pth")):  # torch zips, loaded by SB3
                 where = f"model file {str(path)!r}: entry {name!r}"
                 try:
-                    member = io.BytesIO(zf.read(name))
-                    check_zip_entries(member, where, ModelFileError)
-                    with zipfile.ZipFile(member) as inner:
+                    with open_zip(io.BytesIO(zf.read(name)), where, ModelFileError) as inner:
                         unpacked = check_unpacked_size(
                             inner, where, max_bytes, ModelFileError, unpacked
                         )
