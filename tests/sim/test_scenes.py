@@ -13,7 +13,13 @@ from safeland.sim.scenes import (
     flyable_safe_fraction,
     safe_overlay,
 )
-from safeland.sim.scenes.canvas import Canvas, footprint_unsafe, roughness, slope_degrees
+from safeland.sim.scenes.canvas import (
+    Canvas,
+    box_filter,
+    footprint_unsafe,
+    roughness,
+    slope_degrees,
+)
 from safeland.sim.scenes.checkerboard import checkerboard_scene
 from safeland.sim.scenes.make import make_scene
 
@@ -198,3 +204,22 @@ def test_canvas_index_finds_the_texel_of_a_point():
     assert canvas.index(-20.0, 20.0) == (0, 0)
     assert canvas.index(0.05, 0.05) == (199, 200)
     assert canvas.index(19.99, -19.99) == canvas.index(50.0, -50.0) == (399, 399)
+
+
+@pytest.mark.parametrize("shape, radius", [((9, 13), 2), ((4, 3), 5), ((30, 30), 1)])
+def test_box_filter_is_the_mean_over_the_edge_padded_square(shape, radius):
+    rng = np.random.default_rng(3)
+    a = rng.standard_normal(shape) * 50.0
+    padded = np.pad(a, radius, mode="edge")
+    k = 2 * radius + 1
+    want = np.array(
+        [[padded[i : i + k, j : j + k].mean() for j in range(shape[1])] for i in range(shape[0])]
+    )
+    got = box_filter(a, radius)
+    assert got.dtype == np.float64
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
+    as32 = box_filter(a.astype(np.float32), radius)
+    assert as32.dtype == np.float32
+    np.testing.assert_allclose(as32, want, rtol=0, atol=1e-4)
+    mask = box_filter(a > 0, radius)
+    np.testing.assert_allclose(mask, box_filter((a > 0).astype(np.float64), radius), atol=1e-7)

@@ -1,7 +1,8 @@
 """Scenes beyond the checkerboard: procedural families addressed as ``family:seed``, scenes
 loaded from files, and scene sets for training on many scenes and evaluating on others.
 
-Every family generator is pure NumPy, seeded only through the ``np.random.Generator`` that
+Every family generator is NumPy (two raster steps are numba kernels that reproduce NumPy's
+arithmetic to the bit), seeded only through the ``np.random.Generator`` that
 :func:`family_scene` builds from the seed, so one name and seed give one scene bit for bit.
 In every family colour alone does not decide safety: the same green, grey, white, brown or
 sand colour appears on safe and on unsafe ground, told apart by texture, shape, context or
@@ -13,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import ModuleType
 
+import numba
 import numpy as np
 
 from safeland.config import ConfigError, SceneConfig
@@ -106,15 +108,32 @@ def fence_off(
     across_y = np.maximum(y0 - ys, ys - y1)
     edge = np.maximum(across_x, across_y)  # signed (Chebyshev) distance beyond the walls
     outside = edge > 0.0
-    rgb = rgb.copy()
-    grey = rgb[outside].mean(axis=-1, keepdims=True)
-    rgb[outside] = 0.55 * (0.5 * rgb[outside] + 0.5 * grey)
-    line = np.abs(edge) < 0.12
+    near = np.abs(edge)
+    line = near < 0.12
     along = np.where(across_x >= across_y, ys, xs)  # position along the nearest wall
-    post = (np.abs(edge) < 0.2) & (np.mod(along + 1.0, 2.0) < 0.25)
-    rgb[line] = (60.0, 60.0, 60.0)
-    rgb[post] = (30.0, 30.0, 30.0)
-    return rgb, safe & ~outside & ~line & ~post
+    post = (near < 0.2) & (np.mod(along + 1.0, 2.0) < 0.25)
+    out = rgb.copy()
+    kind = out.dtype.type  # the kernel computes in the texture's float type, as NumPy would
+    _dim_beyond_walls(out, outside, kind(0.5), kind(0.55), kind(3.0))
+    out[line] = (60.0, 60.0, 60.0)
+    out[post] = (30.0, 30.0, 30.0)
+    return out, safe & ~outside & ~line & ~post
+
+
+@numba.njit(cache=True)
+def _dim_beyond_walls(rgb, outside, half, dim, three) -> None:  # pragma: no cover - numba
+    """In place, the texels ``outside``: ``dim`` x (``half`` their colour + ``half`` its grey,
+    the mean of the three channels), in ``rgb``'s float type (the scalars are of it), in one
+    pass: the values NumPy's whole-array expression gives."""
+    h, w = outside.shape
+    for i in range(h):
+        for j in range(w):
+            if outside[i, j]:
+                r, g, b = rgb[i, j, 0], rgb[i, j, 1], rgb[i, j, 2]
+                grey = half * ((r + g + b) / three)
+                rgb[i, j, 0] = dim * (half * r + grey)
+                rgb[i, j, 1] = dim * (half * g + grey)
+                rgb[i, j, 2] = dim * (half * b + grey)
 
 
 def flyable_safe_fraction(scene: Scene, half: float = 15.0) -> float:

@@ -1,4 +1,5 @@
-"""Raster tools shared by the procedural scene families: pure NumPy, metres in, texels out.
+"""Raster tools shared by the procedural scene families: NumPy and one numba kernel, metres
+in, texels out.
 
 A :class:`Canvas` is a square of ground ``size`` metres wide centred on the origin, sampled at
 ``texels_per_metre``; row 0 is the northern edge (max y), as every :class:`~safeland.sim.scene
@@ -11,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 __all__ = [
@@ -208,18 +210,38 @@ def fractal_noise(
     return out
 
 
+@numba.njit(cache=True)
+def _box_filter_kernel(a: np.ndarray, radius: int) -> np.ndarray:  # pragma: no cover - numba
+    """:func:`box_filter` of float64 ``a``: the edge-padded array's column-wise running sums,
+    their differences ``k`` rows apart, the same along rows, divided by ``k * k``. The sums
+    run in the order NumPy's ``cumsum`` takes, so the result is NumPy's to the bit."""
+    h, w = a.shape
+    k = 2 * radius + 1
+    hp, wp = h + 2 * radius, w + 2 * radius
+    col = np.empty((hp, wp))
+    for i in range(hp):
+        ai = min(max(i - radius, 0), h - 1)
+        for j in range(wp):
+            v = a[ai, min(max(j - radius, 0), w - 1)]
+            col[i, j] = v if i == 0 else col[i - 1, j] + v
+    out = np.empty((h, w))
+    run = np.empty(wp)
+    kk = k * k
+    for i in range(h):
+        for j in range(wp):
+            v = col[i + k - 1, j] - (col[i - 1, j] if i > 0 else 0.0)
+            run[j] = v if j == 0 else run[j - 1] + v
+        for j in range(w):
+            out[i, j] = (run[j + k - 1] - (run[j - 1] if j > 0 else 0.0)) / kk
+    return out
+
+
 def box_filter(a: np.ndarray, radius: int) -> np.ndarray:
-    """Mean over the ``(2 radius + 1)`` square around each element (edges repeated)."""
+    """Mean over the ``(2 radius + 1)`` square around each element (edges repeated), as
+    float64 for float64 ``a`` and float32 otherwise."""
     if radius <= 0:
         return a.astype(np.float32, copy=True)
-    k = 2 * radius + 1
-    p = np.pad(np.asarray(a, dtype=np.float64), radius, mode="edge")
-    c = np.cumsum(p, axis=0)
-    c = np.concatenate([np.zeros((1, c.shape[1])), c], axis=0)
-    rows = c[k:] - c[:-k]
-    c = np.cumsum(rows, axis=1)
-    c = np.concatenate([np.zeros((c.shape[0], 1)), c], axis=1)
-    out = (c[:, k:] - c[:, :-k]) / (k * k)
+    out = _box_filter_kernel(np.ascontiguousarray(a, dtype=np.float64), int(radius))
     return out if a.dtype == np.float64 else out.astype(np.float32)
 
 
