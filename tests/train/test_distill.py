@@ -103,3 +103,30 @@ def test_distill_refuses_a_teacher_it_cannot_build(tmp_path):
     with pytest.raises(ConfigError, match="explicit-lsd, explicit-learned"):
         distill(TINY, tmp_path / "b", schedule=SCHEDULE, teacher="oracle")
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_a_teacher_on_the_students_detector_serves_both_with_one_pass(tmp_path):
+    pytest.importorskip("torch")
+    from safeland.agents.explicit_learned import ExplicitLearnedAgent
+    from safeland.config import EnvConfig
+    from safeland.envs.vector import LandingVectorEnv
+    from safeland.train.distill import _build_student, _Student
+    from safeland.train.segmenter import SafeGroundNet, SegmenterArch, save_segmenter
+
+    arch = SegmenterArch(stem=4, width=8, dilations=(1,))
+    seg = save_segmenter(SafeGroundNet(arch), tmp_path / "s.pt", {})
+    other = save_segmenter(SafeGroundNet(arch), tmp_path / "t.pt", {})  # fresh weights
+    config = EnvConfig()
+    model, _, _ = _build_student(TINY.replace(encoder="segmenter"), config, 0, str(seg))
+    student = _Student(model.policy, (3, 64, 64))
+    teacher = ExplicitLearnedAgent.from_file(seg, config)
+    assert student.shares_detector(teacher)
+    assert not student.shares_detector(ExplicitLearnedAgent.from_file(other, config))
+    venv = LandingVectorEnv(4, config=config)
+    obs, _ = venv.reset(seed=0)
+    venv.close()
+    p = teacher.predicted_safe(obs)
+    shared, own = student.inputs(obs, p), student.inputs(obs)
+    np.testing.assert_allclose(shared["probability"], own["probability"], atol=1e-3)
+    assert shared["probability"].dtype == np.float16
+    np.testing.assert_array_equal(teacher.act_on_prediction(obs, p), teacher.predict(obs)[0])

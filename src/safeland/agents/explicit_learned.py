@@ -57,8 +57,17 @@ class ExplicitLearnedAgent(ExplicitLSDAgent):
     ) -> ExplicitLearnedAgent:
         return cls(segmenter, camera=config.camera, motion=config.motion, seed=seed)
 
-    def act(self, observation, n):
+    def predicted_safe(self, observation) -> np.ndarray:
+        """The detector's safe probability per cell ``(N, H/4, W/4)`` of a batched
+        observation's images and altitudes."""
         image = np.asarray(observation["image"])
-        altitude = np.asarray(observation["altitude"], dtype=np.float32).reshape(n)
-        predicted = self.net.predict_safe(image, altitude)
-        return super().act({**observation, "safe_mask": predicted}, n)
+        altitude = np.asarray(observation["altitude"], dtype=np.float32).reshape(len(image))
+        return self.net.predict_safe(image, altitude)
+
+    def act_on_prediction(self, observation, predicted: np.ndarray) -> np.ndarray:
+        """The lattice actions of a batched observation, planned on ``predicted``
+        (:meth:`predicted_safe` of it)."""
+        return super().act({**observation, "safe_mask": predicted}, len(predicted))
+
+    def act(self, observation, n):
+        return self.act_on_prediction(observation, self.predicted_safe(observation))

@@ -146,15 +146,35 @@ class _Student:
             self.fields = {"image": ((c, h, w), np.uint8)}
         self.fields.update(altitude=((1,), np.float32), action=((), np.int64))
 
-    def inputs(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    def inputs(
+        self, obs: dict[str, np.ndarray], probability: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
+        """What is stored of ``obs``; ``probability`` ``(N, H/4, W/4)``, when given, is this
+        student's detector's output for ``obs`` already computed (by a teacher that shares
+        the detector, :meth:`shares_detector`)."""
         import torch
 
         if not self.cached:
             return {"image": obs["image"], "altitude": obs["altitude"]}
-        image = torch.as_tensor(obs["image"]).float() / 255.0
-        altitude = torch.as_tensor(obs["altitude"])
-        p = self.extractor.safe_probability(image, altitude)
-        return {"probability": p.numpy().astype(np.float16), "altitude": obs["altitude"]}
+        if probability is None:
+            image = torch.as_tensor(obs["image"]).float() / 255.0
+            altitude = torch.as_tensor(obs["altitude"])
+            p = self.extractor.safe_probability(image, altitude).numpy()
+        else:
+            p = np.asarray(probability)[:, None]
+        return {"probability": p.astype(np.float16), "altitude": obs["altitude"]}
+
+    def shares_detector(self, teacher: Any) -> bool:
+        """Whether ``teacher`` plans on this student's detector (an ``explicit-learned``
+        teacher with the same weights), so one forward pass serves both."""
+        import torch
+
+        net = getattr(teacher, "net", None)
+        if not self.cached or net is None or net.arch != self.extractor.detector.arch:
+            return False
+        mine = self.extractor.detector.state_dict()
+        theirs = net.state_dict()
+        return mine.keys() == theirs.keys() and all(torch.equal(mine[k], theirs[k]) for k in mine)
 
     def distribution(self, inputs: dict[str, np.ndarray]):
         import torch
@@ -177,9 +197,15 @@ def _collect(venv, obs, teacher, student, data, steps, beta, rng) -> tuple[Any, 
     import torch
 
     agree = total = landed = ended = 0
+    shared = student.shares_detector(teacher)
     for _ in range(steps):
-        label = np.asarray(teacher.predict(obs)[0], dtype=np.int64)
-        inputs = student.inputs(obs)
+        if shared:  # one detector pass for the teacher's plan and the student's input
+            p = teacher.predicted_safe(obs)
+            label = np.asarray(teacher.act_on_prediction(obs, p), dtype=np.int64)
+            inputs = student.inputs(obs, p)
+        else:
+            label = np.asarray(teacher.predict(obs)[0], dtype=np.int64)
+            inputs = student.inputs(obs)
         with torch.no_grad():
             dist = student.distribution(inputs)
             greedy = dist.get_actions(deterministic=True).numpy().astype(np.int64)
