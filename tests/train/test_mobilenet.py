@@ -141,3 +141,24 @@ def test_the_memo_holds_at_most_its_bytes():
     torch.testing.assert_close(out, compute(torch.arange(5)))
     torch.testing.assert_close(memo((x[:2],), compute), compute(torch.arange(2)))
     assert len(memo) <= 3
+
+
+def test_an_unpinned_file_is_bounded_before_torch_reads_it(tmp_path, torch_bomb, monkeypatch):
+    import safeland.train.mobilenet as mobilenet
+
+    # torch allocates what a deflated record declares: 80 MB of zeros pack into 80 kB.
+    bomb = torch_bomb(tmp_path / "bomb.pth", {"w": torch.zeros(1000)}, 20_000_000)
+    assert bomb.stat().st_size < 1_000_000 < mobilenet.MAX_UNPINNED_BYTES < 80_000_000
+    with pytest.raises(MobileNetWeightsError, match=r"bomb\.pth.*unpacks to \d+ bytes, over"):
+        load_mobilenet_v2(bomb, sha256_prefix=None)
+    # torch's legacy (non-zip) format declares storage sizes it allocates before reading them:
+    # read only when its hash pins it
+    legacy = tmp_path / "legacy.pth"
+    torch.save({"w": torch.zeros(3)}, legacy, _use_new_zipfile_serialization=False)
+    with pytest.raises(MobileNetWeightsError, match=r"legacy\.pth.*zip format"):
+        load_mobilenet_v2(legacy, sha256_prefix=None)
+    monkeypatch.setattr(mobilenet, "MAX_UNPINNED_BYTES", 1000)
+    small = tmp_path / "small.pth"
+    torch.save({"w": torch.zeros(1000)}, small)
+    with pytest.raises(MobileNetWeightsError, match=r"small\.pth.*larger than 1000 bytes"):
+        load_mobilenet_v2(small, sha256_prefix=None)

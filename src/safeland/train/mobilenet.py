@@ -29,6 +29,7 @@ __all__ = [
     "load_mobilenet_v2",
     "preprocess",
     "FEATURES_SHAPE",
+    "MAX_UNPINNED_BYTES",
 ]
 
 IMAGENET_WEIGHTS_FILE = "mobilenet_v2-b0353104.pth"
@@ -38,6 +39,9 @@ IMAGENET_WEIGHTS_URL = f"https://download.pytorch.org/models/{IMAGENET_WEIGHTS_F
 IMAGENET_SHA256_PREFIX = "b0353104"
 """The file's SHA-256 begins with these hex digits (the ones in its name): the check
 torchvision's own download (``torch.hub``, ``check_hash=True``) makes."""
+MAX_UNPINNED_BYTES = 64 * 2**20
+"""Largest weights file read, packed and as it unpacks, when no hash pins it
+(``sha256_prefix=None``): torchvision's ImageNet file is 13.6 MB."""
 FEATURES_SHAPE = (1280, 7, 7)
 """Output of ``features`` for a 224 x 224 crop: 62,720 values flattened."""
 
@@ -112,6 +116,8 @@ def load_mobilenet_v2(
     unpickled). Unless ``sha256_prefix`` is None, its SHA-256 must begin with it (by default:
     torchvision's ImageNet file). Raises :class:`MobileNetWeightsError` naming the file when
     it is missing, has another hash, is not a state dict, or does not fit the architecture.
+    A file no hash pins must be in torch's zip format and within :data:`MAX_UNPINNED_BYTES`,
+    packed and as its members declare they unpack (torch allocates what they declare).
     """
     path = Path(path)
     where = f"MobileNetV2 weights file {str(path)!r}"
@@ -125,6 +131,8 @@ def load_mobilenet_v2(
                 f"({IMAGENET_WEIGHTS_FILE}, SHA-256 beginning {sha256_prefix}); get "
                 f"{IMAGENET_WEIGHTS_URL}"
             )
+    else:
+        _check_unpinned(path, where)
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - any unreadable file gets the same clear error
@@ -148,6 +156,25 @@ def load_mobilenet_v2(
         )
     net.load_state_dict(state)
     return net.eval()
+
+
+def _check_unpinned(path: Path, where: str) -> None:
+    """Bound a weights file no hash pins before torch reads it: its size, its zip entries and
+    what they declare they unpack to."""
+    import zipfile
+
+    from safeland.config import check_unpacked_size, open_zip
+
+    if path.stat().st_size > MAX_UNPINNED_BYTES:
+        raise MobileNetWeightsError(f"{where} is larger than {MAX_UNPINNED_BYTES} bytes")
+    try:
+        with open(path, "rb") as f, open_zip(f, where, MobileNetWeightsError) as zf:
+            check_unpacked_size(zf, where, MAX_UNPINNED_BYTES, MobileNetWeightsError)
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise MobileNetWeightsError(
+            f"{where} is not a torch state dict file in torch's zip format (required when no "
+            f"SHA-256 pins the file): {type(exc).__name__}"
+        ) from None
 
 
 def preprocess(images: torch.Tensor) -> torch.Tensor:
