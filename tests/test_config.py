@@ -241,3 +241,25 @@ def test_records_without_the_continuous_sections_load_with_their_defaults():
 def test_an_absurd_scene_size_is_refused_by_the_texel_limit_not_an_overflow(field):
     with pytest.raises(ConfigError, match="max_image_pixels"):
         SceneConfig(**{field: 1e200})
+
+
+def test_read_user_document_parses_by_suffix_and_names_the_file(tmp_path):
+    from safeland.config import MAX_TEXT_FILE_BYTES, read_user_document
+
+    (tmp_path / "a.yaml").write_text("x: 1\n")
+    (tmp_path / "a.json").write_text('{"x": 2}')
+    assert read_user_document(tmp_path / "a.yaml", "thing", "safeland[scenes]") == {"x": 1}
+    assert read_user_document(tmp_path / "a.json", "thing", "safeland[scenes]") == {"x": 2}
+    cases = {
+        "missing.json": (None, "does not exist"),
+        "bad.json": (b"{x", "is not valid JSON"),
+        "bad.yaml": (b"a: &p 1\nb: *p\n", "is not valid YAML.*alias"),
+        "latin.json": (b'{"x": "\xe9"}', "is not UTF-8 text"),
+        "big.json": (b" " * (MAX_TEXT_FILE_BYTES + 1), f"at most {MAX_TEXT_FILE_BYTES} bytes"),
+    }
+    for name, (data, match) in cases.items():
+        if data is not None:
+            (tmp_path / name).write_bytes(data)
+        with pytest.raises(ConfigError, match=rf"thing file '.*{name}'.*{match}") as info:
+            read_user_document(tmp_path / name, "thing", "safeland[scenes]")
+        assert "\n" not in str(info.value)

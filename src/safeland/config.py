@@ -69,6 +69,7 @@ __all__ = [
     "load_json",
     "load_yaml",
     "read_user_text",
+    "read_user_document",
     "TEST_ACTIONS",
     "Protocol",
     "PROTOCOLS",
@@ -137,6 +138,41 @@ def load_yaml(text: str) -> Any:
         return yaml.load(text, Loader=_NoAliases)  # noqa: S506 - a SafeLoader
     except RecursionError:
         raise yaml.YAMLError("nested too deeply") from None
+
+
+def read_user_document(
+    path: str | os.PathLike, what: str, install: str, max_bytes: int | None = None
+) -> Any:
+    """The JSON or YAML document (YAML for ``.yaml`` / ``.yml``, JSON otherwise) of the file
+    ``path`` a user passes in: at most ``max_bytes`` (default :data:`MAX_TEXT_FILE_BYTES`;
+    :func:`read_user_text`), parsed by :func:`load_json` or :func:`load_yaml`. Every failure
+    is one :class:`ConfigError` line naming ``"<what> file '<path>'"``, but a missing PyYAML:
+    an ImportError naming the extra to install (``install``, e.g. ``safeland[scenes]``)."""
+    p = str(path)
+    where = f"{what} file {p!r}"
+    if not os.path.isfile(p):
+        raise ConfigError(f"{where} does not exist")
+    limit = MAX_TEXT_FILE_BYTES if max_bytes is None else max_bytes
+    try:
+        text = read_user_text(p, limit, f"{what} file")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{where} is not UTF-8 text: {exc}") from None
+    except OSError as exc:
+        raise ConfigError(f"{where} cannot be read: {exc}") from None
+    if p.lower().endswith((".yaml", ".yml")):
+        try:
+            import yaml
+        except ImportError:
+            raise ImportError(f"reading {where} needs PyYAML: pip install '{install}'") from None
+        try:
+            return load_yaml(text)
+        except yaml.YAMLError as exc:
+            reason = " ".join(str(exc).split())  # yaml's marks span lines: one line here
+            raise ConfigError(f"{where} is not valid YAML: {reason}") from None
+    try:
+        return load_json(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{where} is not valid JSON: {exc}") from None
 
 
 def check_unpacked_size(

@@ -175,17 +175,17 @@ def test_unreadable_and_missing_files_named(ortho):
     with pytest.raises(ConfigError, match=r"nope\.png.*does not exist"):
         make_scene(_cfg(d, safe_mask=str(d / "nope.png")))
     (d / "bad.json").write_text("{not json")
-    with pytest.raises(ConfigError, match=r"bad\.json.*cannot be parsed"):
+    with pytest.raises(ConfigError, match=r"bad\.json.*is not valid JSON"):
         make_scene(SceneConfig(name=str(d / "bad.json")))
 
 
 def test_yaml_aliases_in_scene_and_classes_files_are_refused(ortho):
     _, d = ortho
     (d / "scene.yaml").write_text("image: &p ortho.png\nsafe_mask: *p\nmetres: 40\n")
-    with pytest.raises(ConfigError, match=r"scene\.yaml.*cannot be parsed.*alias \*p"):
+    with pytest.raises(ConfigError, match=r"scene\.yaml.*is not valid YAML.*alias \*p"):
         make_scene(SceneConfig(name=str(d / "scene.yaml")))
     (d / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
-    with pytest.raises(ConfigError, match=r"deep\.json.*cannot be parsed.*nested too deeply"):
+    with pytest.raises(ConfigError, match=r"deep\.json.*is not valid JSON.*nested too deeply"):
         make_scene(SceneConfig(name=str(d / "deep.json")))
 
 

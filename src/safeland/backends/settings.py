@@ -14,7 +14,6 @@ describes the task whatever engine runs it).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -22,13 +21,10 @@ from pathlib import Path
 from typing import Any
 
 from safeland.config import (
-    MAX_TEXT_FILE_BYTES,
     ConfigError,
     EnvConfig,
     check_fields,
-    load_json,
-    load_yaml,
-    read_user_text,
+    read_user_document,
     replace_fields,
     require,
 )
@@ -364,31 +360,10 @@ def load_settings(path: str | os.PathLike) -> EngineSettings:
     Relative ``env_bin`` paths are taken relative to the file's folder.
     """
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"settings file {str(p)!r} does not exist")
-    try:
-        text = read_user_text(p, MAX_TEXT_FILE_BYTES, "settings file")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"settings file {str(p)!r} is not UTF-8 text: {exc}") from None
     suffix = p.suffix.lower()
-    if suffix in (".yaml", ".yml"):
-        try:
-            import yaml
-        except ImportError:
-            raise ImportError(
-                "reading YAML settings needs PyYAML: pip install 'safeland[unrealcv]'"
-            ) from None
-        try:
-            data = load_yaml(text)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"settings file {str(p)!r} is not valid YAML: {exc}") from None
-    elif suffix == ".json":
-        try:
-            data = load_json(text)
-        except json.JSONDecodeError as exc:
-            raise ConfigError(f"settings file {str(p)!r} is not valid JSON: {exc}") from None
-    else:
+    if p.is_file() and suffix not in (".yaml", ".yml", ".json"):
         raise ConfigError(
             f"settings file {str(p)!r} must end in .yaml, .yml or .json, got {suffix!r}"
         )
+    data = read_user_document(p, "settings", "safeland[unrealcv]")
     return settings_from_dict(data, source=str(p), base_dir=str(p.parent))

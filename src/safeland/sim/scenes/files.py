@@ -47,12 +47,9 @@ from typing import Any
 import numpy as np
 
 from safeland.config import (
-    MAX_TEXT_FILE_BYTES,
     ConfigError,
     SceneConfig,
-    load_json,
-    load_yaml,
-    read_user_text,
+    read_user_document,
 )
 from safeland.sim.scene import Scene, check_walls
 
@@ -113,29 +110,9 @@ def _read_image(path: str, what: str, max_pixels: int):
         ) from None
 
 
-def _read_mapping(path: str, what: str) -> Any:
-    if not os.path.isfile(path):
-        raise ConfigError(f"{what} file {path!r} does not exist")
-    try:
-        text = read_user_text(path, MAX_TEXT_FILE_BYTES, f"{what} file")
-        if path.lower().endswith((".yaml", ".yml")):
-            try:
-                import yaml  # noqa: F401 - load_yaml's
-            except ImportError:
-                raise ImportError(
-                    f"reading {path!r} needs PyYAML: pip install 'safeland[scenes]'"
-                ) from None
-            return load_yaml(text)
-        return load_json(text)
-    except (ImportError, ConfigError):  # ConfigError: over the size limit, naming the file
-        raise
-    except Exception as exc:  # OSError, UnicodeDecodeError, JSON's ValueError, yaml.YAMLError
-        raise ConfigError(f"{what} file {path!r} cannot be parsed: {exc}") from None
-
-
 def read_scene_file(path: str) -> dict[str, Any]:
     """The keys of a scene file, paths resolved against its folder, ``walls`` checked."""
-    data = _read_mapping(path, "scene")
+    data = read_user_document(path, "scene", "safeland[scenes]")
     if not isinstance(data, dict):
         raise ConfigError(f"scene file {path!r} must hold a mapping of {list(_KEYS)}")
     unknown = sorted(set(data) - set(_KEYS))
@@ -185,7 +162,7 @@ def _class_key(value: Any, path: str, name: str) -> int | tuple[int, int, int]:
 
 def read_classes(path: str) -> dict[int | tuple[int, int, int], bool]:
     """Class id -> safe from a classes file (either form of the module docstring)."""
-    data = _read_mapping(path, "classes")
+    data = read_user_document(path, "classes", "safeland[scenes]")
     if not isinstance(data, dict) or not data:
         raise ConfigError(f"classes file {path!r} must map class ids to safe (true/false)")
     out: dict[int | tuple[int, int, int], bool] = {}
