@@ -6,7 +6,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from safeland.config import CameraConfig, MotionConfig  # noqa: E402
+from safeland.config import CameraConfig, ConfigError, MotionConfig  # noqa: E402
 from safeland.sim.camera import render  # noqa: E402
 from safeland.sim.scenes.checkerboard import checkerboard_scene  # noqa: E402
 from safeland.train.segmenter import (  # noqa: E402
@@ -79,6 +79,20 @@ def test_training_learns_the_checkerboard():
     assert record["views"] == 60 * 32
     assert after["cell_accuracy"] > 0.85 > before["cell_accuracy"] - 0.1
     assert after["cell_mae"] < before["cell_mae"]
+
+
+def test_prefetching_views_on_a_thread_trains_the_same_network():
+    from safeland.sim.scenes import family_scene
+
+    scenes = [family_scene("meadow", 0), checkerboard_scene()]
+    nets = []
+    for prefetch in (False, True):
+        tiny = SegmenterTraining(steps=5, batch_size=8, threads=1, prefetch=prefetch)
+        nets.append(train_segmenter(scenes, arch=SMALL, training=tiny, progress=False)[0])
+    serial, ahead = (n.state_dict() for n in nets)
+    assert all(torch.equal(serial[k], ahead[k]) for k in serial)
+    with pytest.raises(ConfigError, match="prefetch must be true or false"):
+        SegmenterTraining(prefetch="yes")
 
 
 def test_save_load_round_trip(tmp_path):

@@ -216,7 +216,7 @@ def _render_rows(
             _store(out_image, out_safe, j, v, u, a0, a1, a2, a3)
 
 
-_render_kernel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_rows)
+_render_kernel = numba.njit(cache=True, fastmath=True, parallel=True, nogil=True)(_render_rows)
 
 RELIEF_ITERATIONS = 4
 """Fixed-point steps by which a pixel's ray finds where it meets the heightfield: each moves
@@ -294,7 +294,9 @@ def _render_relief_rows(
             _store(out_image, out_safe, j, v, u, a0, a1, a2, a3)
 
 
-_render_relief_kernel = numba.njit(cache=True, fastmath=True, parallel=True)(_render_relief_rows)
+_render_relief_kernel = numba.njit(cache=True, fastmath=True, parallel=True, nogil=True)(
+    _render_relief_rows
+)
 PARALLEL_MIN_FRAMES = 8
 """Batches smaller than this render on the calling thread alone (numba threads set to 1):
 waking worker threads costs more than a few 64 x 64 frames, and on a busy machine much more.

@@ -81,7 +81,7 @@ def counter_normals(key: np.ndarray, counter: np.ndarray, count: int) -> np.ndar
     return out
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, nogil=True)
 def _randomize_kernel(image, gain, taps, radius, noise_std, key, frame, out):
     k, channels, h, w = image.shape
     two_pi = 2.0 * math.pi

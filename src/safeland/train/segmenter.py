@@ -80,6 +80,10 @@ class SegmenterTraining:
     """torch threads while training (the renderer runs on one numba thread: its idle OpenMP
     workers spin and starve torch's; measured on the shared 2-core machine, one torch thread
     stepped 3.5x faster than two)."""
+    prefetch: bool = True
+    """Render and randomise the next batch on a second thread while torch trains on this
+    one (the renderer's kernels release the GIL). The batches, and so the network, are the
+    same either way: one generator draws them in the same order."""
 
     def __post_init__(self) -> None:
         for name in ("steps", "batch_size", "threads"):
@@ -96,6 +100,10 @@ class SegmenterTraining:
             raise ConfigError(
                 f"SegmenterTraining.learning_rate must be a finite number > 0, "
                 f"got {self.learning_rate!r}"
+            )
+        if not isinstance(self.prefetch, bool):
+            raise ConfigError(
+                f"SegmenterTraining.prefetch must be true or false, got {self.prefetch!r}"
             )
         if not 0.0 <= self.low_share <= 1.0:
             raise ConfigError(
@@ -179,6 +187,24 @@ def _progress(step: int, total: int, loss: float, t0: float) -> None:
     )
 
 
+def _batches(draw: Any, steps: int, prefetch: bool) -> Any:
+    """``steps`` results of ``draw()``, in order; with ``prefetch`` the next one is drawn on a
+    worker thread while the caller uses this one."""
+    if not prefetch:
+        for _ in range(steps):
+            yield draw()
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1, thread_name_prefix="segmenter-views") as pool:
+        ahead = pool.submit(draw)
+        for step in range(steps):
+            batch = ahead.result()
+            if step + 1 < steps:
+                ahead = pool.submit(draw)
+            yield batch
+
+
 def train_segmenter(
     scenes: Any,
     camera: CameraConfig | None = None,
@@ -209,11 +235,15 @@ def train_segmenter(
     loss_fn = nn.BCEWithLogitsLoss()
     t0 = time.perf_counter()
     smooth = float("nan")
-    for step in range(1, training.steps + 1):
-        image, z, target = sample_views(
+
+    def draw() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        numba.set_num_threads(1)  # numba's thread count is per calling thread
+        return sample_views(
             scenes, training.batch_size, rng, camera, motion,
             low_share=training.low_share, augment=training.augment,
         )  # fmt: skip
+
+    for step, (image, z, target) in enumerate(_batches(draw, training.steps, training.prefetch), 1):
         logits = net(torch.from_numpy(image).float() / 255.0, torch.from_numpy(z))
         loss = loss_fn(logits, torch.from_numpy(target))
         opt.zero_grad(set_to_none=True)
