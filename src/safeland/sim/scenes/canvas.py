@@ -23,6 +23,7 @@ __all__ = [
     "slope_degrees",
     "roughness",
     "footprint_unsafe",
+    "footprint_slope",
     "dilate",
     "shade",
     "fill",
@@ -290,9 +291,15 @@ def footprint_unsafe(
     """Ground unsafe by the elevation criterion (Forster et al., thesis 1.2): the mean slope
     over the touchdown footprint exceeds ``max_slope_deg`` or the height's standard deviation
     within it exceeds ``max_rough`` metres."""
-    r = max(1, int(round(footprint / canvas.texel / 2.0)))
-    slope = box_filter(slope_degrees(height, canvas), r)
+    slope = footprint_slope(height, canvas, footprint)
     return (slope > max_slope_deg) | (roughness(height, canvas, footprint) > max_rough)
+
+
+def footprint_slope(height: np.ndarray, canvas: Canvas, footprint: float) -> np.ndarray:
+    """Mean slope in degrees over the ``footprint``-wide square around each texel: what the
+    elevation criterion (:func:`footprint_unsafe`) compares with its limit."""
+    r = max(1, int(round(footprint / canvas.texel / 2.0)))
+    return box_filter(slope_degrees(height, canvas), r)
 
 
 def hillshade(
