@@ -66,6 +66,7 @@ __all__ = [
     "check_unpacked_size",
     "check_zip_entries",
     "open_zip",
+    "bound_torch_file",
     "load_json",
     "load_yaml",
     "read_user_text",
@@ -263,6 +264,22 @@ def open_zip(f: Any, where: str, error: type[ValueError] = ConfigError) -> zipfi
     ``where`` otherwise): the one way such a zip is opened."""
     check_zip_entries(f, where, error)
     return zipfile.ZipFile(f)
+
+
+def bound_torch_file(
+    path: str | os.PathLike, where: str, max_bytes: int, error: type[ValueError], not_zip: str
+) -> None:
+    """Bound a torch file a user passes in before ``torch.load`` reads it: at most
+    ``max_bytes`` on disk and as its zip members declare they unpack (torch allocates what a
+    deflated record declares), its entries bounded by :func:`open_zip`. Raises ``error``
+    naming ``where``; a file that is not a zip gets ``"<where> <not_zip> (<reason>)"``."""
+    if os.stat(path).st_size > max_bytes:
+        raise error(f"{where} is larger than {max_bytes} bytes")
+    try:
+        with open(path, "rb") as f, open_zip(f, where, error) as zf:
+            check_unpacked_size(zf, where, max_bytes, error)
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise error(f"{where} {not_zip} ({type(exc).__name__})") from None
 
 
 @functools.cache

@@ -13,14 +13,13 @@ from __future__ import annotations
 import hashlib
 import math
 import os
-import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from safeland.config import ConfigError, check_unpacked_size, open_zip
+from safeland.config import ConfigError, bound_torch_file
 
 try:
     import torch
@@ -173,16 +172,8 @@ def load_segmenter(path: str | Path) -> tuple[SafeGroundNet, dict[str, Any]]:
     where = f"segmenter file {str(path)!r}"
     if not path.is_file():
         raise SegmenterFileError(f"{where} does not exist")
-    if path.stat().st_size > MAX_SEGMENTER_BYTES:
-        raise SegmenterFileError(f"{where} is larger than {MAX_SEGMENTER_BYTES} bytes")
-    try:
-        with open(path, "rb") as f, open_zip(f, where, SegmenterFileError) as zf:
-            # torch's file format; a record may be deflated
-            check_unpacked_size(zf, where, MAX_SEGMENTER_BYTES, SegmenterFileError)
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise SegmenterFileError(
-            f"{where} is not a safeland segmenter ({type(exc).__name__})"
-        ) from None
+    bound_torch_file(path, where, MAX_SEGMENTER_BYTES, SegmenterFileError,
+                     "is not a safeland segmenter")  # fmt: skip
     try:
         doc = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - any unreadable file gets the same one line

@@ -132,7 +132,13 @@ def load_mobilenet_v2(
                 f"{IMAGENET_WEIGHTS_URL}"
             )
     else:
-        _check_unpinned(path, where)
+        from safeland.config import bound_torch_file
+
+        bound_torch_file(
+            path, where, MAX_UNPINNED_BYTES, MobileNetWeightsError,
+            "is not a torch state dict file in torch's zip format (required when no SHA-256 "
+            "pins the file)",
+        )  # fmt: skip
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - any unreadable file gets the same clear error
@@ -156,25 +162,6 @@ def load_mobilenet_v2(
         )
     net.load_state_dict(state)
     return net.eval()
-
-
-def _check_unpinned(path: Path, where: str) -> None:
-    """Bound a weights file no hash pins before torch reads it: its size, its zip entries and
-    what they declare they unpack to."""
-    import zipfile
-
-    from safeland.config import check_unpacked_size, open_zip
-
-    if path.stat().st_size > MAX_UNPINNED_BYTES:
-        raise MobileNetWeightsError(f"{where} is larger than {MAX_UNPINNED_BYTES} bytes")
-    try:
-        with open(path, "rb") as f, open_zip(f, where, MobileNetWeightsError) as zf:
-            check_unpacked_size(zf, where, MAX_UNPINNED_BYTES, MobileNetWeightsError)
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise MobileNetWeightsError(
-            f"{where} is not a torch state dict file in torch's zip format (required when no "
-            f"SHA-256 pins the file): {type(exc).__name__}"
-        ) from None
 
 
 def preprocess(images: torch.Tensor) -> torch.Tensor:
