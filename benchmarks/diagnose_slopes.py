@@ -3,9 +3,10 @@
     python benchmarks/diagnose_slopes.py [--segmenter FILE.pt]
         [--scenes glacier:2000-2009,meadow:2000-2009] [--views 256]
 
-For each family scene of ``--scenes``, ``--views`` views at the reset distribution's x, y
-and yaw, half of them at altitudes log-uniform between the touchdown height and 5 m and half
-in the reset range. The cells (4 x 4 pixels) of ground unsafe by the elevation criterion
+For each family scene of ``--scenes``, ``--views`` views at poses drawn as the detector's
+training draws them (:func:`~safeland.train.segmenter.sample_poses`): x, y in the walls, and
+half of them at altitudes log-uniform between the touchdown height and 5 m, half in the reset
+range. The cells (4 x 4 pixels) of ground unsafe by the elevation criterion
 alone (safe by the family's semantics: the same scene generated without the criterion calls
 them safe) are binned by their criterion slope (the footprint's mean slope,
 :func:`~safeland.sim.scenes.canvas.footprint_slope`); printed per bin: the share the
@@ -17,19 +18,18 @@ calls fewer of them safe the steeper they are. The default detector is the shipp
 from __future__ import annotations
 
 import argparse
-import math
 from importlib.resources import files
 
 import numpy as np
 
 from safeland.agents.detector import load_segmenter
-from safeland.config import CameraConfig, MotionConfig, SceneConfig
+from safeland.config import CameraConfig, MotionConfig, SceneConfig, TaskConfig
 from safeland.sim.camera import render
 from safeland.sim.scene import Scene
 from safeland.sim.scenes import family_scene
 from safeland.sim.scenes.canvas import Canvas, footprint_slope
 from safeland.sim.scenes.spec import parse_scene_name, parse_scene_set
-from safeland.train.segmenter import cell_targets
+from safeland.train.segmenter import cell_targets, sample_poses
 
 BINS = ((15.0, 17.5), (17.5, 20.0), (20.0, 25.0), (25.0, 35.0), (35.0, 90.0))
 NO_CRITERION = SceneConfig(max_slope_deg=89.9, max_roughness=1e6)
@@ -51,14 +51,9 @@ def slope_cells(family: str, seed: int, views: int, net, camera: CameraConfig):
     aux[..., 0] = np.where(semantic.safe & ~scene.safe, 255, 0)
     aux[..., 1] = np.clip(np.rint(slope * 2.0), 0, 255)  # half-degree steps up to 127.5
     probe = Scene(texture=aux, safe=scene.safe, extent=scene.extent, name="probe")
-    motion = MotionConfig()
     rng = np.random.default_rng((seed, 11))
-    pos = np.empty((views, 3))
-    pos[:, 0] = rng.uniform(*motion.x_range, views)
-    pos[:, 1] = rng.uniform(*motion.y_range, views)
-    low = np.exp(rng.uniform(math.log(0.6), math.log(5.0), views))
-    pos[:, 2] = np.where(np.arange(views) < views // 2, low, rng.uniform(*motion.z_range, views))
-    yaw = rng.uniform(0.0, 2.0 * math.pi, views)
+    touchdown = TaskConfig().touchdown_height
+    pos, yaw = sample_poses(rng, views, MotionConfig(), touchdown, low_share=0.5)
     image, _ = render(scene, pos, yaw, camera)
     what, _ = render(probe, pos, yaw, camera)
     p = net.predict_safe(image, pos[:, 2].astype(np.float32))

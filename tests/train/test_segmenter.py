@@ -50,9 +50,9 @@ def test_sample_views_targets_match_the_rendered_mask():
     # The same poses drawn again give the same views, and targets are the mask's cell means.
     rng = np.random.default_rng(0)
     rng.integers(0, 1, 16)
-    from safeland.train.segmenter import _sample_poses
+    from safeland.train.segmenter import sample_poses
 
-    pos, yaw = _sample_poses(rng, 16, motion, 0.6, 0.5)
+    pos, yaw = sample_poses(rng, 16, motion, 0.6, 0.5)
     im, sf = render(scene, pos, yaw, cam)
     np.testing.assert_array_equal(im, image)
     np.testing.assert_allclose(cell_targets(sf), target)

@@ -19,6 +19,7 @@ import torch
 from torch import nn
 
 from safeland.agents.detector import file_sha256
+from safeland.config import bound_torch_file
 
 __all__ = [
     "IMAGENET_WEIGHTS_FILE",
@@ -132,8 +133,6 @@ def load_mobilenet_v2(
                 f"{IMAGENET_WEIGHTS_URL}"
             )
     else:
-        from safeland.config import bound_torch_file
-
         bound_torch_file(
             path, where, MAX_UNPINNED_BYTES, MobileNetWeightsError,
             "is not a torch state dict file in torch's zip format (required when no SHA-256 "

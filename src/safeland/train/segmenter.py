@@ -48,6 +48,7 @@ __all__ = [
     "SegmenterTraining",
     "SafeGroundNet",
     "sample_views",
+    "sample_poses",
     "cell_targets",
     "train_segmenter",
     "evaluate_segmenter",
@@ -122,7 +123,7 @@ def cell_targets(safe: np.ndarray) -> np.ndarray:
     return blocks.mean(axis=(2, 4), dtype=np.float32)
 
 
-def _sample_poses(
+def sample_poses(
     rng: np.random.Generator, n: int, motion: MotionConfig, touchdown: float, low_share: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Poses a MAV flies at: x, y in the walls, z from the reset range or (``low_share`` of
@@ -155,7 +156,7 @@ def sample_views(
     from safeland.sim.randomization import randomize_images, sample_episode_randomization
 
     pick = rng.integers(0, len(scenes), n)
-    pos, yaw = _sample_poses(rng, n, motion, touchdown, low_share)
+    pos, yaw = sample_poses(rng, n, motion, touchdown, low_share)
     image = np.empty((n, 3, camera.height, camera.width), dtype=np.uint8)
     safe = np.empty((n, camera.height, camera.width), dtype=np.float32)
     for k in np.unique(pick):
