@@ -37,6 +37,8 @@ unit of progress, so stopping and starting the benchmark again continues where i
     RECIPE/JOB/eval-seedS/FAMILY the final model's evaluation (``safeland evaluate`` files)
     baselines/AGENT/FAMILY       the baselines' evaluations
     models/PATH/FAMILY           evaluations of ``--models`` (PATH: the model's, flattened)
+    scenes/                      the generated family scenes, read back by every later stage
+                                 and evaluation (``--scene-store``; about 5 MB a scene)
 
 with JOB ``trained`` (default protocol) or ``leave-out-FAMILY``. A run directory holding
 ``model.zip`` is reused, never retrained; one with a checkpoint resumes (``--resume``); one
@@ -59,6 +61,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import re
 import sys
 import time
@@ -73,6 +76,7 @@ from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.stats import wilson_interval
 from safeland.sim.scenes import family_names
 from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
+from safeland.sim.scenes.store import use_scene_store
 
 TRAIN_SCENES = "meadow:0-79,urban:0-79,construction:0-79"
 FAMILIES = ("meadow", "urban", "construction", "glacier")
@@ -234,7 +238,8 @@ def train_segmenter_file(path: Path, job: TrainJob, steps: int) -> None:
     _log(f"training the segmenter {path} ({steps} steps) ...")
     col = SceneCollection(job.scenes, job.config.scene)
     net, record = train_segmenter(
-        [col[i] for i in range(len(col))], camera=job.config.camera, motion=job.config.motion,
+        col.materialise(workers=len(os.sched_getaffinity(0)), progress=job.progress),
+        camera=job.config.camera, motion=job.config.motion,
         training=SegmenterTraining(steps=steps), seed=job.seed, progress=job.progress,
     )  # fmt: skip
     save_segmenter(net, path, {**record, "train_scenes": job.scenes})
@@ -653,8 +658,16 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                    help="train the models as Ray Tune trials: on this machine, or on the Ray "
                    "cluster at ADDRESS (e.g. auto)")  # fmt: skip
+    p.add_argument("--scene-store", default=None, metavar="DIR",
+                   help="folder keeping the generated family scenes, so that each stage and "
+                   "evaluation reads them instead of generating them again (default: OUT/scenes;"
+                   " 'none': generate every time)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no training progress bars")
     args = p.parse_args(argv)
+    if args.scene_store is None:
+        args.scene_store = args.out / "scenes"
+    elif args.scene_store == "none":
+        args.scene_store = None
     if args.families is None:
         leave = args.leave_out is not None or args.leave_each_out
         args.families = family_names() if leave else list(FAMILIES)
@@ -816,7 +829,8 @@ def segmenter_figures(path: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    study = run_study(args)
+    with use_scene_store(args.scene_store):
+        study = run_study(args)
     print_tables(args, study)
     return 0
 

@@ -32,6 +32,10 @@ COMMANDS: dict[str, str] = {
 }
 
 
+SCENE_STORE_COMMANDS = ("evaluate", "compare", "train", "train-segmenter", "distill")
+"""Commands that generate family scenes and so take ``--scene-store DIR``."""
+
+
 class UsageError(Exception):
     """A command line argparse refused; the message is the one line to print."""
 
@@ -51,6 +55,16 @@ def build_parser() -> argparse.ArgumentParser:
         module = importlib.import_module(f"safeland.cli.{name.replace('-', '_')}")
         p = sub.add_parser(name, help=help_text, description=help_text)
         module.add_arguments(p)
+        if name in SCENE_STORE_COMMANDS:
+            p.add_argument(
+                "--scene-store",
+                default=None,
+                metavar="DIR",
+                help="folder that keeps generated family scenes for later runs: each scene is "
+                "read from it when an earlier run (any of train-segmenter, distill, train, "
+                "evaluate, compare) stored it under the same settings and code, else generated "
+                "and stored (about 5 MB a scene; created if missing)",
+            )
         p.set_defaults(_module=module)
     return parser
 
@@ -63,7 +77,12 @@ def main(argv: list[str] | None = None) -> int:
         print(exc, file=sys.stderr)
         return 2
     try:
-        return int(args._module.run(args) or 0)
+        if getattr(args, "scene_store", None) is None:
+            return int(args._module.run(args) or 0)
+        from safeland.sim.scenes.store import use_scene_store
+
+        with use_scene_store(args.scene_store):
+            return int(args._module.run(args) or 0)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -39,6 +40,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="detector shape (SegmenterArch): stem, width or dilations, e.g. stem=32 or "
         "dilations=1,2,4,8,1 (repeatable; default stem=16 width=32 dilations=1,2,4,8)",
     )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="threads generating the training scenes before training starts (default: the "
+        "CPU cores this process may use)",
+    )
     parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
     parser.add_argument("--no-progress", action="store_true", help="no progress line")
 
@@ -63,6 +71,9 @@ def run(args: argparse.Namespace) -> int:
         raise FileExistsError(f"--out {str(out)!r} exists; pass --overwrite to replace it")
     if out.suffix != ".pt":
         raise ValueError(f"--out must name a .pt file, got {str(out)!r}")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    workers = args.workers if args.workers is not None else len(os.sched_getaffinity(0))
     changes = {}
     if args.steps is not None:
         changes["steps"] = args.steps
@@ -78,8 +89,7 @@ def run(args: argparse.Namespace) -> int:
     arch = SegmenterArch(ceiling=float(config.motion.ceiling), **shape)  # checked before work
     scene_config = config.scene
     scenes = SceneCollection(train_set, scene_config)
-    print(f"safeland train-segmenter: generating {len(scenes)} scenes", file=sys.stderr)
-    materialised = [scenes[i] for i in range(len(scenes))]
+    materialised = scenes.materialise(workers=workers, progress=not args.no_progress)
     net, record = train_segmenter(
         materialised,
         camera=config.camera,
@@ -103,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         record["evaluation"] = {
             "scenes": args.eval_scene,
             **evaluate_segmenter(
-                net, [ev[i] for i in range(len(ev))], camera=config.camera, motion=config.motion
+                net, ev.materialise(workers=workers), camera=config.camera, motion=config.motion
             ),
         }
     save_segmenter(net, out, record)

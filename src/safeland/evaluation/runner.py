@@ -14,7 +14,6 @@ training env (``lander.py``), did.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,6 +35,7 @@ from safeland.envs import LandingVectorEnv
 from safeland.evaluation.geometry import ClearanceMap
 from safeland.evaluation.seeds import evaluation_seeds
 from safeland.evaluation.stats import wilson_interval
+from safeland.progress import Progress
 from safeland.sim.scenes.spec import parse_scene_name
 from safeland.sim.task import OUTCOME_NAMES, TOUCHDOWN_OUTCOMES
 
@@ -230,36 +230,6 @@ class EvaluationResult:
         }
 
 
-class _Progress:
-    """tqdm when installed (the ``sb3`` extra), else a single updating line on stderr."""
-
-    def __init__(self, total: int, desc: str, enabled: bool):
-        self.total, self.desc, self.done, self.bar = total, desc, 0, None
-        self.enabled = enabled
-        if not enabled:
-            return
-        try:
-            from tqdm.auto import tqdm
-        except ImportError:
-            return
-        self.bar = tqdm(total=total, desc=desc, unit="episode", leave=False)
-
-    def update(self, k: int) -> None:
-        if not self.enabled or k == 0:
-            return
-        self.done += k
-        if self.bar is not None:
-            self.bar.update(k)
-        else:
-            print(f"\r{self.desc}: {self.done}/{self.total} episodes", end="", file=sys.stderr)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-        elif self.enabled:
-            print(file=sys.stderr)
-
-
 def evaluation_env_config(
     config: EnvConfig | None, keep_early_termination: bool = False
 ) -> EnvConfig:
@@ -276,7 +246,7 @@ class _Run:
     """One evaluation: its env and agent, flown wave by wave, and the records so far."""
 
     def __init__(self, env: LandingVectorEnv, agent: AgentProtocol, deterministic: bool,
-                 bar: _Progress):  # fmt: skip
+                 bar: Progress):  # fmt: skip
         self.env, self.agent, self.deterministic, self.bar = env, agent, deterministic, bar
         self.keys = observation_keys(agent, env)
         self.clearances: dict[str, ClearanceMap] = {}
@@ -358,7 +328,7 @@ def evaluate(
     batch = min(ev.num_envs, ev.episodes)
     env = LandingVectorEnv(batch, cfg, observe_safe_mask=agent.needs_safe_mask,
                            backend=backend, backend_kwargs=backend_kwargs)  # fmt: skip
-    bar = _Progress(ev.episodes, f"evaluate {name}", progress)
+    bar = Progress(ev.episodes, f"evaluate {name}", progress)
     started = time.perf_counter()
     try:
         run = _Run(env, agent, ev.deterministic, bar)
