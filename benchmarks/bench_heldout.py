@@ -25,9 +25,10 @@ scenes (as ``safeland train-segmenter``, 6-8 minutes on 2 cores), evaluated as t
 ``explicit-learned:FILE.pt``. ``segmenter-dagger`` distils explicit-lsd into a policy on such
 a segmenter, ``segmenter-copy`` distils explicit-learned on the same segmenter (a teacher the
 student can copy, about 10 minutes), ``segmenter-copy-ppo`` fine-tunes that student by PPO
-(600,000 steps, the critic warmed up first, selection on seeds 2000-2049 of the trained
-families), ``segmenter-ppo`` trains the ``fast-segmenter`` preset (PPO) on it; each evaluates
-``explicit-learned`` on the same segmenter beside its policy.
+(300,000 steps, the critic warmed up first, selection on seeds 2000-2049 of the trained
+families; the shipped ``segmenter-copy-ppo-64.json``'s commands), ``segmenter-ppo`` trains
+the ``fast-segmenter`` preset (PPO) on it; each evaluates ``explicit-learned`` on the same
+segmenter beside its policy.
 
 Layout under ``--out`` (a study may take days: each training run is its own directory, the
 unit of progress, so stopping and starting the benchmark again continues where it stopped)::
@@ -321,14 +322,16 @@ def validation_scenes(scenes: str, seeds: str = "2000-2049") -> str:
     return ",".join(f"{f}:{seeds}" for f in families)
 
 
-COPY_FINETUNE = {"learning_rate": 1e-4, "ent_coef": 0.001, "critic_warmup": 100_000}
+COPY_FINETUNE = {"learning_rate": 1e-4, "ent_coef": 0.001, "critic_warmup": 100_000,
+                 "torch_threads": 1, "numba_threads": 1}  # fmt: skip
 """PPO on a student that copies explicit-learned: a smaller learning rate (decaying to 0) and
-entropy bonus than ``fast-segmenter``'s, and the critic warmed up while the actor is held."""
+entropy bonus than ``fast-segmenter``'s, the critic warmed up while the actor is held, and
+one torch and one numba thread, as the shipped policy's command has them."""
 
 
 def segmenter_copy_ppo(
     name: str = "segmenter-copy-ppo", segmenter_steps: int = 2000, iterations: int = 16,
-    epochs: float = 4.0, steps: int = 600_000, **preset_changes: Any,
+    epochs: float = 4.0, steps: int = 300_000, **preset_changes: Any,
 ) -> Recipe:  # fmt: skip
     """``segmenter-copy`` then PPO from its student: the ``fast-segmenter`` preset with
     :data:`COPY_FINETUNE` (and ``preset_changes``) for ``steps``, ``--init-from`` the

@@ -232,7 +232,7 @@ def test_given_models_get_one_directory_each(tmp_path):
     [("segmenter-dagger", "seed3-dagger", "DAgger 16 rounds from explicit-lsd"),
      ("segmenter-copy", "seed3-dagger", "DAgger 16 rounds from explicit-learned"),
      ("segmenter-ppo", "seed3-ppo", "PPO `fast-segmenter` 1.5 M"),
-     ("segmenter-copy-ppo", "seed3-ppo", "from explicit-learned + PPO 0.6 M")],
+     ("segmenter-copy-ppo", "seed3-ppo", "from explicit-learned + PPO 0.3 M")],
 )  # fmt: skip
 def test_segmenter_policy_recipes_layout(tmp_path, name, run, described):
     recipe = bench.RECIPES[name]

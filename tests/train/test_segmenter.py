@@ -236,6 +236,23 @@ def test_cli_arch_sets_the_detector_shape_and_refuses_unknown_fields(tmp_path, c
         assert not (tmp_path / "x.pt").exists()
 
 
+def test_cli_stores_its_scenes_and_refuses_zero_workers(tmp_path, capsys):
+    from safeland.cli import main
+
+    store = tmp_path / "scenes"
+    argv = ["train-segmenter", "--scene", "meadow:0,glacier:0", "--steps", "2", "--batch-size",
+            "4", "--no-progress", "--env", "scene__texels_per_metre=5", "--scene-store",
+            str(store)]  # fmt: skip
+    assert main([*argv, "--workers", "0", "--out", str(tmp_path / "x.pt")]) == 2
+    assert "--workers must be >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "x.pt").exists() and not list(store.glob("*.npz"))
+    assert main([*argv, "--workers", "2", "--out", str(tmp_path / "a.pt")]) == 0
+    assert len(list(store.glob("*.npz"))) == 2
+    assert main([*argv, "--out", str(tmp_path / "b.pt")]) == 0  # reads the stored scenes
+    a, b = load_segmenter(tmp_path / "a.pt")[0], load_segmenter(tmp_path / "b.pt")[0]
+    assert all(torch.equal(v, b.state_dict()[k]) for k, v in a.state_dict().items())
+
+
 def _obs_space():
     from safeland.envs import LandingEnv
 
