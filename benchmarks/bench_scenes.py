@@ -5,13 +5,17 @@
 Prints the median generation time of each family at the default resolution, the batched
 renderer's frames/s over the checkerboard and over a 40-scene set (grouped render, one kernel
 call per scene in use), and the vector env's steps/s in both cases, with the set/single ratio.
-Then the renderer over one scene of each family with its relief drawn
+Then a set of ``--seeds`` scenes of each family generated on one thread and on two
+(:meth:`~safeland.sim.scenes.make.SceneCollection.materialise`), and read back from a scene
+store (``--scene-store``) in a temporary folder, each as seconds per scene and as a ratio to
+one thread. Then the renderer over one scene of each family with its relief drawn
 (``camera__relief=True``) against the flat floor, as a ratio.
 """
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 
 import numpy as np
@@ -21,6 +25,8 @@ from safeland.config import CameraConfig, EnvConfig
 from safeland.envs import LandingVectorEnv
 from safeland.sim.camera import render
 from safeland.sim.scenes import FAMILIES, family_scene
+from safeland.sim.scenes.make import SceneCollection
+from safeland.sim.scenes.store import SceneStore
 
 
 def _best_rate(fn, items: int, repeats: int = 5) -> float:
@@ -30,6 +36,29 @@ def _best_rate(fn, items: int, repeats: int = 5) -> float:
         fn()
         best = min(best, time.perf_counter() - t)
     return items / best
+
+
+def bench_store(seeds: int) -> None:
+    """Seconds per scene: generated on 1 and on 2 threads, and read back from a store."""
+
+    def names(first: int) -> str:
+        return ",".join(f"{f}:{first}-{first + seeds - 1}" for f in FAMILIES)
+
+    n = len(FAMILIES) * seeds
+    t = time.perf_counter()
+    SceneCollection(names(100)).materialise(workers=1)
+    one = (time.perf_counter() - t) / n
+    with tempfile.TemporaryDirectory() as folder:
+        store = SceneStore(folder)
+        t = time.perf_counter()
+        SceneCollection(names(200), store=store).materialise(workers=2)
+        two = (time.perf_counter() - t) / n
+        t = time.perf_counter()
+        SceneCollection(names(200), store=store).materialise()
+        read = (time.perf_counter() - t) / n
+    print(f"{n} family scenes: generated on 1 thread {one * 1e3:.0f} ms a scene, on 2 threads "
+          f"(and stored) {two * 1e3:.0f} ms ({one / two:.2f}x), read from the store "
+          f"{read * 1e3:.0f} ms ({one / read:.1f}x)")  # fmt: skip
 
 
 def main() -> None:
@@ -73,6 +102,8 @@ def main() -> None:
               f"{render_rate:,.0f} frames/s, env {step_rate:,.0f} steps/s")  # fmt: skip
     (r1, s1), (r2, s2) = rates.values()
     print(f"ratio set / checkerboard: render {r2 / r1:.2f}, env steps {s2 / s1:.2f}")
+
+    bench_store(args.seeds)
 
     position, yaw = reset_poses(args.envs)
     flat, relief = CameraConfig(), CameraConfig(relief=True)
