@@ -33,6 +33,7 @@ import hashlib
 import json
 import os
 import tempfile
+import threading
 import warnings
 import zipfile
 from collections.abc import Callable, Iterator
@@ -78,6 +79,7 @@ class SceneStore:
         if self.root.exists() and not self.root.is_dir():
             raise ConfigError(f"scene store {str(self.root)!r} exists and is not a folder")
         self.root.mkdir(parents=True, exist_ok=True)
+        self._count = threading.Lock()  # materialise's threads share a store
         self.reads = 0
         """Scenes read back from files (a process's count, for reports and tests)."""
         self.writes = 0
@@ -103,7 +105,8 @@ class SceneStore:
                     stacklevel=2,
                 )
             else:
-                self.reads += 1
+                with self._count:
+                    self.reads += 1
                 return scene
         scene = make()
         self.put(scene, config)
@@ -131,7 +134,8 @@ class SceneStore:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
             raise
-        self.writes += 1
+        with self._count:
+            self.writes += 1
         return path
 
 
