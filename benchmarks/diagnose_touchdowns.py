@@ -1,6 +1,6 @@
 """Where does an agent land when it lands on unsafe ground? Relief or semantics, per family.
 
-    python benchmarks/diagnose_touchdowns.py EVAL_DIR [EVAL_DIR ...]
+    python benchmarks/diagnose_touchdowns.py EVAL_DIR [EVAL_DIR ...] [--each]
 
 Each ``EVAL_DIR`` (one table each) is a ``safeland evaluate`` output on family scenes, or a
 folder of them (one per family, as ``bench_heldout.py`` writes). For every unsafe landing
@@ -10,7 +10,8 @@ alone, the texture bit for bit): ``relief`` where the semantics call that ground
 only the slope and roughness criterion forbids it, ``semantic`` where the semantics forbid
 it. Printed per family: the unsafe landings of each kind, and the texture's mean colour and
 standard deviation (grey levels, per channel, averaged over the landings) over the 1.2 m
-touchdown footprint of the semantic ones: what the ground that fooled the agent looks like.
+touchdown footprint of the semantic ones: what the ground that fooled the agent looks like
+(``--each``: every one of them, a line each).
 Family scenes are generated with the default scene config (``--scene-store DIR`` reads or
 keeps them).
 """
@@ -72,7 +73,7 @@ def classify(scene_name: str, x: float, y: float, config: SceneConfig) -> tuple[
 def diagnose(files: list[Path], config: SceneConfig) -> dict[str, dict]:
     """Per family: episodes, unsafe landings by kind, and the semantic ones' colour stats."""
     out: dict[str, dict] = defaultdict(lambda: {"episodes": 0, "relief": 0, "semantic": 0,
-                                                "means": [], "stds": []})  # fmt: skip
+                                                "means": [], "stds": [], "each": []})  # fmt: skip
     for path in files:
         with path.open(newline="") as f:
             for row in csv.DictReader(f):
@@ -89,7 +90,17 @@ def diagnose(files: list[Path], config: SceneConfig) -> dict[str, dict]:
                 if kind == "semantic":
                     fam["means"].append(patch.mean(axis=0))
                     fam["stds"].append(patch.std(axis=0))
+                    fam["each"].append((row["scene"], x, y, fam["means"][-1], fam["stds"][-1]))
     return dict(out)
+
+
+def each_table(result: dict[str, dict]) -> str:
+    """One line per unsafe landing on semantics: scene, point, footprint colour and std."""
+    lines = ["| scene | touchdown (m) | mean colour | std (grey levels) |", "|---|---|---|---|"]
+    for r in result.values():
+        for scene, x, y, mean, std in r["each"]:
+            lines.append(f"| {scene} | ({x:.1f}, {y:.1f}) | {_rgb([mean])} | {_rgb([std])} |")
+    return "\n".join(lines)
 
 
 def _rgb(values: list[np.ndarray]) -> str:
@@ -115,11 +126,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("eval_dirs", nargs="+", type=Path, help="safeland evaluate output folders")
     p.add_argument("--scene-store", default=None, metavar="DIR",
                    help="folder keeping generated scenes (safeland --scene-store)")  # fmt: skip
+    p.add_argument(
+        "--each",
+        action="store_true",
+        help="list every unsafe landing on semantics with its ground's colour",
+    )
     args = p.parse_args(argv)
     with use_scene_store(args.scene_store):
         for root in args.eval_dirs:
+            result = diagnose(episode_files(root), SceneConfig())
             print(f"\n{root}\n")
-            print(table(diagnose(episode_files(root), SceneConfig())))
+            print(table(result))
+            if args.each:
+                print()
+                print(each_table(result))
     return 0
 
 

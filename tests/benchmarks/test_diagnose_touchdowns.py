@@ -51,5 +51,6 @@ def test_relief_and_semantic_landings_are_told_apart_and_successes_only_counted(
     g = result["glacier"]
     assert (g["episodes"], g["relief"], g["semantic"]) == (3, 1, 1)
     assert len(g["means"]) == 1 and "| glacier | 3 | 2 | 1 | 1 |" in diag.table(result)
+    assert diag.each_table(result).count("| glacier:2000 |") == 1  # the semantic one
     with pytest.raises(FileNotFoundError, match="no episodes.csv"):
         diag.episode_files(tmp_path / "glacier" / "none")
