@@ -236,6 +236,29 @@ def test_cli_arch_sets_the_detector_shape_and_refuses_unknown_fields(tmp_path, c
         assert not (tmp_path / "x.pt").exists()
 
 
+def test_cli_train_sets_training_and_augmentation_fields_and_records_them(tmp_path, capsys):
+    from safeland.cli import main
+
+    argv = ["train-segmenter", "--scene", "checkerboard", "--steps", "2", "--batch-size", "4",
+            "--no-progress"]  # fmt: skip
+    seg = tmp_path / "low.pt"
+    extra = ["--train", "low_share=0.6", "--train", "augment__noise=2", "--train",
+             "augment__blur=0.5"]  # fmt: skip
+    assert main([*argv, *extra, "--out", str(seg)]) == 0
+    meta = load_segmenter(seg)[1]
+    assert meta["training"]["low_share"] == 0.6 and meta["training"]["steps"] == 2
+    assert meta["augment"] == {"exposure": 0.7, "colour": 0.2, "noise": 2.0, "blur": 0.5}
+    for bad, message in (
+        ("steps=3", "set steps with --steps"),
+        ("low_share=2", "low_share must be in [0, 1]"),
+        ("augment__hue=1", "RandomizationConfig has no field 'hue'"),
+        ("low_share", "FIELD=VALUE"),
+    ):
+        out = tmp_path / "x.pt"
+        assert main([*argv, "--train", bad, "--out", str(out)]) == 2
+        assert message in capsys.readouterr().err and not out.exists()
+
+
 def test_cli_stores_its_scenes_and_refuses_zero_workers(tmp_path, capsys):
     from safeland.cli import main
 

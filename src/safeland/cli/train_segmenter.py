@@ -41,6 +41,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "dilations=1,2,4,8,1 (repeatable; default stem=16 width=32 dilations=1,2,4,8)",
     )
     parser.add_argument(
+        "--train",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="a training field (SegmenterTraining) other than steps and batch size, e.g. "
+        "low_share=0.6, learning_rate=1e-3, or the view augmentation's augment__noise=2, "
+        "augment__blur=0.5 (repeatable; default low_share=0.3, augment exposure=0.7 "
+        "colour=0.2 noise=6 blur=1.2)",
+    )
+    parser.add_argument(
         "--workers",
         type=int,
         default=None,
@@ -59,7 +69,6 @@ def run(args: argparse.Namespace) -> int:
     from safeland.train.run import git_commit
     from safeland.train.segmenter import (
         SegmenterArch,
-        SegmenterTraining,
         evaluate_segmenter,
         file_sha256,
         save_segmenter,
@@ -79,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
         changes["steps"] = args.steps
     if args.batch_size is not None:
         changes["batch_size"] = args.batch_size
-    training = SegmenterTraining(**changes)
+    training = _training(args.train, changes)
     shape = parse_assignments(args.arch, SegmenterArch(), "--arch", "FIELD=VALUE (e.g. stem=32)",
                               exclude=("ceiling",))  # fmt: skip
     train_set = parse_scene_set(args.scene)
@@ -126,3 +135,27 @@ def run(args: argparse.Namespace) -> int:
         f"{ev_text}; segmenter: {out} (sha256 {file_sha256(out)[:12]})"
     )
     return 0
+
+
+def _training(items: list[str], changes: dict):
+    """The :class:`SegmenterTraining` of ``--steps``/``--batch-size`` (``changes``) and the
+    ``--train FIELD=VALUE`` items, ``augment__FIELD`` setting a field of its augmentation."""
+    import dataclasses
+
+    from safeland.cli._assignments import parse_assignments
+    from safeland.config import ConfigError
+    from safeland.train.segmenter import SegmenterTraining
+
+    for item in items:
+        key = item.partition("=")[0].strip()
+        if key in ("steps", "batch_size"):
+            raise ConfigError(f"--train {item!r}: set {key} with --{key.replace('_', '-')}")
+    default = SegmenterTraining()
+    fields = parse_assignments(items, default, "--train",
+                               "FIELD=VALUE (e.g. low_share=0.6 or augment__noise=2)",
+                               exclude=("steps", "batch_size"))  # fmt: skip
+    augment = {k.removeprefix("augment__"): v for k, v in fields.items() if "__" in k}
+    plain = {k: v for k, v in fields.items() if "__" not in k}
+    return SegmenterTraining(
+        **plain, **changes, augment=dataclasses.replace(default.augment, **augment)
+    )
