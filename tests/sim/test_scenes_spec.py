@@ -85,5 +85,6 @@ def test_one_parser_names_every_kind_of_scene():
 def test_a_cache_smaller_than_the_scene_set_is_noted():
     note = scene_cache_note(SceneConfig(name="urban:0-9,meadow:0-9", cache_size=8))
     assert "names 20 scenes" in note and "--env scene__cache_size=20" in note
+    assert "--scene-store" in note
     assert scene_cache_note(SceneConfig(name="urban:0-9,meadow:0-9", cache_size=20)) is None
     assert scene_cache_note(SceneConfig()) is None  # the checkerboard: one scene

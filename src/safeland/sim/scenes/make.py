@@ -162,6 +162,6 @@ def scene_cache_note(config: SceneConfig) -> str | None:
     return (
         f"the scene set names {n} scenes but scene.cache_size keeps {config.cache_size}: a "
         f"scene drawn after it left the cache is generated again (a family scene: about 0.25 "
-        f"s at the default size); --env scene__cache_size={n} keeps them all (about 6 MB "
-        f"each at the default size)"
+        f"s at the default size, or read back from a --scene-store in about 30 ms); --env "
+        f"scene__cache_size={n} keeps them all (about 6 MB each at the default size)"
     )
