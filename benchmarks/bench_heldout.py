@@ -62,7 +62,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import re
 import sys
 import time
@@ -224,6 +223,7 @@ def train_segmenter_file(path: Path, job: TrainJob, steps: int) -> None:
     ConfigError if it holds one trained on other scenes."""
     from safeland.agents.detector import load_segmenter
     from safeland.sim.scenes.make import SceneCollection
+    from safeland.train.jobs import available_cores
     from safeland.train.segmenter import SegmenterTraining, save_segmenter, train_segmenter
 
     if path.is_file():
@@ -239,7 +239,7 @@ def train_segmenter_file(path: Path, job: TrainJob, steps: int) -> None:
     _log(f"training the segmenter {path} ({steps} steps) ...")
     col = SceneCollection(job.scenes, job.config.scene)
     net, record = train_segmenter(
-        col.materialise(workers=len(os.sched_getaffinity(0)), progress=job.progress),
+        col.materialise(workers=available_cores(), progress=job.progress),
         camera=job.config.camera, motion=job.config.motion,
         training=SegmenterTraining(steps=steps), seed=job.seed, progress=job.progress,
     )  # fmt: skip

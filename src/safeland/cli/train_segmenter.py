@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -66,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     from safeland.config import EnvConfig
     from safeland.sim.scenes.make import SceneCollection
     from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
+    from safeland.train.jobs import available_cores
     from safeland.train.run import git_commit
     from safeland.train.segmenter import (
         SegmenterArch,
@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--out must name a .pt file, got {str(out)!r}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    workers = args.workers if args.workers is not None else len(os.sched_getaffinity(0))
+    workers = args.workers if args.workers is not None else available_cores()
     changes = {}
     if args.steps is not None:
         changes["steps"] = args.steps
