@@ -184,16 +184,15 @@ def read_scene(path: Path, name: str, max_pixels: int) -> Scene:
         unknown = members - set(_MEMBERS)
         if unknown:
             raise ValueError(f"unexpected members {sorted(unknown)}")
+        limits = {"texture": 3 * max_pixels, "safe": max_pixels, "elevation": max_pixels,
+                  "extent": 4, "walls": 4, "name": _MAX_NAME_BYTES}  # fmt: skip
         arrays = {}
         for member, (dtype, ndim, required) in _MEMBERS.items():
             if member not in members:
                 if required:
                     raise ValueError(f"member {member!r} is missing")
                 continue
-            limit = {"texture": 3 * max_pixels, "name": _MAX_NAME_BYTES}.get(member, max_pixels)
-            if member in ("extent", "walls"):
-                limit = 4
-            arrays[member] = _read_member(zf, member + ".npy", dtype, ndim, limit)
+            arrays[member] = _read_member(zf, member + ".npy", dtype, ndim, limits[member])
     stored = arrays["name"].tobytes().decode("utf-8", errors="replace")
     if stored != name:
         raise ValueError(f"it holds scene {stored!r}, not {name!r}")
