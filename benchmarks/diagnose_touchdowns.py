@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from safeland.config import SceneConfig
+from safeland.evaluation.results import evaluation_dirs
 from safeland.sim.scenes.make import SceneCollection
 from safeland.sim.scenes.spec import parse_scene_name
 from safeland.sim.scenes.store import use_scene_store
@@ -42,12 +43,8 @@ NO_CRITERION = _slopes.NO_CRITERION
 
 
 def episode_files(root: Path) -> list[Path]:
-    """The ``episodes.csv`` of ``root`` and of its sub-folders (one level down)."""
-    found = [root / "episodes.csv"] if (root / "episodes.csv").is_file() else []
-    found += sorted(p for p in root.glob("*/episodes.csv"))
-    if not found:
-        raise FileNotFoundError(f"{str(root)!r} holds no episodes.csv (a safeland evaluate output)")
-    return found
+    """The ``episodes.csv`` of evaluation folder ``root`` or of its evaluation sub-folders."""
+    return [d / "episodes.csv" for d in evaluation_dirs(root)]
 
 
 @functools.lru_cache(maxsize=8)

@@ -43,6 +43,7 @@ def test_relief_and_semantic_landings_are_told_apart_and_successes_only_counted(
     ]
     run = tmp_path / "glacier"
     run.mkdir()
+    (run / "summary.json").write_text("{}")  # what marks an evaluation folder
     with (run / "episodes.csv").open("w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(FIELDS)
@@ -52,5 +53,5 @@ def test_relief_and_semantic_landings_are_told_apart_and_successes_only_counted(
     assert (g["episodes"], g["relief"], g["semantic"]) == (3, 1, 1)
     assert len(g["means"]) == 1 and "| glacier | 3 | 2 | 1 | 1 |" in diag.table(result)
     assert diag.each_table(result).count("| glacier:2000 |") == 1  # the semantic one
-    with pytest.raises(FileNotFoundError, match="no episodes.csv"):
+    with pytest.raises(FileNotFoundError, match="holds no evaluation"):
         diag.episode_files(tmp_path / "glacier" / "none")

@@ -23,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from safeland.agents import make_agent
     from safeland.evaluation import compare
-    from safeland.evaluation.results import markdown_table, prepare_output_dir
+    from safeland.evaluation.results import prepare_output_dir
 
     cfg = env_config(args)
     ev = evaluation_config(args)
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     results, paths = compare(
         agents, args.out, cfg, ev, overwrite=args.overwrite, progress=not args.no_progress
     )
-    print(markdown_table([r.summary() for r in results]), end="")
+    print(paths[0].read_text(), end="")
     seconds = sum(r.elapsed_s for r in results)
     print(f"{len(results)} agents x {ev.episodes} episodes in {seconds:.1f} s")
     for path in paths:

@@ -51,11 +51,22 @@ __all__ = [
     "write_result",
     "write_result_files",
     "read_result",
+    "evaluation_dirs",
     "read_summary",
     "read_comparison",
     "markdown_table",
     "write_table",
 ]
+
+PAIRED_CSV_FIELDS = (
+    "paired_difference",
+    "paired_ci95_low",
+    "paired_ci95_high",
+    "mcnemar_p",
+    "paired_only_this",
+    "paired_only_baseline",
+)
+"""``comparison.csv``'s columns of each agent's paired comparison with the first agent."""
 
 RESULT_FILES = ("summary.json", "summary.md", "episodes.csv", "trajectories.npz", "config.json")
 """Files :func:`write_result` writes into an evaluation directory."""
@@ -283,6 +294,21 @@ def _read_trajectories(path: Path) -> tuple[dict, np.ndarray, dict]:
     return steps, offsets, episodes
 
 
+def evaluation_dirs(root: str | Path) -> list[Path]:
+    """``root`` when it is an evaluation directory (it holds ``summary.json``), else its
+    sub-folders that are (one level down, sorted by name), as a folder of one evaluation per
+    family is; raises :class:`FileNotFoundError` when there is none."""
+    root = Path(root)
+    if (root / "summary.json").is_file():
+        return [root]
+    found = sorted(p.parent for p in root.glob("*/summary.json"))
+    if not found:
+        raise FileNotFoundError(
+            f"{str(root)!r} holds no evaluation (no summary.json in it or one folder down)"
+        )
+    return found
+
+
 def read_result(directory: str | Path) -> EvaluationResult:
     """The :class:`EvaluationResult` an evaluation directory holds; a missing, truncated or
     inconsistent file raises an error naming it."""
@@ -331,10 +357,35 @@ def _columns(summaries: Sequence[dict[str, Any]]) -> tuple[tuple[str, str, str],
         *((f"outcomes.{o}", o, "{}") for o in _outcomes_of(summaries)[1:]),
         ("mean_steps", "mean steps", "{:.1f}"),
         ("mean_return", "mean return", "{:.1f}"),
+        *(_paired_column(summaries)),
+    )
+
+
+def _paired_column(summaries: Sequence[dict[str, Any]]) -> tuple[tuple[str, str, str], ...]:
+    against = next((s["paired"]["against"] for s in summaries if "paired" in s), None)
+    if against is None:
+        return ()
+    return (("paired", f"vs {against}, same episodes: difference [95 % CI], McNemar p", ""),)
+
+
+def _p_value(p: float) -> str:
+    return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
+
+
+def _paired_cell(paired: dict[str, Any] | None) -> str:
+    if paired is None:
+        return "-"
+    lo, hi = paired["ci95"]
+    return (
+        f"{100 * paired['difference']:+.1f} points [{100 * lo:+.1f}, {100 * hi:+.1f}], "
+        f"p {_p_value(paired['mcnemar_p'])} ({paired['only_this']} won only here, "
+        f"{paired['only_baseline']} only there)"
     )
 
 
 def _cell(summary: dict[str, Any], key: str, fmt: str) -> str:
+    if key == "paired":
+        return _paired_cell(summary.get("paired"))
     value: Any = summary
     for part in key.split("."):
         value = value.get(part, 0) if key.startswith("outcomes.") else value[part]
@@ -373,12 +424,18 @@ def write_table(summaries: Sequence[dict[str, Any]], out: str | Path, stem: str)
     with open(cs, "w", newline="") as fh:
         writer = csv.writer(fh)
         outcomes = _outcomes_of(summaries)
+        paired = PAIRED_CSV_FIELDS if any("paired" in s for s in summaries) else ()
         writer.writerow(["agent", "episodes", "successes", "success_rate", "ci95_low", "ci95_high"]
-                        + list(outcomes) + ["mean_steps", "mean_return"])  # fmt: skip
+                        + list(outcomes) + ["mean_steps", "mean_return", *paired])  # fmt: skip
         for s in summaries:
+            p = s.get("paired")
+            pair = (
+                [p["difference"], *p["ci95"], p["mcnemar_p"], p["only_this"], p["only_baseline"]]
+                if p is not None else [""] * len(paired)
+            )  # fmt: skip
             writer.writerow(
                 [s["agent"], s["episodes"], s["successes"], s["success_rate"], *s["ci95"]]
                 + [s["outcomes"].get(o, 0) for o in outcomes]
-                + [s["mean_steps"], s["mean_return"]]
+                + [s["mean_steps"], s["mean_return"]] + pair
             )  # fmt: skip
     return [md, cs, js]
