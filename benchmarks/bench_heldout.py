@@ -15,6 +15,9 @@ Every evaluation flies ``--episodes`` episodes with ``--eval-seed`` on ``FAMILY:
 95 % intervals; the pooled columns count the trained families' held-out seeds and the
 left-out families apart. A leave-out study also prints the mean and the minimum over the
 left-out families of their success, and the mean held-out success on the trained families.
+A recipe with a planner beside its policy also prints the policy against it on the same
+episodes (paired difference, Newcombe's interval, McNemar's test). ``--stochastic`` flies the
+trained policies with sampled actions, as the thesis tested (``dist.sample()``).
 
 A training recipe (``--recipe``, from :data:`RECIPES`) turns a scene set and a seed into a
 model; it is the one pluggable step. ``fast-finetune`` is the README's: the ``fast`` preset
@@ -35,7 +38,8 @@ unit of progress, so stopping and starting the benchmark again continues where i
 
     RECIPE/JOB/...               the recipe's training runs (``safeland train`` run dirs)
     RECIPE/JOB/seedS-segmenter.pt  a segmenter recipe's detector (reused when it is there)
-    RECIPE/JOB/eval-seedS/FAMILY the final model's evaluation (``safeland evaluate`` files)
+    RECIPE/JOB/eval-seedS/FAMILY the final model's evaluation (``safeland evaluate`` files;
+                                 ``eval-seedS-sampled`` with ``--stochastic``)
     baselines/AGENT/FAMILY       the baselines' evaluations
     models/PATH/FAMILY           evaluations of ``--models`` (PATH: the model's, flattened)
     scenes/                      the generated family scenes, read back by every later stage
@@ -483,6 +487,8 @@ class Evaluation:
     out: Path
     summary: dict | None = field(default=None, repr=False)
     """The summary once read or run."""
+    deterministic: bool = True
+    """Greedy actions; False samples them (``--stochastic``, for the trained models only)."""
 
 
 def job_dir(job: Job, args: argparse.Namespace) -> Path:
@@ -505,11 +511,13 @@ def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> l
     else:
         tj = train_job(job, args, config)
         agent, base = RECIPES[args.recipe].agent(tj), tj.out / f"eval-seed{job.seed}"
+    if args.stochastic:
+        base = base.with_name(base.name + "-sampled")
     out = []
     for family in args.families:
         scene = f"{family}:{args.eval_scenes}"
         check_disjoint(job.scenes, scene)
-        out.append(Evaluation(agent, family, scene, base / family))
+        out.append(Evaluation(agent, family, scene, base / family, None, not args.stochastic))
     return out
 
 
@@ -524,11 +532,13 @@ def reuse_summary(ev: Evaluation, args: argparse.Namespace) -> dict | None:
     if model is not None and (not model.is_file() or model.stat().st_mtime > path.stat().st_mtime):
         return None  # the model was trained again since: evaluate it again
     summary = json.loads(path.read_text())
-    recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"))
-    if recorded != (ev.scene, args.episodes, args.eval_seed):
+    recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"),
+                summary.get("deterministic", True))  # fmt: skip
+    wanted = (ev.scene, args.episodes, args.eval_seed, ev.deterministic)
+    if recorded != wanted:
         raise ConfigError(
-            f"{str(path)!r} records scene, episodes, seed = {recorded}, not "
-            f"{(ev.scene, args.episodes, args.eval_seed)}; choose another --out"
+            f"{str(path)!r} records scene, episodes, seed, deterministic = {recorded}, not "
+            f"{wanted}; choose another --out"
         )
     return summary
 
@@ -544,7 +554,9 @@ def run_evaluation(ev: Evaluation, args: argparse.Namespace, config: EnvConfig) 
         result = evaluate(
             make_agent(ev.agent),
             config.replace(scene__name=ev.scene, reward="fast"),
-            EvaluationConfig(episodes=args.episodes, seed=args.eval_seed),
+            EvaluationConfig(
+                episodes=args.episodes, seed=args.eval_seed, deterministic=ev.deterministic
+            ),
             progress=False,
         )
         write_result(result, ev.out, overwrite=True)
@@ -657,6 +669,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--eval-seed", type=int, default=0)
     p.add_argument("--env", action="append", default=[], metavar="SECTION__FIELD=VALUE",
                    help="env config field for training and evaluation (repeatable)")  # fmt: skip
+    p.add_argument("--stochastic", action="store_true",
+                   help="evaluate the trained models with sampled actions (the thesis's test; "
+                   "in RECIPE/JOB/eval-seedS-sampled) instead of greedy; planners and "
+                   "baselines fly as always")  # fmt: skip
     p.add_argument("--no-baselines", action="store_true")
     p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                    help="train the models as Ray Tune trials: on this machine, or on the Ray "
@@ -752,21 +768,21 @@ def run_study(args: argparse.Namespace) -> dict:
             s = run_evaluation(ev, args, config)
             _log(f"[{i}/{len(jobs)}] {job.label} on {ev.scene}: {s['successes']}/"
                  f"{s['episodes']}")  # fmt: skip
-    baselines = []
-    for job in jobs:
+    baselines, companions = [], []
+    for job, job_evals in zip(jobs, evals, strict=True):
         if job.model is not None or recipe.companions is None:
             continue
         tj = train_job(job, args, config)
         for label, agent in recipe.companions(tj).items():
-            row = [Evaluation(agent, ev.family, ev.scene, ev.out.parent.with_name(
-                       f"{ev.out.parent.name}-{label}") / ev.family)
-                   for ev in plan_evaluations(job, args, config)]  # fmt: skip
+            base = tj.out / f"eval-seed{job.seed}-{label}"
+            row = [Evaluation(agent, ev.family, ev.scene, base / ev.family)
+                   for ev in job_evals]  # fmt: skip
             for ev in row:
                 s = run_evaluation(ev, args, config)
                 _log(f"{job.label} {label} on {ev.scene}: {s['successes']}/{s['episodes']}")
-            baselines.append(
-                (f"{job.label} {label}", set(parse_scene_set(job.scenes).families), row)
-            )
+            trained = set(parse_scene_set(job.scenes).families)
+            baselines.append((f"{job.label} {label}", trained, row))
+            companions.append((job, label, trained, job_evals, row))
     for name in () if args.no_baselines else BASELINES:
         row = [Evaluation(name, f, f"{f}:{args.eval_scenes}", args.out / "baselines" / name / f)
                for f in args.families]  # fmt: skip
@@ -776,7 +792,7 @@ def run_study(args: argparse.Namespace) -> dict:
         baselines.append((name, None, row))
     models = [(job, parse_scene_set(job.scenes).families.keys(), e)
               for job, e in zip(jobs, evals, strict=True)]  # fmt: skip
-    return {"jobs": jobs, "models": models, "baselines": baselines}
+    return {"jobs": jobs, "models": models, "baselines": baselines, "companions": companions}
 
 
 def print_tables(args: argparse.Namespace, study: dict) -> None:
@@ -794,6 +810,9 @@ def print_tables(args: argparse.Namespace, study: dict) -> None:
     if left_rows:
         print(f"\nleave one family out, trained on seeds {args.train_seeds} of the others:")
         print(leave_out_table(left_rows))
+    if study.get("companions"):
+        print("\nthe policy against its planner on the same episodes (paired):")
+        print(paired_table(study["companions"]))
     config = EnvConfig().replace(**parse_env_overrides(args.env))
     for job in study["jobs"]:
         if job.model is None:
@@ -802,6 +821,39 @@ def print_tables(args: argparse.Namespace, study: dict) -> None:
             if recipe.model_file is not None:
                 figures.append(segmenter_figures(recipe.model(tj)))
             print(f"{job.label}: " + "; ".join(figures))
+
+
+def paired_table(companions: Sequence[tuple]) -> str:
+    """Markdown: each job's model against its companion (``explicit-learned`` on the job's
+    segmenter) on the same episodes, on the trained families' held-out seeds and on the
+    left-out family, then pooled over the jobs
+    (:func:`safeland.evaluation.compare.paired_comparison`)."""
+    from safeland.evaluation.compare import paired_comparison
+    from safeland.evaluation.results import read_result
+
+    def cell(pairs: list) -> str:
+        if not pairs:
+            return "-"
+        r = paired_comparison(pairs)
+        lo, hi = r["ci95"]
+        return (f"{r['both'] + r['only_this']} vs {r['both'] + r['only_baseline']} of "
+                f"{r['episodes']}: {100 * r['difference']:+.1f} [{100 * lo:+.1f}, "
+                f"{100 * hi:+.1f}], p {r['mcnemar_p']:.2g}")  # fmt: skip
+
+    lines = ["| model | against | trained families, held-out seeds | left-out family |",
+             "|---|---|---|---|"]  # fmt: skip
+    pooled_held, pooled_left = [], []
+    for job, label, trained, model_evals, companion_evals in companions:
+        held, left = [], []
+        for m, c in zip(model_evals, companion_evals, strict=True):
+            pair = (read_result(m.out), read_result(c.out))
+            (held if m.family in trained else left).append(pair)
+        pooled_held += held
+        pooled_left += left
+        lines.append(f"| {job.label} | {label} | {cell(held)} | {cell(left)} |")
+    if len(companions) > 1:
+        lines.append(f"| pooled | | {cell(pooled_held)} | {cell(pooled_left)} |")
+    return "\n".join(lines)
 
 
 def training_figures(run_dir: Path) -> str:

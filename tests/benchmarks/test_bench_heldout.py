@@ -133,6 +133,9 @@ def test_recorded_evaluations_are_reused_only_when_they_match(tmp_path):
     assert bench.reuse_summary(ev, args) == summary
     with pytest.raises(ConfigError, match="choose another --out"):
         bench.reuse_summary(ev, _args(tmp_path, "--episodes", "8"))
+    sampled = bench.Evaluation("just-land", "urban", "urban:1000-1049", ev.out, None, False)
+    with pytest.raises(ConfigError, match="deterministic"):
+        bench.reuse_summary(sampled, args)  # recorded greedy (no "deterministic": greedy)
     # A model's evaluation counts only while the model is older than it.
     model = tmp_path / "model.zip"
     ev_model = bench.Evaluation(str(model), "urban", "urban:1000-1049", ev.out)
@@ -306,6 +309,17 @@ def test_tiny_copy_study_distils_then_fine_tunes(tmp_path, monkeypatch, capsys):
     assert tuned["selection"]["scenes"] == "meadow:2000-2049"
     assert tuned["preset"]["critic_warmup"] == 128
     assert (job / "eval-seed0" / "meadow" / "summary.json").is_file()
+    first = capsys.readouterr().out
+    assert "the policy against its planner on the same episodes (paired)" in first
+    assert "| trained seed 0 | explicit-learned | " in first
+    # Sampled actions: the policy is flown again into its own folder, the planner is not.
+    planner = job / "eval-seed0-explicit-learned" / "meadow" / "summary.json"
+    stamp = planner.stat().st_mtime_ns
+    assert bench.main([*argv, "--stochastic"]) == 0
+    sampled = json.loads((job / "eval-seed0-sampled" / "meadow" / "summary.json").read_text())
+    assert sampled["deterministic"] is False and sampled["episodes"] == 2
+    assert planner.stat().st_mtime_ns == stamp
+    assert not (job / "eval-seed0-sampled-explicit-learned").exists()
 
 
 def test_explicit_learned_recipe_trains_no_policy_and_evaluates_its_segmenter(tmp_path):
