@@ -498,9 +498,13 @@ def job_dir(job: Job, args: argparse.Namespace) -> Path:
 
 
 def train_job(job: Job, args: argparse.Namespace, config: EnvConfig) -> TrainJob:
+    """The job's training: its scenes, all kept in memory (``scene.cache_size`` raised to
+    their number, as the shipped commands' ``--env scene__cache_size=512`` does)."""
     assert job.seed is not None
-    return TrainJob(job.scenes, job.seed, job_dir(job, args),
-                    config.replace(scene__name=job.scenes), not args.no_progress)  # fmt: skip
+    count = len(parse_scene_set(job.scenes).names)
+    env = config.replace(scene__name=job.scenes,
+                         scene__cache_size=max(config.scene.cache_size, count))  # fmt: skip
+    return TrainJob(job.scenes, job.seed, job_dir(job, args), env, not args.no_progress)
 
 
 def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> list[Evaluation]:

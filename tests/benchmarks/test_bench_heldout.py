@@ -75,6 +75,9 @@ def test_evaluations_are_held_out_and_laid_out_per_job(tmp_path):
     job_dir = tmp_path / "fast-finetune" / "leave-out-coast"
     assert evals[0].out == job_dir / "eval-seed0" / "meadow"
     assert evals[0].agent == str(job_dir / "seed0-ft" / "model.zip")
+    big = bench.Job("leave-out-coast", "meadow:0-299", 0, left_out="coast")
+    assert bench.train_job(big, args, EnvConfig()).config.scene.cache_size == 300  # all kept
+    assert bench.train_job(job, args, EnvConfig()).config.scene.cache_size == 256  # default
     overlap = _args(tmp_path, "--leave-out", "coast", "--families", "meadow", "coast",
                     "--train-seeds", "0-1000")  # fmt: skip
     with pytest.raises(ConfigError, match="disjoint"):
