@@ -833,16 +833,14 @@ def paired_table(companions: Sequence[tuple]) -> str:
     left-out family, then pooled over the jobs
     (:func:`safeland.evaluation.compare.paired_comparison`)."""
     from safeland.evaluation.compare import paired_comparison
-    from safeland.evaluation.results import read_result
+    from safeland.evaluation.results import paired_cell, read_result
 
     def cell(pairs: list) -> str:
         if not pairs:
             return "-"
         r = paired_comparison(pairs)
-        lo, hi = r["ci95"]
-        return (f"{r['both'] + r['only_this']} vs {r['both'] + r['only_baseline']} of "
-                f"{r['episodes']}: {100 * r['difference']:+.1f} [{100 * lo:+.1f}, "
-                f"{100 * hi:+.1f}], p {r['mcnemar_p']:.2g}")  # fmt: skip
+        wins, base = r["both"] + r["only_this"], r["both"] + r["only_baseline"]
+        return f"{wins} vs {base} of {r['episodes']}: {paired_cell(r)}"
 
     lines = ["| model | against | trained families, held-out seeds | left-out family |",
              "|---|---|---|---|"]  # fmt: skip

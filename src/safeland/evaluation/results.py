@@ -56,6 +56,7 @@ __all__ = [
     "read_comparison",
     "markdown_table",
     "write_table",
+    "paired_cell",
 ]
 
 PAIRED_CSV_FIELDS = (
@@ -372,7 +373,10 @@ def _p_value(p: float) -> str:
     return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
 
 
-def _paired_cell(paired: dict[str, Any] | None) -> str:
+def paired_cell(paired: dict[str, Any] | None) -> str:
+    """One line of a paired comparison
+    (:func:`~safeland.evaluation.compare.paired_comparison`): the difference in points, its
+    95 % interval, McNemar's p and the episodes only one side landed; ``-`` for None."""
     if paired is None:
         return "-"
     lo, hi = paired["ci95"]
@@ -385,7 +389,7 @@ def _paired_cell(paired: dict[str, Any] | None) -> str:
 
 def _cell(summary: dict[str, Any], key: str, fmt: str) -> str:
     if key == "paired":
-        return _paired_cell(summary.get("paired"))
+        return paired_cell(summary.get("paired"))
     value: Any = summary
     for part in key.split("."):
         value = value.get(part, 0) if key.startswith("outcomes.") else value[part]
