@@ -18,6 +18,7 @@ from safeland.envs.landing import LandingEnv  # noqa: E402
 from safeland.sim.motion import DOWN_ACTION, action_index  # noqa: E402
 
 TIMEOUT = 1  # msgpack-rpc counts whole seconds: a call times out after 1 to 2 s
+STEADY_TIMEOUT = 10  # tests that count connections: no retry on a loaded machine
 ORIGIN = (3.0, -2.0, 1.5)
 
 
@@ -36,7 +37,7 @@ def server():
 
 def test_episodes_equal_builtin_for_every_outcome(server, compare_episode, random_actions,
                                                   down_actions):  # fmt: skip
-    env = LandingEnv(backend="airsim", backend_kwargs=options(server))
+    env = LandingEnv(backend="airsim", backend_kwargs=options(server, timeout=STEADY_TIMEOUT))
     ref = LandingEnv()
     outcomes = compare_episode(env, ref, 3, random_actions(0))
     outcomes += compare_episode(env, ref, 0, down_actions, pose=(-12.5, -12.5, 3.07, 0.3))

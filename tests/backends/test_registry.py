@@ -25,7 +25,7 @@ def test_unknown_option_lists_the_options():
 def test_settings_file_switches_the_backend(tmp_path):
     with LoopbackUnrealCV(lifetime=20) as srv:
         path = tmp_path / "local.yaml"
-        path.write_text(f"backend: unrealcv\nport: {srv.port}\ntimeout: 2\nstepscale: 20\n")
+        path.write_text(f"backend: unrealcv\nport: {srv.port}\ntimeout: 10\nstepscale: 20\n")
         env = LandingEnv(backend="unrealcv", backend_kwargs={"settings": str(path)})
         obs, info = env.reset(seed=0)
         assert obs["image"].shape == (3, 64, 64) and srv.connections == 1

@@ -22,6 +22,9 @@ ATTEMPTS = 3
 BACKOFF = 0.05
 # Worst case of one request: each try may wait for the dial's handshake and for the reply.
 BOUND = ATTEMPTS * 2 * TIMEOUT + BACKOFF * (2**ATTEMPTS)
+# Tests that count connections inject no fault: a reply late on a loaded machine (a shared
+# 2-core CI runner) must not time out, or the retry's second dial fails the count.
+STEADY_TIMEOUT = 10.0
 
 
 def options(server: LoopbackUnrealCV, **more) -> dict:
@@ -54,7 +57,7 @@ def pair(server, config=None, **more):
 def test_episodes_equal_builtin_for_every_outcome(
     server, down_actions, compare_episode, random_actions
 ):
-    env, ref = pair(server)
+    env, ref = pair(server, timeout=STEADY_TIMEOUT)
     outcomes = compare_episode(env, ref, 3, random_actions(0))
     # Straight down onto the safe corner cell (-15..-10, -15..-10) and onto its unsafe neighbour.
     outcomes += compare_episode(env, ref, 0, down_actions, pose=(-12.5, -12.5, 3.07, 0.3))
@@ -196,7 +199,10 @@ def test_port_closed():
 
 def test_error_reply_is_raised_at_once_not_retried(server):
     with pytest.raises(UnrealCVCommandError, match="Nope"):
-        LandingEnv(backend="unrealcv", backend_kwargs=options(server, safe_objects=["Nope"]))
+        LandingEnv(
+            backend="unrealcv",
+            backend_kwargs=options(server, safe_objects=["Nope"], timeout=STEADY_TIMEOUT),
+        )
     assert server.connections == 1
 
 
@@ -205,7 +211,8 @@ def test_one_port_per_env_in_the_vector_env():
 
     with LoopbackUnrealCV(lifetime=30) as a, LoopbackUnrealCV(lifetime=30) as b:
         venv = LandingVectorEnv(2, backend="unrealcv",
-                                backend_kwargs=options(a, port=[a.port, b.port]))  # fmt: skip
+                                backend_kwargs=options(a, port=[a.port, b.port],
+                                                       timeout=STEADY_TIMEOUT))  # fmt: skip
         ref = LandingVectorEnv(2)
         obs, _ = venv.reset(seed=4)
         obs_ref, _ = ref.reset(seed=4)
