@@ -521,7 +521,8 @@ def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> l
     for family in args.families:
         scene = f"{family}:{args.eval_scenes}"
         check_disjoint(job.scenes, scene)
-        out.append(Evaluation(agent, family, scene, base / family, None, not args.stochastic))
+        out.append(Evaluation(agent, family, scene, base / family,
+                              deterministic=not args.stochastic))  # fmt: skip
     return out
 
 
@@ -814,7 +815,7 @@ def print_tables(args: argparse.Namespace, study: dict) -> None:
     if left_rows:
         print(f"\nleave one family out, trained on seeds {args.train_seeds} of the others:")
         print(leave_out_table(left_rows))
-    if study.get("companions"):
+    if study["companions"]:
         print("\nthe policy against its planner on the same episodes (paired):")
         print(paired_table(study["companions"]))
     config = EnvConfig().replace(**parse_env_overrides(args.env))

@@ -136,7 +136,8 @@ def test_recorded_evaluations_are_reused_only_when_they_match(tmp_path):
     assert bench.reuse_summary(ev, args) == summary
     with pytest.raises(ConfigError, match="choose another --out"):
         bench.reuse_summary(ev, _args(tmp_path, "--episodes", "8"))
-    sampled = bench.Evaluation("just-land", "urban", "urban:1000-1049", ev.out, None, False)
+    sampled = bench.Evaluation("just-land", "urban", "urban:1000-1049", ev.out,
+                               deterministic=False)  # fmt: skip
     with pytest.raises(ConfigError, match="deterministic"):
         bench.reuse_summary(sampled, args)  # recorded greedy (no "deterministic": greedy)
     # A model's evaluation counts only while the model is older than it.
