@@ -47,6 +47,14 @@ def test_sweep_arguments_are_checked(tmp_path, capsys):
     assert "--report DIR takes no sweep file" in capsys.readouterr().err
     assert main(["sweep", "--report", str(tmp_path)]) == 2
     assert "is not a sweep directory" in capsys.readouterr().err
+    store = tmp_path / "scenes"
+    assert main(["sweep", "--report", str(tmp_path), "--scene-store", str(store)]) == 2
+    assert "takes no --scene-store" in capsys.readouterr().err
+    assert (
+        main(["sweep", str(spec), "--out", str(tmp_path / "s"), "--scene-store", str(store)]) == 2
+    )
+    assert "train.reward must be one of" in capsys.readouterr().err
+    assert not store.exists()  # nothing made for a command refused
 
 
 def test_report_rebuilds_the_table(tmp_path, capsys):

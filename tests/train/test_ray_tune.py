@@ -191,3 +191,47 @@ def test_reproduce_trains_its_runs_as_ray_trials(tmp_path):
     assert {p.name for p in experiment.iterdir() if p.is_dir()} == {
         f"{r}-seed0" for r in THESIS_REWARDS
     }
+
+
+def test_a_trial_runs_in_the_drivers_scene_store(tmp_path, monkeypatch):
+    from safeland.sim.scenes.store import active_scene_store, use_scene_store
+    from safeland.train.ray_tune import run_job, trial_scene_store
+
+    class Job:
+        name, out = "job", tmp_path / "run"
+
+        def run(self, progress=True, *, on_checkpoint):
+            on_checkpoint(1)
+            store = active_scene_store()
+            return {"store": None if store is None else store.root, "progress": progress}
+
+    monkeypatch.chdir(tmp_path)
+    assert trial_scene_store() is None
+    with use_scene_store("scenes"):  # relative to the driver's folder
+        folder = trial_scene_store()
+    assert folder == str(tmp_path / "scenes")  # absolute: Tune runs trials elsewhere
+    seen = []
+    assert run_job(Job(), folder, seen.append) == {"store": Path(folder), "progress": False}
+    assert run_job(Job(), None, seen.append)["store"] is None and seen == [1, 1]
+    assert active_scene_store() is None  # nothing left active after the trial
+
+
+@pytest.mark.slow
+def test_a_sweeps_trials_share_its_scene_store(tmp_path):
+    from safeland.cli import main
+
+    spec = tmp_path / "sweep.yaml"
+    spec.write_text(
+        f"name: store-test\n"
+        f"train:\n  preset: fast\n  scenes: meadow:0-1\n  total_steps: 64\n  hp: {TINY_HP}\n"
+        f"axes:\n  seed: 2\n"
+        f"evaluate:\n  episodes: 2\n  num_envs: 2\n"
+        f"resources:\n  threads: 1\n"
+    )
+    store = tmp_path / "scenes"
+    argv = ["sweep", str(spec), "--out", str(tmp_path / "sweep"), "--cpus", "2"]
+    assert main([*argv, "--scene-store", str(store)]) == 0
+    # Both trials trained and were evaluated on the same two scenes: two files, whichever
+    # trial wrote them (without the store passed to the trials, none).
+    assert len(list(store.glob("*.npz"))) == 2
+    assert "2/2" in (tmp_path / "sweep" / "table.md").read_text()

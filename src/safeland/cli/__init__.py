@@ -62,8 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
                 metavar="DIR",
                 help="folder that keeps generated family scenes for later runs: each scene is "
                 "read from it when an earlier run (any of train-segmenter, distill, train, "
-                "evaluate, compare) stored it under the same settings and code, else generated "
-                "and stored (about 5 MB a scene; created if missing)",
+                "evaluate, compare, sweep) stored it under the same settings and code, else "
+                "generated and stored (about 5 MB a scene; created if missing)",
             )
         p.set_defaults(_module=module)
     return parser
@@ -77,7 +77,8 @@ def main(argv: list[str] | None = None) -> int:
         print(exc, file=sys.stderr)
         return 2
     try:
-        if getattr(args, "scene_store", None) is None:
+        # (a sweep hands its --scene-store to its trials once its file is checked)
+        if args.command not in SCENE_STORE_COMMANDS or args.scene_store is None:
             return int(args._module.run(args) or 0)
         from safeland.sim.scenes.store import use_scene_store
 

@@ -41,6 +41,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="rebuild the summary table of the sweep in DIR from its trials' files",
     )
+    parser.add_argument(
+        "--scene-store",
+        default=None,
+        metavar="DIR",
+        help="folder that keeps generated family scenes, shared by the trials (and by any "
+        "train, evaluate, train-segmenter or distill run given the same folder): a trial reads "
+        "each scene another stored under the same settings and code instead of generating it "
+        "(about 5 MB a scene; created if missing; on a cluster, a folder every machine mounts)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -49,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
     if args.report is not None:
         if args.spec is not None or args.out is not None or args.resume:
             raise ConfigError("--report DIR takes no sweep file, --out or --resume")
+        if args.scene_store is not None:
+            raise ConfigError("--report DIR trains nothing and takes no --scene-store")
         from safeland.train.sweep import write_table
 
         path, text = write_table(args.report)
@@ -59,9 +70,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("safeland sweep needs SPEC.yaml and --out DIR (or --report DIR)")
     from safeland.train.sweep import run_sweep
 
-    outcome = run_sweep(
-        args.spec, args.out, address=args.address, resume=args.resume, num_cpus=args.cpus
-    )
+    outcome = run_sweep(args.spec, args.out, address=args.address, resume=args.resume,
+                        num_cpus=args.cpus, scene_store=args.scene_store)  # fmt: skip
     from pathlib import Path
 
     path = Path(args.out) / "table.md"

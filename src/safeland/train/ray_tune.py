@@ -19,7 +19,11 @@ mapping of metrics. Each job becomes one Tune trial of one grid:
 - a driver that was killed continues with ``resume=True`` (``Tuner.restore``): finished
   trials are kept, unfinished and failed ones are run again from their checkpoints. A job
   whose run is finished skips its training whatever Tune remembers, so nothing finished is
-  computed twice.
+  computed twice;
+- scenes: a scene store active in the driver (``--scene-store DIR``,
+  :func:`~safeland.sim.scenes.store.use_scene_store`) is the trials' store too, so the
+  trials of a study read the family scenes one of them generated instead of generating them
+  each (on a cluster, a folder every machine mounts: files are written atomically).
 
 Tune keeps its experiment state in ``storage`` (``tune/`` of a sweep directory; its
 ``tuner.pkl`` is Ray's own file, written and read only by Ray). Every path must be on a file
@@ -48,6 +52,8 @@ __all__ = [
     "start_ray",
     "run_on_ray",
     "run_jobs_on_ray",
+    "run_job",
+    "trial_scene_store",
     "CHECKPOINT_FILES",
 ]
 
@@ -157,14 +163,23 @@ def _restore_checkpoint(run_dir: Path) -> None:
             atomic_save(lambda f, data=data: f.write(data), run_dir / name)
 
 
-def _trainable(config: dict[str, Any], jobs: dict[str, Job]) -> None:
+def run_job(job: Job, scene_store: str | None, on_checkpoint: Callable[[int], None]) -> Any:
+    """``job.run`` as a trial runs it: without a progress line, its family scenes kept in
+    the store at ``scene_store`` (an absolute folder; None: no store) as the driver's were."""
+    from safeland.sim.scenes.store import use_scene_store
+
+    with use_scene_store(scene_store):
+        return job.run(progress=False, on_checkpoint=on_checkpoint)
+
+
+def _trainable(config: dict[str, Any], jobs: dict[str, Job], scene_store: str | None) -> None:
     """One Tune trial: restore, run the job reporting each checkpoint, report its metrics."""
     from ray import tune
 
     job = jobs[config["job"]]
     run_dir = Path(job.out)
     _restore_checkpoint(run_dir)
-    result = job.run(progress=False, on_checkpoint=lambda n: _report_checkpoint(run_dir, n))
+    result = run_job(job, scene_store, lambda n: _report_checkpoint(run_dir, n))
     tune.report({**(result if isinstance(result, dict) else {}), "finished": 1})
 
 
@@ -179,11 +194,12 @@ def _cluster_cpus() -> float:
 
 
 def _tuner(jobs: dict[str, Job], storage: Path, cpus_per_job: int, max_failures: int,
-           resume: bool, verbose: int):  # fmt: skip
+           resume: bool, verbose: int, scene_store: str | None):  # fmt: skip
     from ray import tune
 
     trainable = tune.with_resources(
-        tune.with_parameters(_trainable, jobs=jobs), {"cpu": cpus_per_job}
+        tune.with_parameters(_trainable, jobs=jobs, scene_store=scene_store),
+        {"cpu": cpus_per_job},
     )
     if resume and tune.Tuner.can_restore(str(storage)):
         return tune.Tuner.restore(str(storage), trainable=trainable, resume_errored=True)
@@ -203,6 +219,15 @@ def _tuner(jobs: dict[str, Job], storage: Path, cpus_per_job: int, max_failures:
     )
 
 
+def trial_scene_store() -> str | None:
+    """The active scene store's folder as an absolute path (Tune runs each trial in a
+    directory of its own), or None."""
+    from safeland.sim.scenes.store import active_scene_store
+
+    store = active_scene_store()
+    return None if store is None else str(store.root.resolve())
+
+
 def run_on_ray(
     jobs: Sequence[Job],
     storage: str | Path,
@@ -216,11 +241,13 @@ def run_on_ray(
 ) -> RayOutcome:
     """Run ``jobs`` as the trials of one Tune grid whose state lives in ``storage`` (see the
     module docstring); Ray is started here (:func:`start_ray`) unless it already runs, and
-    shut down again if it was started here."""
+    shut down again if it was started here. The trials keep their family scenes in the
+    scene store active here (:func:`~safeland.sim.scenes.store.use_scene_store`), if any."""
     names = [job.name for job in jobs]
     if len(set(names)) != len(names):
         raise ValueError(f"job names must be distinct, got {names}")
     storage = Path(storage).resolve()
+    scene_store = trial_scene_store()
     started = start_ray(address, num_cpus)
     try:
         cpus = _cluster_cpus()
@@ -230,7 +257,7 @@ def run_on_ray(
                 f"{cpus_per_job} (no trial could start)"
             )
         grid = _tuner({j.name: j for j in jobs}, storage, cpus_per_job, max_failures,
-                      resume, verbose).fit()  # fmt: skip
+                      resume, verbose, scene_store).fit()  # fmt: skip
         outcome = RayOutcome()
         for result in grid:
             name = result.config["job"]

@@ -596,11 +596,14 @@ def run_sweep(
     resume: bool = False,
     num_cpus: int | None = None,
     verbose: int = 1,
+    scene_store: str | Path | None = None,
 ):
     """Run the sweep file ``spec`` into the sweep directory ``out`` on Ray Tune (local, or
     the cluster at ``address``), then write its table; returns the
     :class:`~safeland.train.ray_tune.RayOutcome`. ``resume`` continues a sweep in ``out``
-    (only with the same trials)."""
+    (only with the same trials). ``scene_store``: a folder the trials keep their family
+    scenes in (:class:`~safeland.sim.scenes.store.SceneStore`), shared by all of them."""
+    from safeland.sim.scenes.store import use_scene_store
     from safeland.train.ray_tune import require_ray, run_on_ray
 
     sweep = read_sweep_file(spec)
@@ -608,16 +611,17 @@ def run_sweep(
     root = Path(out).resolve()
     where = SweepDir(root)
     where.prepare(sweep, resume)
-    outcome = run_on_ray(
-        [SweepJob(t, root) for t in sweep.trials],
-        where.tune,
-        cpus_per_job=sweep.resources.threads,
-        max_failures=sweep.resources.max_failures,
-        resume=resume,
-        address=address,
-        num_cpus=num_cpus,
-        verbose=verbose,
-    )
+    with use_scene_store(scene_store):
+        outcome = run_on_ray(
+            [SweepJob(t, root) for t in sweep.trials],
+            where.tune,
+            cpus_per_job=sweep.resources.threads,
+            max_failures=sweep.resources.max_failures,
+            resume=resume,
+            address=address,
+            num_cpus=num_cpus,
+            verbose=verbose,
+        )
     write_table(root)
     return outcome
 
