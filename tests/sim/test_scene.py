@@ -52,6 +52,48 @@ def test_mip_levels_are_area_averages():
     assert mip.level(mip.levels - 1).shape == (1, 1, 4)
 
 
+def _mip_reference(texture, safe):
+    """The pyramid as NumPy builds it (float32 2 x 2 means of the unrounded level above,
+    odd sizes padded with their edge, each level stored rounded with its edge repeated)."""
+    level = np.concatenate([texture.astype(np.float32), safe.astype(np.float32)[..., None] * 255.0],
+                           axis=2)  # fmt: skip
+    levels = [level]
+    while level.shape[0] > 1 or level.shape[1] > 1:
+        if level.shape[0] % 2:
+            level = np.concatenate([level, level[-1:]], axis=0)
+        if level.shape[1] % 2:
+            level = np.concatenate([level, level[:, -1:]], axis=1)
+        level = 0.25 * (
+            level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2]
+        )
+        levels.append(level)
+    packed = [
+        np.pad(
+            np.clip(np.rint(lv), 0, 255).astype(np.uint8), ((0, 1), (0, 1), (0, 0)), mode="edge"
+        ).view("<u4")[..., 0]
+        for lv in levels
+    ]
+    return np.concatenate([q.ravel() for q in packed]).astype(np.uint32)
+
+
+@pytest.mark.parametrize("shape", [(800, 800), (37, 5), (1, 9), (6, 1), (1, 1), (255, 513)])
+def test_the_mip_pyramid_is_numpys_bit_for_bit(shape):
+    rng = np.random.default_rng(sum(shape))
+    texture = rng.integers(0, 256, (*shape, 3), dtype=np.uint8)
+    safe = rng.random(shape) < 0.4
+    mip = Scene(texture, safe, (0.0, 1.0, 0.0, 1.0)).mip
+    np.testing.assert_array_equal(mip.data, _mip_reference(texture, safe))
+    assert mip.level(mip.levels - 1).shape == (1, 1, 4)
+    assert mip.level(0).shape == (*shape, 4)
+    if mip.levels > 1:
+        assert mip.level(1).shape == ((shape[0] + 1) // 2, (shape[1] + 1) // 2, 4)
+
+
+def test_a_family_scenes_pyramid_is_numpys_bit_for_bit():
+    scene = make_scene(name="glacier:3")
+    np.testing.assert_array_equal(scene.mip.data, _mip_reference(scene.texture, scene.safe))
+
+
 def test_mask_texture_size_mismatch_names_field():
     tex = np.zeros((10, 12, 3), np.uint8)
     with pytest.raises(ConfigError, match=r"Scene.safe must have the texture's size \(10, 12\)"):

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from safeland.config import ConfigError
@@ -53,38 +54,89 @@ class MipPyramid:
         return np.ascontiguousarray(packed).view(np.uint8).reshape(h, w, 4)
 
 
-def _downsample_2x(level: np.ndarray) -> np.ndarray:
-    """Area-average 2 x 2 texel blocks of an ``(H, W, C)`` float array, padding odd sizes."""
-    h, w = level.shape[:2]
-    if h % 2:
-        level = np.concatenate([level, level[-1:]], axis=0)
-    if w % 2:
-        level = np.concatenate([level, level[:, -1:]], axis=1)
-    return 0.25 * (level[0::2, 0::2] + level[1::2, 0::2] + level[0::2, 1::2] + level[1::2, 1::2])
+def mip_level_sizes(height: int, width: int) -> list[tuple[int, int]]:
+    """(rows, texels per row) of each mip level of an ``height x width`` texture, level 0
+    first, halving (odd sizes rounded up) down to one texel."""
+    sizes = [(height, width)]
+    while height > 1 or width > 1:
+        height, width = (height + 1) // 2, (width + 1) // 2
+        sizes.append((height, width))
+    return sizes
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _pack_texel(r, g, b, a):  # pragma: no cover
+    """R, G, B and the safe fraction x 255 (each already in 0-255) as one uint32."""
+    return np.uint32(r) | (np.uint32(g) << 8) | (np.uint32(b) << 16) | (np.uint32(a) << 24)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _rounded(v):  # pragma: no cover
+    """A level's float32 value stored as a byte: rounded half to even, clipped to 0-255."""
+    return np.uint8(min(max(np.rint(v), np.float32(0.0)), np.float32(255.0)))
+
+
+@numba.njit(cache=True, nogil=True)
+def _fill_mip_pyramid(texture, safe, data, offsets, widths, heights):  # pragma: no cover
+    """Write every level into ``data`` (see :class:`MipPyramid`). A level's texel is the
+    float32 mean ``0.25 * (a + b + c + d)`` of the previous level's unrounded 2 x 2 block
+    (the last row or column repeated where a size is odd), stored rounded half to even."""
+    h, w = texture.shape[0], texture.shape[1]
+    for i in range(h + 1):  # level 0: the texture and mask as they are
+        si = min(i, h - 1)
+        for j in range(w + 1):
+            sj = min(j, w - 1)
+            alpha = 255 if safe[si, sj] else 0
+            data[i * (w + 1) + j] = _pack_texel(
+                texture[si, sj, 0], texture[si, sj, 1], texture[si, sj, 2], alpha
+            )
+    quarter = np.float32(0.25)
+    previous = np.empty((1, 1, 4), dtype=np.float32)
+    for k in range(1, len(offsets)):
+        lh, lw, ph, pw = heights[k], widths[k], heights[k - 1], widths[k - 1]
+        current = np.empty((lh, lw, 4), dtype=np.float32)
+        for i in range(lh):
+            i0, i1 = 2 * i, min(2 * i + 1, ph - 1)
+            for j in range(lw):
+                j0, j1 = 2 * j, min(2 * j + 1, pw - 1)
+                for c in range(4):
+                    if k == 1:  # level 0's values are the bytes (sums of four are exact)
+                        if c < 3:
+                            a, b = np.float32(texture[i0, j0, c]), np.float32(texture[i1, j0, c])
+                            d, e = np.float32(texture[i0, j1, c]), np.float32(texture[i1, j1, c])
+                        else:
+                            a = np.float32(255.0) if safe[i0, j0] else np.float32(0.0)
+                            b = np.float32(255.0) if safe[i1, j0] else np.float32(0.0)
+                            d = np.float32(255.0) if safe[i0, j1] else np.float32(0.0)
+                            e = np.float32(255.0) if safe[i1, j1] else np.float32(0.0)
+                    else:
+                        a, b = previous[i0, j0, c], previous[i1, j0, c]
+                        d, e = previous[i0, j1, c], previous[i1, j1, c]
+                    current[i, j, c] = quarter * (((a + b) + d) + e)
+        start = offsets[k]
+        for i in range(lh + 1):
+            si = min(i, lh - 1)
+            for j in range(lw + 1):
+                sj = min(j, lw - 1)
+                data[start + i * (lw + 1) + j] = _pack_texel(
+                    _rounded(current[si, sj, 0]), _rounded(current[si, sj, 1]),
+                    _rounded(current[si, sj, 2]), _rounded(current[si, sj, 3]),
+                )  # fmt: skip
+        previous = current
 
 
 def build_mip_pyramid(texture: np.ndarray, safe: np.ndarray) -> MipPyramid:
     """The area-averaged mip pyramid of a texture and its safe mask, down to one texel."""
-    current = np.concatenate(
-        [texture.astype(np.float32), safe.astype(np.float32)[..., None] * 255.0], axis=2
-    )
-    levels = [current]
-    while current.shape[0] > 1 or current.shape[1] > 1:
-        current = _downsample_2x(current)
-        levels.append(current)
-    packed = []
-    for lv in levels:
-        texels = np.clip(np.rint(lv), 0, 255).astype(np.uint8)
-        texels = np.pad(texels, ((0, 1), (0, 1), (0, 0)), mode="edge")
-        packed.append(np.ascontiguousarray(texels).view("<u4")[..., 0])
-    sizes = np.array([p.size for p in packed], dtype=np.int64)
-    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    return MipPyramid(
-        data=np.concatenate([p.ravel() for p in packed]).astype(np.uint32),
-        offsets=offsets,
-        widths=np.array([p.shape[1] - 1 for p in packed], dtype=np.int64),
-        heights=np.array([p.shape[0] - 1 for p in packed], dtype=np.int64),
-    )
+    sizes = mip_level_sizes(texture.shape[0], texture.shape[1])
+    heights = np.array([lh for lh, _ in sizes], dtype=np.int64)
+    widths = np.array([lw for _, lw in sizes], dtype=np.int64)
+    stored = (heights + 1) * (widths + 1)
+    offsets = np.concatenate([[0], np.cumsum(stored)[:-1]]).astype(np.int64)
+    data = np.empty(int(stored.sum()), dtype=np.uint32)
+    _fill_mip_pyramid(np.ascontiguousarray(texture, dtype=np.uint8),
+                      np.ascontiguousarray(safe, dtype=np.bool_), data, offsets, widths,
+                      heights)  # fmt: skip
+    return MipPyramid(data=data, offsets=offsets, widths=widths, heights=heights)
 
 
 @dataclass(frozen=True, eq=False)
