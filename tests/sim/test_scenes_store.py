@@ -131,3 +131,64 @@ def test_cli_scene_store_keeps_the_scenes_for_the_next_command(tmp_path, capsys)
     b = json.loads((tmp_path / "b" / "summary.json").read_text())
     assert a["successes"] == b["successes"] and a["outcomes"] == b["outcomes"]
     capsys.readouterr()
+
+
+def test_prune_removes_only_what_no_run_of_this_code_reads(tmp_path, monkeypatch):
+    import os
+    import time
+
+    from safeland.sim.scenes import store as store_module
+
+    store = SceneStore(tmp_path)
+    SceneCollection("meadow:3,glacier:4", SMALL, store=store).materialise()
+    current = sorted(tmp_path.glob("*.npz"))
+    # A scene of another generator (an older safeland), one written before files recorded
+    # theirs, a damaged one, a killed writer's temporary file and a fresh one being written.
+    monkeypatch.setattr(store_module, "generator_version", lambda: "0" * 64)
+    other = store.put(make_scene(SMALL, "urban:5"), SMALL)
+    monkeypatch.undo()
+    old = tmp_path / ("a" * 64 + ".npz")
+    _write_members(old, {"texture": np.zeros((2, 2, 3), np.uint8)})
+    damaged = tmp_path / ("b" * 64 + ".npz")
+    damaged.write_bytes(b"not a zip")
+    killed, writing = tmp_path / ".tmp-x1y2z3.npz", tmp_path / ".tmp-abc_9.npz"
+    killed.write_bytes(b"partial")
+    writing.write_bytes(b"partial")
+    hours_ago = time.time() - 2 * store_module.TEMPORARY_AGE_S
+    os.utime(killed, (hours_ago, hours_ago))
+    # Files of the user's own in the folder: never the store's to remove.
+    mine = [tmp_path / "notes.npz", tmp_path / "results.json", tmp_path / ("c" * 63 + ".npz")]
+    for path in mine:
+        path.write_bytes(b"mine")
+    stale_bytes = other.stat().st_size + old.stat().st_size + damaged.stat().st_size
+    survey = store.survey()
+    assert (survey.current, survey.stale, survey.temporary) == (2, 3, 1)
+    assert survey.stale_bytes == stale_bytes and survey.temporary_bytes == len(b"partial")
+    assert survey.current_bytes == sum(p.stat().st_size for p in current)
+    removed = store.prune()
+    assert (removed.current, removed.stale, removed.temporary) == (0, 3, 1)
+    assert removed.stale_bytes == stale_bytes
+    left = {p.name for p in tmp_path.iterdir()}
+    assert left == {p.name for p in [*current, writing, *mine]}
+    assert store.survey().stale == 0
+    # What is left still reads back without generating anything.
+    again = SceneStore(tmp_path)
+    SceneCollection("meadow:3,glacier:4", SMALL, store=again).materialise()
+    assert again.reads == 2 and again.writes == 0
+
+
+def test_cli_surveys_and_prunes_a_store(tmp_path, capsys):
+    store = SceneStore(tmp_path / "scenes")
+    SceneCollection("meadow:3", SMALL, store=store).materialise()
+    (tmp_path / "scenes" / ("d" * 64 + ".npz")).write_bytes(b"stale")
+    assert main(["scenes", "--store", str(tmp_path / "scenes")]) == 0
+    out = capsys.readouterr().out
+    assert "1 scenes of this generator" in out and "1 of another" in out
+    assert len(list((tmp_path / "scenes").glob("*.npz"))) == 2  # a survey removes nothing
+    assert main(["scenes", "--store", str(tmp_path / "scenes"), "--prune"]) == 0
+    assert "removed 1 scenes of another generator and 0 temporary files" in capsys.readouterr().out
+    assert len(list((tmp_path / "scenes").glob("*.npz"))) == 1
+    assert main(["scenes", "--prune"]) == 2
+    assert "--prune needs --store DIR" in capsys.readouterr().err
+    assert main(["scenes", "--store", str(tmp_path / "nowhere")]) == 2
+    assert "is not a folder" in capsys.readouterr().err and not (tmp_path / "nowhere").exists()

@@ -1,4 +1,5 @@
-"""``safeland scenes``: list the procedural scene families; optionally draw their images."""
+"""``safeland scenes``: list the procedural scene families; optionally draw their images, or
+survey and prune a scene store."""
 
 from __future__ import annotations
 
@@ -27,11 +28,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="side in pixels of each drawn panel, area-averaged from the scene's texture "
         "(default: %(default)s)",
     )
+    parser.add_argument(
+        "--store",
+        metavar="DIR",
+        help="survey the scene store in DIR (a --scene-store folder): its scenes of this "
+        "safeland's generator, those of another (no run of this code reads them) and the "
+        "temporary files killed runs left",
+    )
+    parser.add_argument(
+        "--prune",
+        action="store_true",
+        help="with --store: remove the scenes of another generator and the temporary files "
+        "older than an hour (nothing else in DIR is touched)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     from safeland.sim.scenes import FAMILIES
 
+    if args.prune and args.store is None:
+        raise ValueError("--prune needs --store DIR (the scene store to prune)")
+    if args.store is not None:
+        return _survey_store(args.store, args.prune)
     for fam in FAMILIES.values():
         lo, hi = fam.safe_band
         print(f"{fam.name}\tsafe {lo:.0%}-{hi:.0%} of the flyable area\t{fam.description}")
@@ -78,3 +96,18 @@ def _write_images(args: argparse.Namespace) -> None:
         path = os.path.join(args.images, f"{name}.png")
         Image.fromarray(picture).quantize(256, dither=Image.Dither.NONE).save(path, optimize=True)
         print(f"wrote {path}")
+
+
+def _survey_store(folder: str, prune: bool) -> int:
+    from safeland.sim.scenes.store import SceneStore
+
+    if not os.path.isdir(folder):
+        raise ValueError(f"--store {folder!r} is not a folder (a --scene-store DIR)")
+    store = SceneStore(folder)
+    print(f"scene store {folder}: {store.survey().line()}")
+    if prune:
+        removed = store.prune()
+        mb = (removed.stale_bytes + removed.temporary_bytes) / 1e6
+        print(f"removed {removed.stale} scenes of another generator and {removed.temporary} "
+              f"temporary files ({mb:,.0f} MB)")  # fmt: skip
+    return 0

@@ -19,6 +19,10 @@ relief, extent and name) and reads it back in milliseconds.
   most ``SceneConfig.max_image_pixels`` texels) is checked before its data is read. A file
   that fails any check, or holds another scene's name, is generated again and replaced, with
   a warning.
+- Each file records the generator it was made with, so :meth:`SceneStore.prune` (``safeland
+  scenes --store DIR --prune``) can remove the files no run of this code reads any more: those
+  of another generator (an older or newer safeland, another NumPy), and the temporary files a
+  killed process left. It touches nothing in the folder but the store's own files.
 
 :func:`use_scene_store` makes a store the active one for a block of code; every
 :class:`~safeland.sim.scenes.make.SceneCollection` built inside it uses it.
@@ -32,8 +36,10 @@ import functools
 import hashlib
 import json
 import os
+import re
 import tempfile
 import threading
+import time
 import warnings
 import zipfile
 from collections.abc import Callable, Iterator
@@ -44,7 +50,13 @@ import numpy as np
 from safeland.config import ConfigError, SceneConfig
 from safeland.sim.scene import Scene
 
-__all__ = ["SceneStore", "use_scene_store", "active_scene_store", "generator_version"]
+__all__ = [
+    "SceneStore",
+    "StoreSurvey",
+    "use_scene_store",
+    "active_scene_store",
+    "generator_version",
+]
 
 _UNKEYED_FIELDS = ("name", "cache_size", "max_scenes")
 """SceneConfig fields that do not change a generated scene (the name enters the key as the
@@ -67,6 +79,52 @@ def scene_key(name: str, config: SceneConfig) -> str:
     fields = {k: v for k, v in dataclasses.asdict(config).items() if k not in _UNKEYED_FIELDS}
     doc = {"scene": name, "config": fields, "generator": generator_version()}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
+_STORED = re.compile(r"[0-9a-f]{64}\.npz")
+"""A stored scene's file name (its key and suffix); nothing else in the folder is the store's."""
+_TEMPORARY = re.compile(r"\.tmp-[A-Za-z0-9_]+\.npz")
+"""A file being written (``tempfile.mkstemp`` names), or left by a process killed meanwhile."""
+TEMPORARY_AGE_S = 3600.0
+"""A temporary file older than this (seconds since its last write) is a killed process's."""
+
+
+@dataclasses.dataclass
+class StoreSurvey:
+    """What a store's folder holds (:meth:`SceneStore.survey`) or what was removed from it
+    (:meth:`SceneStore.prune`): file counts and their bytes."""
+
+    current: int = 0
+    """Scenes of this code's generator (``generator_version()``): what runs read."""
+    current_bytes: int = 0
+    stale: int = 0
+    """Scenes of another generator, or unreadable, or written before files recorded theirs:
+    no run of this code reads them."""
+    stale_bytes: int = 0
+    temporary: int = 0
+    """Temporary files older than :data:`TEMPORARY_AGE_S` (killed writers)."""
+    temporary_bytes: int = 0
+
+    def line(self) -> str:
+        mb = 1e6
+        return (f"{self.current} scenes of this generator ({self.current_bytes / mb:,.0f} MB), "
+                f"{self.stale} of another ({self.stale_bytes / mb:,.0f} MB), "
+                f"{self.temporary} temporary files left by killed runs "
+                f"({self.temporary_bytes / mb:,.0f} MB)")  # fmt: skip
+
+
+def stored_generator(path: Path) -> str | None:
+    """The generator version recorded in the stored scene at ``path``; None if the file
+    records none or cannot be read."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            if "generator.npy" not in zf.namelist():
+                return None
+            dtype, ndim, _ = _MEMBERS["generator"]
+            data = _read_member(zf, "generator.npy", dtype, ndim, _MAX_GENERATOR_BYTES)
+    except (ValueError, OSError, zipfile.BadZipFile):
+        return None
+    return data.tobytes().decode("ascii", errors="replace")
 
 
 class SceneStore:
@@ -120,6 +178,7 @@ class SceneStore:
             "safe": scene.safe,
             "extent": np.asarray(scene.extent, dtype=np.float64),
             "name": np.frombuffer(scene.name.encode(), dtype=np.uint8),
+            "generator": np.frombuffer(generator_version().encode(), dtype=np.uint8),
         }
         if scene.elevation is not None:
             arrays["elevation"] = scene.elevation
@@ -138,6 +197,60 @@ class SceneStore:
             self.writes += 1
         return path
 
+    def _sorted(self, now: float | None = None) -> tuple[list[Path], list[Path], list[Path]]:
+        """The store's current scenes, stale scenes and old temporary files."""
+        now = time.time() if now is None else now
+        current, stale, temporary = [], [], []
+        version = generator_version()
+        for path in sorted(self.root.iterdir()):
+            if not path.is_file() or path.is_symlink():
+                continue
+            if _STORED.fullmatch(path.name):
+                (current if stored_generator(path) == version else stale).append(path)
+            elif _TEMPORARY.fullmatch(path.name):
+                with contextlib.suppress(OSError):
+                    if now - path.stat().st_mtime > TEMPORARY_AGE_S:
+                        temporary.append(path)
+        return current, stale, temporary
+
+    def survey(self) -> StoreSurvey:
+        """Count the folder's stored scenes (this generator's and others') and the temporary
+        files killed runs left."""
+        current, stale, temporary = self._sorted()
+        return StoreSurvey(len(current), _bytes(current), len(stale), _bytes(stale),
+                           len(temporary), _bytes(temporary))  # fmt: skip
+
+    def prune(self) -> StoreSurvey:
+        """Remove the stale scenes and old temporary files (:meth:`survey`'s); returns what
+        was removed. Files that are not the store's own are never touched."""
+        _, stale, temporary = self._sorted()
+        gone_stale, gone_temporary = _unlink(stale), _unlink(temporary)
+        return StoreSurvey(stale=len(gone_stale), stale_bytes=sum(gone_stale),
+                           temporary=len(gone_temporary),
+                           temporary_bytes=sum(gone_temporary))  # fmt: skip
+
+
+def _unlink(paths: list[Path]) -> list[int]:
+    """Remove ``paths``; the sizes of those removed (one another process removed or replaced
+    meanwhile is skipped)."""
+    sizes = []
+    for path in paths:
+        try:
+            size = path.stat().st_size
+            path.unlink()
+        except FileNotFoundError:
+            continue
+        sizes.append(size)
+    return sizes
+
+
+def _bytes(paths: list[Path]) -> int:
+    total = 0
+    for path in paths:
+        with contextlib.suppress(OSError):
+            total += path.stat().st_size
+    return total
+
 
 # dtype, number of dimensions, and whether a stored scene must have it
 _MEMBERS: dict[str, tuple[np.dtype, int, bool]] = {
@@ -147,8 +260,10 @@ _MEMBERS: dict[str, tuple[np.dtype, int, bool]] = {
     "name": (np.dtype(np.uint8), 1, True),
     "elevation": (np.dtype("<f4"), 2, False),
     "walls": (np.dtype("<f8"), 1, False),
+    "generator": (np.dtype(np.uint8), 1, False),
 }
 _MAX_NAME_BYTES = 4096
+_MAX_GENERATOR_BYTES = 64
 
 
 def _read_member(zf: zipfile.ZipFile, member: str, dtype: np.dtype, ndim: int, limit: int):
@@ -185,7 +300,8 @@ def read_scene(path: Path, name: str, max_pixels: int) -> Scene:
         if unknown:
             raise ValueError(f"unexpected members {sorted(unknown)}")
         limits = {"texture": 3 * max_pixels, "safe": max_pixels, "elevation": max_pixels,
-                  "extent": 4, "walls": 4, "name": _MAX_NAME_BYTES}  # fmt: skip
+                  "extent": 4, "walls": 4, "name": _MAX_NAME_BYTES,
+                  "generator": _MAX_GENERATOR_BYTES}  # fmt: skip
         arrays = {}
         for member, (dtype, ndim, required) in _MEMBERS.items():
             if member not in members:
