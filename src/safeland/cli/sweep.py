@@ -46,8 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="DIR",
         help="folder that keeps generated family scenes, shared by the trials (and by any "
-        "train, evaluate, train-segmenter or distill run given the same folder): a trial reads "
-        "each scene another stored under the same settings and code instead of generating it "
+        "other command given the same folder): a trial reads each scene another stored "
+        "under the same settings and code instead of generating it "
         "(about 5 MB a scene; created if missing; on a cluster, a folder every machine mounts)",
     )
 

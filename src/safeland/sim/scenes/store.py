@@ -197,9 +197,9 @@ class SceneStore:
             self.writes += 1
         return path
 
-    def _sorted(self, now: float | None = None) -> tuple[list[Path], list[Path], list[Path]]:
+    def _sorted(self) -> tuple[list[Path], list[Path], list[Path]]:
         """The store's current scenes, stale scenes and old temporary files."""
-        now = time.time() if now is None else now
+        now = time.time()
         current, stale, temporary = [], [], []
         version = generator_version()
         for path in sorted(self.root.iterdir()):
