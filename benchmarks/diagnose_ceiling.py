@@ -34,6 +34,7 @@ from safeland.evaluation.runner import evaluate
 from safeland.evaluation.stats import wilson_interval
 from safeland.sim.camera import clear_beyond_walls, landable_fraction, render
 from safeland.sim.motion import flight_area
+from safeland.sim.scenes import FAMILIES
 from safeland.sim.scenes.make import SceneCollection
 from safeland.sim.scenes.store import use_scene_store
 
@@ -43,9 +44,6 @@ _spec = importlib.util.spec_from_file_location(
 _slopes = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_slopes)
 NO_CRITERION = _slopes.NO_CRITERION
-
-FAMILIES = ("meadow", "urban", "construction", "glacier", "farmland", "coast")
-
 
 def landable_at(scene, config: EnvConfig, x: float, y: float, z: float, yaw: float) -> float:
     """The landable fraction the env scores a touchdown with, at that pose on ``scene``."""
