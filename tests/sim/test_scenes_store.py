@@ -160,6 +160,12 @@ def test_prune_removes_only_what_no_run_of_this_code_reads(tmp_path, monkeypatch
     mine = [tmp_path / "notes.npz", tmp_path / "results.json", tmp_path / ("c" * 63 + ".npz")]
     for path in mine:
         path.write_bytes(b"mine")
+    # A link named like a stored scene, to a file elsewhere: neither it nor its target goes.
+    elsewhere = tmp_path.parent / f"{tmp_path.name}-elsewhere.npz"
+    elsewhere.write_bytes(b"not the store's")
+    link = tmp_path / ("e" * 64 + ".npz")
+    link.symlink_to(elsewhere)
+    mine.append(link)
     stale_bytes = other.stat().st_size + old.stat().st_size + damaged.stat().st_size
     survey = store.survey()
     assert (survey.current, survey.stale, survey.temporary) == (2, 3, 1)
@@ -170,6 +176,7 @@ def test_prune_removes_only_what_no_run_of_this_code_reads(tmp_path, monkeypatch
     assert removed.stale_bytes == stale_bytes
     left = {p.name for p in tmp_path.iterdir()}
     assert left == {p.name for p in [*current, writing, *mine]}
+    assert elsewhere.read_bytes() == b"not the store's"
     assert store.survey().stale == 0
     # What is left still reads back without generating anything.
     again = SceneStore(tmp_path)
