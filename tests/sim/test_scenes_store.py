@@ -8,7 +8,12 @@ import pytest
 from safeland.cli import main
 from safeland.config import ConfigError, SceneConfig
 from safeland.sim.scenes.make import SceneCollection, make_scene
-from safeland.sim.scenes.store import SceneStore, active_scene_store, use_scene_store
+from safeland.sim.scenes.store import (
+    SceneStore,
+    active_scene_store,
+    stored_generator,
+    use_scene_store,
+)
 
 SMALL = SceneConfig(texels_per_metre=5.0)
 NAMES = "meadow:3,glacier:4,checkerboard"
@@ -57,7 +62,9 @@ def _write_members(path, arrays):
             zf.writestr(name + ".npy", buf.getvalue())
 
 
-@pytest.mark.parametrize("damage", ["garbage", "object", "huge", "other-name", "truncated"])
+@pytest.mark.parametrize(
+    "damage", ["garbage", "object", "huge", "many-entries", "other-name", "truncated"]
+)
 def test_an_unusable_file_is_generated_again_never_unpickled(tmp_path, damage, monkeypatch):
     store = SceneStore(tmp_path)
     good = SceneCollection("meadow:3", SMALL, store=store)[0]
@@ -80,6 +87,14 @@ def test_an_unusable_file_is_generated_again_never_unpickled(tmp_path, damage, m
         np.lib.format.write_array_header_1_0(buf, header)
         with zipfile.ZipFile(path, "w") as zf:
             zf.writestr("texture.npy", buf.getvalue())
+    elif damage == "many-entries":  # zipfile would build a record of each: refused before
+        from safeland.config import MAX_ZIP_ENTRIES
+
+        with zipfile.ZipFile(path, "w") as zf:
+            for i in range(MAX_ZIP_ENTRIES + 1):
+                zf.writestr(f"{i}.npy", b"")
+        opened = []
+        monkeypatch.setattr(zipfile.ZipFile, "_RealGetContents", lambda self: opened.append(1))
     elif damage == "other-name":
         _write_members(path, {**arrays, "name": np.frombuffer(b"meadow:4", np.uint8)})
     else:
@@ -91,6 +106,10 @@ def test_an_unusable_file_is_generated_again_never_unpickled(tmp_path, damage, m
     assert store.reads == 0 and store.writes == 2
     if damage == "object":
         assert called == []
+    if damage == "many-entries":
+        assert opened == []  # never parsed
+        monkeypatch.undo()
+        assert stored_generator(path) is not None  # the good file written in its place
     _same(SceneCollection("meadow:3", SMALL, store=store)[0], good)  # replaced by a good file
     assert store.reads == 1
 

@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from safeland.config import ConfigError, SceneConfig
+from safeland.config import ConfigError, SceneConfig, open_zip
 from safeland.sim.scene import Scene
 
 __all__ = [
@@ -113,11 +113,19 @@ class StoreSurvey:
                 f"({self.temporary_bytes / mb:,.0f} MB)")  # fmt: skip
 
 
+@contextlib.contextmanager
+def _open_stored(path: Path) -> Iterator[zipfile.ZipFile]:
+    """The stored file at ``path`` as a zip, opened only once the entries and directory its
+    end records declare are bounded (:func:`~safeland.config.open_zip`; ValueError if not)."""
+    with open(path, "rb") as f, open_zip(f, str(path), ValueError) as zf:
+        yield zf
+
+
 def stored_generator(path: Path) -> str | None:
     """The generator version recorded in the stored scene at ``path``; None if the file
     records none or cannot be read."""
     try:
-        with zipfile.ZipFile(path) as zf:
+        with _open_stored(path) as zf:
             if "generator.npy" not in zf.namelist():
                 return None
             dtype, ndim, _ = _MEMBERS["generator"]
@@ -294,7 +302,7 @@ def _read_member(zf: zipfile.ZipFile, member: str, dtype: np.dtype, ndim: int, l
 def read_scene(path: Path, name: str, max_pixels: int) -> Scene:
     """The scene stored at ``path``, which must be ``name``; ValueError naming what is wrong
     (a member missing or of the wrong kind, more than ``max_pixels`` texels, another name)."""
-    with zipfile.ZipFile(path) as zf:
+    with _open_stored(path) as zf:
         members = {m.removesuffix(".npy") for m in zf.namelist()}
         unknown = members - set(_MEMBERS)
         if unknown:
