@@ -45,6 +45,7 @@ _slopes = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_slopes)
 NO_CRITERION = _slopes.NO_CRITERION
 
+
 def landable_at(scene, config: EnvConfig, x: float, y: float, z: float, yaw: float) -> float:
     """The landable fraction the env scores a touchdown with, at that pose on ``scene``."""
     position = np.array([[x, y, z]], dtype=np.float64)
