@@ -15,8 +15,14 @@ the same in both scenes (they share the walls). Printed per family and pooled, w
 intervals: explicit-lsd on the true mask, and on the semantic mask scored on the truth (a
 detector that knew every semantic hazard and no relief).
 
-The touchdown pose is the episode's last recorded state; rendering the semantic scene there
-is checked against the landable fraction the env reported (printed as the pose check).
+With ``--segmenter FILE.pt``, a third row: ``explicit-learned`` on that detector with the
+relief told, the other way round: the planner on the detector's predicted safe probability
+of each cell, capped by the share of the cell the elevation criterion allows (rendered from
+a scene whose mask is the criterion alone), scored on the true mask the same way. What the
+detector's semantics alone cost, were the relief measured perfectly (a depth sensor).
+
+The touchdown pose is the episode's last recorded state; rendering the scene flown there is
+checked against the landable fraction the env reported (printed as the pose check).
 """
 
 from __future__ import annotations
@@ -28,12 +34,15 @@ from pathlib import Path
 
 import numpy as np
 
+from safeland.agents.explicit_learned import ExplicitLearnedAgent
 from safeland.agents.explicit_lsd import ExplicitLSDAgent
+from safeland.backends.builtin import BuiltinBackend
 from safeland.config import EnvConfig, EvaluationConfig
 from safeland.evaluation.runner import evaluate
 from safeland.evaluation.stats import wilson_interval
 from safeland.sim.camera import clear_beyond_walls, landable_fraction, render
 from safeland.sim.motion import flight_area
+from safeland.sim.scene import Scene
 from safeland.sim.scenes import FAMILIES
 from safeland.sim.scenes.make import SceneCollection
 from safeland.sim.scenes.store import use_scene_store
@@ -56,6 +65,49 @@ def landable_at(scene, config: EnvConfig, x: float, y: float, z: float, yaw: flo
     return float(landable_fraction(safe)[0])
 
 
+class ReliefToldAgent(ExplicitLearnedAgent):
+    """explicit-learned whose predicted safe probability of each 4 x 4-pixel cell is capped
+    by the share of the cell the elevation criterion allows (the observed ``safe_mask`` of a
+    scene whose mask is that criterion alone)."""
+
+    name = "explicit-learned-relief-told"
+    needs_safe_mask = True
+
+    def act(self, observation, n):
+        allowed = np.asarray(observation["safe_mask"], dtype=np.float32)
+        k, h, w = allowed.shape
+        cells = allowed.reshape(k, h // 4, 4, w // 4, 4).mean(axis=(2, 4))
+        capped = np.minimum(self.predicted_safe(observation), cells)
+        return self.act_on_prediction(observation, capped)
+
+
+def relief_allowed(true: Scene, semantic: Scene) -> Scene:
+    """``true`` with the mask of its elevation criterion alone: safe wherever the criterion
+    allows the ground (the true mask, or ground the semantics forbid)."""
+    return Scene(texture=true.texture, safe=true.safe | ~semantic.safe, extent=true.extent,
+                 name=true.name, elevation=true.elevation, walls=true.walls)  # fmt: skip
+
+
+def rescored(run, flown, truth_scenes, config: EnvConfig) -> tuple[int, float]:
+    """Touchdowns of ``run`` (flown over the scenes ``flown``, in the order of
+    ``truth_scenes``' names) that succeed on the true mask, and the pose check: the largest
+    difference between the view rendered on the flown scene at the last recorded pose and
+    the landable fraction the env reported there."""
+    names = list(truth_scenes.names)
+    threshold = config.task.success_threshold
+    successes, worst = 0, 0.0
+    for k, outcome in enumerate(run.episodes["outcome"]):
+        if outcome not in ("success", "unsafe-landing"):
+            continue  # collisions and timeouts do not depend on the mask
+        last = {f: v[-1] for f, v in run.trajectory(k).items()}  # the touchdown pose
+        pose = (last["x"], last["y"], last["z"], last["yaw"])
+        index = names.index(str(run.episodes["scene"][k]))
+        check = landable_at(flown[index], config, *pose)
+        worst = max(worst, abs(check - float(last["landable_fraction"])))
+        successes += landable_at(truth_scenes[index], config, *pose) > threshold
+    return successes, worst
+
+
 @dataclasses.dataclass
 class FamilyCeiling:
     family: str
@@ -66,10 +118,14 @@ class FamilyCeiling:
     """explicit-lsd on the semantic mask, its touchdowns scored on the true mask."""
     worst_check: float
     """The largest difference between the rescored and the env's landable fraction on the
-    semantic scene (the pose reconstruction's check)."""
+    scenes flown (the pose reconstruction's check)."""
+    relief_told: int | None = None
+    """explicit-learned with the relief told (``--segmenter``), scored on the true mask."""
 
 
-def family_ceiling(family: str, seeds: str, evaluation: EvaluationConfig) -> FamilyCeiling:
+def family_ceiling(
+    family: str, seeds: str, evaluation: EvaluationConfig, segmenter: str | None = None
+) -> FamilyCeiling:
     scenes = f"{family}:{seeds}"
     truth = EnvConfig().replace(scene__name=scenes)
     blind = truth.replace(scene__max_slope_deg=NO_CRITERION.max_slope_deg,
@@ -80,20 +136,19 @@ def family_ceiling(family: str, seeds: str, evaluation: EvaluationConfig) -> Fam
                          progress=False)  # fmt: skip
     true_scenes = SceneCollection(scenes, truth.scene)
     blind_scenes = SceneCollection(scenes, blind.scene)
-    names = list(true_scenes.names)
-    threshold = truth.task.success_threshold
-    successes, worst = 0, 0.0
-    for k, outcome in enumerate(blind_run.episodes["outcome"]):
-        if outcome not in ("success", "unsafe-landing"):
-            continue  # collisions and timeouts do not depend on the mask
-        last = {f: v[-1] for f, v in blind_run.trajectory(k).items()}  # the touchdown pose
-        pose = (last["x"], last["y"], last["z"], last["yaw"])
-        index = names.index(str(blind_run.episodes["scene"][k]))
-        check = landable_at(blind_scenes[index], blind, *pose)
-        worst = max(worst, abs(check - float(last["landable_fraction"])))
-        successes += landable_at(true_scenes[index], truth, *pose) > threshold
+    semantic, worst = rescored(blind_run, blind_scenes, true_scenes, truth)
+    told = None
+    if segmenter is not None:
+        allowed = [relief_allowed(true_scenes[i], blind_scenes[i]) for i in range(len(true_scenes))]
+        backend = BuiltinBackend(allowed, truth.camera, truth.motion, evaluation.num_envs)
+        agent = ReliefToldAgent(segmenter, truth.camera, truth.motion)
+        told_run = evaluate(agent, truth, evaluation, progress=False, backend=backend)
+        if list(told_run.episodes["scene"]) != list(true_run.episodes["scene"]):
+            raise RuntimeError(f"{family}: the relief-told run flew other scenes")
+        told, check = rescored(told_run, allowed, true_scenes, truth)
+        worst = max(worst, check)
     true_successes = int(np.sum(true_run.episodes["outcome"] == "success"))
-    return FamilyCeiling(family, blind_run.num_episodes, true_successes, successes, worst)
+    return FamilyCeiling(family, blind_run.num_episodes, true_successes, semantic, worst, told)
 
 
 def _cell(k: int, n: int) -> str:
@@ -108,6 +163,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=50, help="episodes per family")
     p.add_argument("--seed", type=int, default=0, help="evaluation seed")
     p.add_argument("--scene-store", default=None, metavar="DIR")
+    p.add_argument(
+        "--segmenter",
+        default=None,
+        metavar="FILE.pt",
+        help="also fly explicit-learned on this detector with the relief told",
+    )
     args = p.parse_args(argv)
     families = [f for f in args.families.split(",") if f]
     unknown = sorted(set(families) - set(FAMILIES))
@@ -118,17 +179,21 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     with use_scene_store(args.scene_store):
         for family in families:
-            rows.append(family_ceiling(family, args.seeds, evaluation))
+            rows.append(family_ceiling(family, args.seeds, evaluation, args.segmenter))
             r = rows[-1]
+            told = "" if r.relief_told is None else f", relief told {r.relief_told}/{r.episodes}"
             print(f"{family}: true mask {r.true_mask}/{r.episodes}, semantic mask only "
-                  f"{r.semantic}/{r.episodes} (pose check {r.worst_check:.1e})",
+                  f"{r.semantic}/{r.episodes}{told} (pose check {r.worst_check:.1e})",
                   flush=True)  # fmt: skip
     n = sum(r.episodes for r in rows)
     print()
     print("| | " + " | ".join(r.family for r in rows) + " | pooled |")
     print("|---|" + "---:|" * len(rows) + "---|")
-    labels = (("explicit-lsd, true mask", "true_mask"),
-              ("explicit-lsd, semantic mask only (relief unseen)", "semantic"))  # fmt: skip
+    labels = [("explicit-lsd, true mask", "true_mask"),
+              ("explicit-lsd, semantic mask only (relief unseen)", "semantic")]  # fmt: skip
+    if args.segmenter is not None:
+        labels.append((f"explicit-learned on {Path(args.segmenter).name}, relief told",
+                       "relief_told"))  # fmt: skip
     for label, key in labels:
         cells = " | ".join(str(getattr(r, key)) for r in rows)
         print(f"| {label} | {cells} | {_cell(sum(getattr(r, key) for r in rows), n)} |")

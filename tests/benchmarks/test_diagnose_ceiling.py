@@ -5,6 +5,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from safeland.agents.explicit_lsd import ExplicitLSDAgent
@@ -51,3 +52,39 @@ def test_unknown_families_are_refused(capsys):
     with pytest.raises(SystemExit):
         diag.main(["--families", "meadow,moon"])
     assert "unknown ['moon']" in capsys.readouterr().err
+
+
+def test_the_relief_allowed_mask_is_the_criterion_alone():
+    from safeland.config import SceneConfig
+    from safeland.sim.scenes import family_scene
+
+    config = SceneConfig(texels_per_metre=5.0)
+    semantic_config = SceneConfig(texels_per_metre=5.0, max_slope_deg=89.9, max_roughness=1e6)
+    true, semantic = family_scene("glacier", 3, config), family_scene("glacier", 3, semantic_config)
+    allowed = diag.relief_allowed(true, semantic)
+    assert (allowed.texture == true.texture).all() and allowed.name == true.name
+    # The true mask is the semantics and the criterion: where the semantics allow the ground,
+    # the criterion alone decides; where they forbid it, the criterion has nothing to say.
+    assert (allowed.safe[semantic.safe] == true.safe[semantic.safe]).all()
+    assert allowed.safe[~semantic.safe].all()
+    assert (allowed.safe & semantic.safe == true.safe).all()
+    assert (~allowed.safe).any()  # glacier has steep or rough ground
+
+
+def test_relief_told_caps_each_cell_by_what_the_criterion_allows():
+    from importlib.resources import files
+
+    segmenter = str(files("safeland") / "data" / "segmenter-scenes-64.pt")
+    config = EnvConfig()
+    agent = diag.ReliefToldAgent(segmenter, config.camera, config.motion)
+    rng = np.random.default_rng(0)
+    obs = {"image": rng.integers(0, 256, (2, 3, 64, 64), dtype=np.uint8),
+           "altitude": np.array([[10.0], [10.0]], dtype=np.float32),
+           "safe_mask": np.ones((2, 64, 64), dtype=np.float32)}  # fmt: skip
+    obs["safe_mask"][1] = 0.0  # the criterion forbids all the second view shows
+    seen = {}
+    agent.act_on_prediction = lambda o, p: seen.setdefault("p", p)
+    agent.act(obs, 2)
+    predicted = agent.predicted_safe(obs)
+    assert np.array_equal(seen["p"][0], predicted[0])  # nothing forbidden: unchanged
+    assert (seen["p"][1] == 0).all()  # all forbidden: no safe cell left
