@@ -77,7 +77,7 @@ from typing import Any
 from safeland.agents import EXPLICIT_LEARNED, agent_model_file
 from safeland.cli._assignments import parse_env_overrides
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
-from safeland.evaluation.stats import wilson_interval
+from safeland.evaluation.stats import rate_text, wilson_interval
 from safeland.sim.scenes import family_names
 from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
 from safeland.sim.scenes.store import use_scene_store
@@ -574,10 +574,7 @@ def run_evaluation(ev: Evaluation, args: argparse.Namespace, config: EnvConfig) 
 
 
 def _count(successes: int, n: int) -> str:
-    if n == 0:
-        return "-"
-    lo, hi = wilson_interval(successes, n)
-    return f"{successes}/{n} = {successes / n:.0%} [{lo:.0%}, {hi:.0%}]"
+    return "-" if n == 0 else rate_text(successes, n)
 
 
 def _cell(summary: dict) -> str:

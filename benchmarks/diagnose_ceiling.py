@@ -39,13 +39,14 @@ from safeland.agents.explicit_lsd import ExplicitLSDAgent
 from safeland.backends.builtin import BuiltinBackend
 from safeland.config import EnvConfig, EvaluationConfig
 from safeland.evaluation.runner import evaluate
-from safeland.evaluation.stats import wilson_interval
+from safeland.evaluation.stats import rate_text
 from safeland.sim.camera import clear_beyond_walls, landable_fraction, render
 from safeland.sim.motion import flight_area
 from safeland.sim.scene import Scene
 from safeland.sim.scenes import FAMILIES
 from safeland.sim.scenes.make import SceneCollection
 from safeland.sim.scenes.store import use_scene_store
+from safeland.train.segmenter import cell_targets
 
 _spec = importlib.util.spec_from_file_location(
     "diagnose_slopes", Path(__file__).with_name("diagnose_slopes.py")
@@ -74,10 +75,8 @@ class ReliefToldAgent(ExplicitLearnedAgent):
     needs_safe_mask = True
 
     def act(self, observation, n):
-        allowed = np.asarray(observation["safe_mask"], dtype=np.float32)
-        k, h, w = allowed.shape
-        cells = allowed.reshape(k, h // 4, 4, w // 4, 4).mean(axis=(2, 4))
-        capped = np.minimum(self.predicted_safe(observation), cells)
+        allowed = cell_targets(np.asarray(observation["safe_mask"], dtype=np.float32))
+        capped = np.minimum(self.predicted_safe(observation), allowed)
         return self.act_on_prediction(observation, capped)
 
 
@@ -151,11 +150,6 @@ def family_ceiling(
     return FamilyCeiling(family, blind_run.num_episodes, true_successes, semantic, worst, told)
 
 
-def _cell(k: int, n: int) -> str:
-    lo, hi = wilson_interval(k, n)
-    return f"{k}/{n} = {k / n:.0%} [{lo:.0%}, {hi:.0%}]"
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--families", default=",".join(FAMILIES))
@@ -196,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
                        "relief_told"))  # fmt: skip
     for label, key in labels:
         cells = " | ".join(str(getattr(r, key)) for r in rows)
-        print(f"| {label} | {cells} | {_cell(sum(getattr(r, key) for r in rows), n)} |")
+        print(f"| {label} | {cells} | {rate_text(sum(getattr(r, key) for r in rows), n)} |")
     return 0
 
 

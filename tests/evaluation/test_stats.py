@@ -101,3 +101,12 @@ def test_mcnemar_exact_p_edges_and_bad_counts():
         paired_difference_interval(1, 2, 3, 1.5)
     with pytest.raises(ValueError, match="no episode"):
         paired_difference_interval(0, 0, 0, 0)
+
+
+def test_rate_text_gives_the_count_rate_and_wilson_interval_in_percent():
+    from safeland.evaluation.stats import rate_text
+
+    lo, hi = wilson_interval(273, 300)
+    assert (round(lo, 2), round(hi, 2)) == (0.87, 0.94)
+    assert rate_text(273, 300) == "273/300 = 91% [87%, 94%]"
+    assert rate_text(0, 5) == "0/5 = 0% [0%, 43%]"

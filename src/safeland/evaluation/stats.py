@@ -7,6 +7,7 @@ from statistics import NormalDist
 
 __all__ = [
     "wilson_interval",
+    "rate_text",
     "difference_interval",
     "paired_difference_interval",
     "mcnemar_exact_p",
@@ -35,6 +36,12 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     lo = 0.0 if successes == 0 else max(0.0, centre - half)
     hi = 1.0 if successes == n else min(1.0, centre + half)
     return lo, hi
+
+
+def rate_text(successes: int, n: int) -> str:
+    """``k/n = rate [lo, hi]`` with the Wilson 95 % interval, in whole percent (tables)."""
+    lo, hi = wilson_interval(successes, n)
+    return f"{successes}/{n} = {successes / n:.0%} [{lo:.0%}, {hi:.0%}]"
 
 
 def difference_interval(

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from safeland.evaluation.stats import difference_interval, wilson_interval
+from safeland.evaluation.stats import difference_interval, rate_text, wilson_interval
 
 __all__ = [
     "THESIS_REWARDS",
@@ -72,11 +72,6 @@ def compare(a: tuple[int, int], b: tuple[int, int], margin: float = 0.0) -> tupl
     return "undecided", text
 
 
-def _rate(k: int, n: int) -> str:
-    lo, hi = wilson_interval(k, n)
-    return f"{k}/{n} = {k / n:.0%} [{lo:.0%}, {hi:.0%}]"
-
-
 def _walls(trained: dict[str, list[dict]]) -> Finding:
     a = "fov-height-100-100"
     k, n = _count(trained[a], "collision")
@@ -87,7 +82,7 @@ def _walls(trained: dict[str, list[dict]]) -> Finding:
         "flat reward surface: drifts in a plane and ends in collisions (5.2.1, figs 5.1, 5.2)",
         "most episodes end in a collision (Wilson interval of the collision rate above 50 %)",
         verdict,
-        f"collisions {_rate(k, n)}",
+        f"collisions {rate_text(k, n)}",
     )
 
 
@@ -100,7 +95,7 @@ def _fewer_collisions(trained: dict[str, list[dict]]) -> Finding:
         "descends; fewer episodes end in a collision (5.2.1, figs 5.3, 5.4)",
         f"collision rate below that of {a} (difference {a} - {b} above 0)",
         verdict,
-        f"collisions {_rate(*cb)} vs {_rate(*ca)}; difference {diff}",
+        f"collisions {rate_text(*cb)} vs {rate_text(*ca)}; difference {diff}",
     )
 
 
@@ -115,7 +110,7 @@ def _random_walk(trained: dict[str, list[dict]], baselines: dict[str, dict]) -> 
         f"success no better than Random's (difference {a} - Random surely below "
         f"+{EQUIVALENCE_MARGIN:.0%})",
         verdict,
-        f"success {_rate(*sa)} vs Random {_rate(*sr)}; Random - {a} {diff}",
+        f"success {rate_text(*sa)} vs Random {rate_text(*sr)}; Random - {a} {diff}",
     )
 
 
@@ -139,7 +134,7 @@ def _best(trained: dict[str, list[dict]], baselines: dict[str, dict]) -> Finding
         "success above every other configuration's and every random agent's (each "
         "difference above 0)",
         verdict,
-        f"success {_rate(*sa)}; others (difference to them): " + ", ".join(parts),
+        f"success {rate_text(*sa)}; others (difference to them): " + ", ".join(parts),
     )
 
 
