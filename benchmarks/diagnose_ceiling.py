@@ -74,10 +74,9 @@ class ReliefToldAgent(ExplicitLearnedAgent):
     name = "explicit-learned-relief-told"
     needs_safe_mask = True
 
-    def act(self, observation, n):
+    def predicted_safe(self, observation) -> np.ndarray:
         allowed = cell_targets(np.asarray(observation["safe_mask"], dtype=np.float32))
-        capped = np.minimum(self.predicted_safe(observation), allowed)
-        return self.act_on_prediction(observation, capped)
+        return np.minimum(super().predicted_safe(observation), allowed)
 
 
 def relief_allowed(true: Scene, semantic: Scene) -> Scene:

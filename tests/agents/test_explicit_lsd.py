@@ -105,3 +105,84 @@ def test_never_targets_safe_ground_beyond_the_walls(past_the_walls_scene, fence)
                       progress=False)  # fmt: skip
     assert result.summary()["outcomes"]["collision"] == 0
     assert result.summary()["successes"] == 16
+
+
+def _observation(mask, z):
+    mask = np.asarray(mask, np.float32)
+    return {"image": np.zeros((len(mask), 3) + mask.shape[1:], np.uint8),
+            "altitude": np.full((len(mask), 1), z), "safe_mask": mask}  # fmt: skip
+
+
+def test_out_of_patience_it_commits_to_land_and_lowers_its_level():
+    faint = np.zeros((2, 64, 64))
+    faint[:, :, 40:] = 0.32  # ground at image right rated 0.32: below the level of 0.5
+    agent = ExplicitLSDAgent(patience=3)
+    top = _observation(faint, 24.9)  # at the ceiling, seeing nothing at 0.5: hovers
+    state = None
+    for waited in (1, 2, 3):
+        actions, state = agent.predict(top, state=state)
+        assert [tuple(LATTICE[a]) for a in actions] == [(0, 0, 0)] * 2
+        assert state.tolist() == [[waited, 0.5]] * 2
+    actions, state = agent.predict(top, state=state)  # out of patience: descends
+    assert [tuple(LATTICE[a]) for a in actions] == [(0, 0, -1)] * 2
+    assert np.allclose(state, [[3, 0.45]] * 2)  # ... lowering its level while it sees nothing
+    for _ in range(3):
+        actions, state = agent.predict(top, state=state, episode_start=np.array([False, True]))
+    assert np.allclose(state[0], [3, 0.30])  # now the faint ground counts
+    assert state[1].tolist() == [1, 0.5]  # a new episode starts patient again
+    actions, state = agent.predict(top, state=state)
+    assert tuple(LATTICE[actions[0]]) == (1, 0, -1)  # it steers for it as it descends
+    assert np.allclose(state[0], [3, 0.30])  # it sees ground at its level: the level stays
+
+
+def test_patience_counts_climbs_and_holds_but_not_descents():
+    agent = ExplicitLSDAgent(patience=2)
+    right = np.zeros((1, 64, 64))
+    right[:, :, 40:] = 1.0  # safe, but not central: move, hold altitude
+    _, state = agent.predict(_observation(right, 10.0))
+    _, state = agent.predict(_observation(np.zeros((1, 64, 64)), 10.0), state=state)  # climb
+    _, state = agent.predict(_observation(np.ones((1, 64, 64)), 10.0), state=state)  # descend
+    assert state.tolist() == [[2, 0.5]]
+    actions, _ = agent.predict(_observation(right, 10.0), state=state)
+    assert tuple(LATTICE[actions[0]]) == (1, 0, -1)  # committed: moves and descends
+
+
+def test_the_level_never_drops_below_min_level_and_act_alone_keeps_the_plain_rule():
+    agent = ExplicitLSDAgent(patience=0, min_level=0.2, relax_per_step=0.25)
+    top = _observation(np.zeros((1, 64, 64)), 24.9)
+    _, state = agent.predict(top)
+    _, state = agent.predict(top, state=state)
+    assert state.tolist() == [[0, 0.2]]  # committed from the start: it only descends
+    faint = _observation(np.full((1, 64, 64), 0.3), 24.9)
+    assert tuple(LATTICE[agent.act(faint, 1)[0]]) == (0, 0, 0)  # stateless: hovers at 0.5
+    single, _ = agent.predict({k: v[0] for k, v in faint.items()}, state=state)
+    assert single.shape == () and tuple(LATTICE[single]) == (0, 0, -1)  # 0.3 >= 0.2
+    plain = ExplicitLSDAgent(patience=None)
+    assert plain.predict(faint)[1] is None  # the plain rule, stateless
+    with pytest.raises(ValueError, match="min_level"):
+        ExplicitLSDAgent(safe_level=0.5, min_level=0.6)
+    with pytest.raises(ValueError, match="relax_per_step"):
+        ExplicitLSDAgent(relax_per_step=-0.1)
+    with pytest.raises(ValueError, match="patience"):
+        ExplicitLSDAgent(patience=2.5)
+
+
+def test_a_detector_that_rates_all_ground_low_still_lands():
+    """The planner on a map that rates everything 0.3 (as a detector may rate unfamiliar
+    ground) climbs to the ceiling; without bounded patience it hovers there until the time
+    limit."""
+    from safeland.evaluation import evaluate
+
+    class Faint(ExplicitLSDAgent):
+        needs_safe_mask = False
+
+        def safe_map(self, observation):
+            return np.full((len(observation["image"]), 16, 16), 0.3)
+
+    cfg = EnvConfig()
+    result = evaluate(Faint.from_config(cfg), cfg, EvaluationConfig(episodes=8), progress=False)
+    assert result.summary()["outcomes"]["timeout"] == 0
+    assert result.summary()["mean_steps"] < cfg.task.max_steps
+    plain = Faint(patience=None)
+    result = evaluate(plain, cfg, EvaluationConfig(episodes=8), progress=False)
+    assert result.summary()["outcomes"]["timeout"] == 8

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from safeland.agents.explicit_learned import ExplicitLearnedAgent
 from safeland.agents.explicit_lsd import ExplicitLSDAgent
 from safeland.config import EnvConfig, EvaluationConfig
 from safeland.evaluation.runner import evaluate
@@ -82,9 +83,8 @@ def test_relief_told_caps_each_cell_by_what_the_criterion_allows():
            "altitude": np.array([[10.0], [10.0]], dtype=np.float32),
            "safe_mask": np.ones((2, 64, 64), dtype=np.float32)}  # fmt: skip
     obs["safe_mask"][1] = 0.0  # the criterion forbids all the second view shows
-    seen = {}
-    agent.act_on_prediction = lambda o, p: seen.setdefault("p", p)
-    agent.act(obs, 2)
-    predicted = agent.predicted_safe(obs)
-    assert np.array_equal(seen["p"][0], predicted[0])  # nothing forbidden: unchanged
-    assert (seen["p"][1] == 0).all()  # all forbidden: no safe cell left
+    capped = agent.predicted_safe(obs)  # what the planner plans on (its safe_map)
+    assert np.array_equal(agent.safe_map(obs), capped)
+    predicted = ExplicitLearnedAgent.predicted_safe(agent, obs)  # the detector's own
+    assert np.array_equal(capped[0], predicted[0])  # nothing forbidden: unchanged
+    assert (predicted[1] > 0).any() and (capped[1] == 0).all()  # all forbidden: none left

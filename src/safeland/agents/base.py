@@ -139,14 +139,24 @@ class Agent:
         deterministic: bool = False,
     ) -> tuple[np.ndarray, Any]:
         """SB3's ``PolicyPredictor.predict``; heuristics are stateless (``state`` passes)."""
+        observation, n, batched = self._batched(observation)
+        return self._returned(self.act(observation, n), n, batched), state
+
+    @staticmethod
+    def _batched(observation: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], int, bool]:
+        """``(observation with a leading batch axis, N, whether it came batched)``."""
         n, batched = batch_size(observation)
         if not batched:
             observation = {k: np.asarray(v)[None] for k, v in observation.items()}
+        return observation, n, batched
+
+    def _returned(self, actions: np.ndarray, n: int, batched: bool) -> np.ndarray:
+        """``actions`` of a batch of ``n`` shaped as SB3's ``predict`` returns them."""
         if self.continuous:
-            actions = np.asarray(self.act(observation, n), dtype=np.float32).reshape(n, -1)
-            return (actions if batched else actions[0]), state
-        actions = np.asarray(self.act(observation, n), dtype=np.int64).reshape(n)
-        return (actions if batched else actions[0].reshape(())), state
+            actions = np.asarray(actions, dtype=np.float32).reshape(n, -1)
+            return actions if batched else actions[0]
+        actions = np.asarray(actions, dtype=np.int64).reshape(n)
+        return actions if batched else actions[0].reshape(())
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r})"

@@ -23,7 +23,9 @@ __all__ = ["ExplicitLearnedAgent"]
 
 class ExplicitLearnedAgent(ExplicitLSDAgent):
     """Plan like explicit-lsd on the detector's predicted safe probability per 4 x 4-pixel
-    cell (a cell counts as safe at probability >= ``safe_level``)."""
+    cell (a cell counts as safe at probability >= ``safe_level``), with its bounded patience
+    (:class:`~safeland.agents.explicit_lsd.ExplicitLSDAgent`): what keeps a detector that
+    rates unfamiliar ground low from searching until the time limit."""
 
     name = "explicit-learned"
     needs_safe_mask = False
@@ -35,8 +37,13 @@ class ExplicitLearnedAgent(ExplicitLSDAgent):
         motion: MotionConfig | None = None,
         safe_level: float = 0.5,
         seed: int | None = None,
+        patience: int | None = 60,
+        relax_per_step: float = 0.05,
+        min_level: float = 0.05,
     ):
-        super().__init__(camera=camera, motion=motion, safe_level=safe_level, seed=seed)
+        super().__init__(camera=camera, motion=motion, safe_level=safe_level, seed=seed,
+                         patience=patience, relax_per_step=relax_per_step,
+                         min_level=min_level)  # fmt: skip
         from safeland.agents.detector import camera_note, load_segmenter
 
         self.segmenter_path = str(segmenter)
@@ -64,10 +71,11 @@ class ExplicitLearnedAgent(ExplicitLSDAgent):
         altitude = np.asarray(observation["altitude"], dtype=np.float32).reshape(len(image))
         return self.net.predict_safe(image, altitude)
 
+    def safe_map(self, observation) -> np.ndarray:
+        """The planner's map: :meth:`predicted_safe`."""
+        return self.predicted_safe(observation)
+
     def act_on_prediction(self, observation, predicted: np.ndarray) -> np.ndarray:
         """The lattice actions of a batched observation, planned on ``predicted``
-        (:meth:`predicted_safe` of it)."""
-        return super().act({**observation, "safe_mask": predicted}, len(predicted))
-
-    def act(self, observation, n):
-        return self.act_on_prediction(observation, self.predicted_safe(observation))
+        (:meth:`predicted_safe` of it) at ``safe_level``."""
+        return self.plan_actions(observation, len(predicted), predicted, self.safe_level)[0]

@@ -64,6 +64,17 @@ class ExplicitLSDAgent(Agent):
     exceeds both half a step and one pixel. It descends while the target lies in
     the central half of the view (so the target stays in sight) and otherwise holds altitude.
     A view with no safe pixel makes it climb to see more ground, up to the ceiling.
+
+    Its patience is bounded. On ground it cannot rate (a learned detector on unfamiliar
+    imagery) the rule alone can cycle until the time limit: down a step, the site drops below
+    ``safe_level``, up a step, down again; or to and fro between two sites, neither of them
+    central. So the planner counts the steps it does not descend; after ``patience`` of them
+    it commits to land: it descends every step, still steering toward its target, and while
+    the view shows nothing at its level it lowers that level by ``relax_per_step`` a step
+    (down to ``min_level``), so it lands on the ground it rates safest rather than not at
+    all. The count and level are the state :meth:`predict` returns and takes back (SB3's
+    recurrent-policy protocol), reset at each ``episode_start``; :meth:`act` alone is the
+    plain rule. ``patience=None`` keeps the plain rule throughout.
     """
 
     name = "explicit-lsd"
@@ -75,13 +86,28 @@ class ExplicitLSDAgent(Agent):
         motion: MotionConfig | None = None,
         safe_level: float = 0.5,
         seed: int | None = None,
+        patience: int | None = 60,
+        relax_per_step: float = 0.05,
+        min_level: float = 0.05,
     ):
         super().__init__(seed)
         self.camera = camera or CameraConfig()
         self.motion = motion or MotionConfig()
         if not 0.0 < safe_level <= 1.0:
             raise ValueError(f"safe_level must be in (0, 1], got {safe_level!r}")
+        if not 0.0 < min_level <= safe_level:
+            raise ValueError(
+                f"min_level must be in (0, safe_level={safe_level!r}], got {min_level!r}"
+            )
+        if not 0.0 <= relax_per_step <= 1.0:
+            raise ValueError(f"relax_per_step must be in [0, 1], got {relax_per_step!r}")
+        if patience is not None and (isinstance(patience, bool) or not isinstance(patience, int)
+                                     or patience < 0):  # fmt: skip
+            raise ValueError(f"patience must be an integer >= 0 or None, got {patience!r}")
+        self.patience = patience
         self.safe_level = float(safe_level)
+        self.relax_per_step = float(relax_per_step)
+        self.min_level = float(min_level)
         self.world_frame = self.motion.action_frame == "world"
         self.needs_geofence = self.world_frame
         """World-frame moves need the heading, read from ``observation["geofence"]``."""
@@ -90,19 +116,25 @@ class ExplicitLSDAgent(Agent):
     def from_config(cls, config: EnvConfig, seed: int | None = None) -> ExplicitLSDAgent:
         return cls(camera=config.camera, motion=config.motion, seed=seed)
 
-    def _plan(self, observation, n):
-        """``(bx, by, z, pixel, seen, central)`` per frame: the target's body-frame offset in
-        metres (x image right, y image up), the altitude, metres per pixel, whether any safe
-        pixel shows, and whether the target lies in the central half of the view."""
+    def safe_map(self, observation) -> np.ndarray:
+        """The map the planner reads, ``(N, H, W)`` (or coarser) in [0, 1]: the observed
+        ground-truth safe mask."""
         if "safe_mask" not in observation:
             raise ValueError(
                 "explicit-lsd needs observation['safe_mask']: build the env with "
                 "observe_safe_mask=True"
             )
-        mask = np.asarray(observation["safe_mask"])
-        h, w = mask.shape[-2:]
+        return np.asarray(observation["safe_mask"])
+
+    def _plan(self, safe, observation, n, level):
+        """``(bx, by, z, pixel, seen, central)`` per frame: the target's body-frame offset in
+        metres (x image right, y image up), the altitude, metres per pixel, whether any
+        pixel of ``safe`` reaches ``level`` (a scalar or one per frame), and whether the
+        target lies in the central half of the view."""
+        h, w = safe.shape[-2:]
         z = np.asarray(observation["altitude"], dtype=np.float64).reshape(n)
-        row, col = landing_target(mask >= self.safe_level)
+        level = np.broadcast_to(np.asarray(level, dtype=np.float64), (n,))
+        row, col = landing_target(safe >= level[:, None, None])
         seen = row >= 0
         pixel = 2.0 * z * self.camera.half_tan / w  # metres per pixel at altitude z
         bx = np.where(seen, (col + 0.5 - w / 2.0) * pixel, 0.0)  # body x: image right
@@ -110,8 +142,11 @@ class ExplicitLSDAgent(Agent):
         central = np.hypot(bx, by) <= 0.5 * z * self.camera.half_tan
         return bx, by, z, pixel, seen, central
 
-    def act(self, observation, n):
-        bx, by, z, pixel, seen, central = self._plan(observation, n)
+    def plan_actions(self, observation, n, safe, level, committed=None):
+        """``(actions, seen)`` of a batched observation planned on the map ``safe`` at
+        ``level`` (a scalar or one per MAV): the lattice actions, and whether each view shows
+        ground at its level. ``committed`` MAVs (``(N,)`` bool) descend whatever they see."""
+        bx, by, z, pixel, seen, central = self._plan(safe, observation, n, level)
         mx, my = self._in_action_frame(observation, bx, by)
         # Offsets under half a step, or under one pixel (the target's resolution), are reached.
         dead = np.maximum(self.motion.step / 2.0, pixel)
@@ -119,7 +154,33 @@ class ExplicitLSDAgent(Agent):
         dy = np.where(np.abs(my) > dead, np.sign(my), 0).astype(np.int64)
         can_climb = z + self.motion.step < self.motion.top
         dz = np.where(seen, np.where(central, -1, 0), np.where(can_climb, 1, 0)).astype(np.int64)
-        return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)
+        if committed is not None:
+            dz[committed] = -1
+        return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1), seen
+
+    def act(self, observation, n):
+        return self.plan_actions(observation, n, self.safe_map(observation), self.safe_level)[0]
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        """SB3's ``predict``. ``state`` is ``(N, 2)``: each MAV's steps without descending so
+        far and its current safe level (None: a fresh episode for all)."""
+        if self.patience is None or self.continuous:
+            return super().predict(observation, state, episode_start, deterministic)
+        observation, n, batched = self._batched(observation)
+        waited = np.zeros(n)
+        level = np.full(n, self.safe_level)
+        if state is not None:
+            waited[:], level[:] = np.asarray(state, dtype=np.float64).reshape(n, 2).T
+        if episode_start is not None:
+            fresh = np.asarray(episode_start, dtype=bool).reshape(n)
+            waited[fresh], level[fresh] = 0.0, self.safe_level
+        committed = waited >= self.patience
+        safe = self.safe_map(observation)
+        actions, seen = self.plan_actions(observation, n, safe, level, committed)
+        waited += actions % 3 != 0  # dz = action % 3 - 1: held or climbed
+        lowered = np.maximum(self.min_level, level - self.relax_per_step)
+        level = np.where(committed & ~seen, lowered, level)
+        return self._returned(actions, n, batched), np.stack([waited, level], axis=1)
 
     def _in_action_frame(self, observation, bx: np.ndarray, by: np.ndarray):
         """Body-frame offsets ``(N,)`` in the action frame: as they are for body-frame moves,
@@ -144,7 +205,8 @@ class ContinuousExplicitLSDAgent(ExplicitLSDAgent):
     at the horizontal speed limit, and at ``flare_horizontal_speed`` below the flare altitude
     (so the touchdown stays under the sideways limit); the descent of JustLand with its flare
     while the target lies in the central half of the view, else hold altitude; a view with
-    no safe pixel makes it climb at full speed, up to the ceiling. No yaw.
+    no safe pixel makes it climb at full speed, up to the ceiling. No yaw. Its patience is
+    not bounded: it plans each step on that step's view alone.
     """
 
     continuous = True
@@ -168,8 +230,8 @@ class ContinuousExplicitLSDAgent(ExplicitLSDAgent):
     def from_config(cls, config: EnvConfig, seed: int | None = None) -> ContinuousExplicitLSDAgent:
         return cls(camera=config.camera, motion=config.motion, dynamics=config.dynamics, seed=seed)
 
-    def act(self, observation, n):
-        bx, by, z, _, seen, central = self._plan(observation, n)
+    def plan_actions(self, observation, n, safe, level, committed=None):
+        bx, by, z, _, seen, central = self._plan(safe, observation, n, level)
         dyn, flare = self.dynamics, self.flare
         vx, vy = flare.position_gain * bx, flare.position_gain * by
         cap = np.where(z > flare.flare_altitude, dyn.max_horizontal_speed,
@@ -181,4 +243,4 @@ class ContinuousExplicitLSDAgent(ExplicitLSDAgent):
         actions[:, 0] = vx * scale / dyn.max_horizontal_speed
         actions[:, 1] = vy * scale / dyn.max_horizontal_speed
         actions[:, 2] = np.where(seen, descend, climb)
-        return actions
+        return actions, seen
