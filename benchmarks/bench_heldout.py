@@ -74,9 +74,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from safeland.agents import EXPLICIT_LEARNED, agent_model_file
+from safeland.agents import EXPLICIT_LEARNED
 from safeland.cli._assignments import parse_env_overrides
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
+from safeland.evaluation.results import recorded_summary
 from safeland.evaluation.stats import rate_text, wilson_interval
 from safeland.sim.scenes import family_names
 from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
@@ -529,23 +530,9 @@ def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> l
 def reuse_summary(ev: Evaluation, args: argparse.Namespace) -> dict | None:
     """``ev``'s recorded summary if its ``summary.json`` exists and, for a model file, was
     written after the model (None otherwise); ConfigError when it was recorded for other
-    scenes, episodes or seed."""
-    path = ev.out / "summary.json"
-    if not path.is_file():
-        return None
-    model = agent_model_file(ev.agent)
-    if model is not None and (not model.is_file() or model.stat().st_mtime > path.stat().st_mtime):
-        return None  # the model was trained again since: evaluate it again
-    summary = json.loads(path.read_text())
-    recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"),
-                summary.get("deterministic", True))  # fmt: skip
-    wanted = (ev.scene, args.episodes, args.eval_seed, ev.deterministic)
-    if recorded != wanted:
-        raise ConfigError(
-            f"{str(path)!r} records scene, episodes, seed, deterministic = {recorded}, not "
-            f"{wanted}; choose another --out"
-        )
-    return summary
+    scenes, episodes or seed (:func:`~safeland.evaluation.results.recorded_summary`)."""
+    return recorded_summary(ev.out, ev.agent, ev.scene, args.episodes, args.eval_seed,
+                            ev.deterministic)  # fmt: skip
 
 
 def run_evaluation(ev: Evaluation, args: argparse.Namespace, config: EnvConfig) -> dict:

@@ -131,7 +131,13 @@ def test_recorded_evaluations_are_reused_only_when_they_match(tmp_path):
     ev = bench.Evaluation("just-land", "urban", "urban:1000-1049", tmp_path / "ev")
     assert bench.reuse_summary(ev, args) is None
     ev.out.mkdir()
-    summary = {"scene": "urban:1000-1049", "episodes": 7, "seed": 0, "successes": 3}
+    summary = {
+        "agent": "just-land",
+        "scene": "urban:1000-1049",
+        "episodes": 7,
+        "seed": 0,
+        "successes": 3,
+    }
     (ev.out / "summary.json").write_text(json.dumps(summary))
     assert bench.reuse_summary(ev, args) == summary
     with pytest.raises(ConfigError, match="choose another --out"):

@@ -53,6 +53,7 @@ __all__ = [
     "read_result",
     "evaluation_dirs",
     "read_summary",
+    "recorded_summary",
     "read_comparison",
     "markdown_table",
     "write_table",
@@ -238,6 +239,35 @@ def read_summary(directory: str | Path) -> dict[str, Any]:
     summary = _read_json(path)
     if not isinstance(summary, dict) or not isinstance(summary.get("agent"), str):
         raise ValueError(f"result file {str(path)!r} is not a summary (no agent name)")
+    return summary
+
+
+def recorded_summary(
+    directory: str | Path, agent: str, scene: str, episodes: int, seed: int, deterministic: bool
+) -> dict[str, Any] | None:
+    """The summary an evaluation of ``agent`` recorded in ``directory``, to reuse instead of
+    flying it again: None when there is none, or when ``agent``'s model file (a policy or a
+    segmenter) is missing or newer than it (trained again since). ConfigError when it was
+    recorded for another scene set, episode count, seed or action mode: a resumed study
+    must not mix evaluations."""
+    from safeland.agents import agent_model_file
+    from safeland.config import ConfigError
+
+    path = Path(directory) / "summary.json"
+    if not path.is_file():
+        return None
+    model = agent_model_file(agent)
+    if model is not None and (not model.is_file() or model.stat().st_mtime > path.stat().st_mtime):
+        return None
+    summary = read_summary(directory)
+    recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"),
+                summary.get("deterministic", True))  # fmt: skip
+    wanted = (scene, episodes, seed, deterministic)
+    if recorded != wanted:
+        raise ConfigError(
+            f"{str(path)!r} records scene, episodes, seed, deterministic = {recorded}, not "
+            f"{wanted}; choose another --out"
+        )
     return summary
 
 
