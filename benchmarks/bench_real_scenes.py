@@ -1,0 +1,150 @@
+"""Agents on real orthophotos: the shipped scenes of NEON imagery, each with its safe mask.
+
+    python benchmarks/bench_real_scenes.py --out runs/real
+        [--agents explicit-lsd,just-land,...] [--scenes benchmarks/real_scenes]
+        [--episodes 50] [--seed 0] [--stochastic] [--env SECTION__FIELD=VALUE ...]
+
+Every agent flies ``--episodes`` episodes of every scene file in ``--scenes`` (default: the
+eleven of ``benchmarks/real_scenes``, 10 cm ground sampling, see its ``SOURCE.md``), as
+``safeland evaluate --agent A --scene FILE`` does: the same episode seeds for every agent,
+each scene fenced off at the thesis's +-15 m walls. No model was trained on these images,
+so they measure transfer from the procedural families to real ground. Printed (and written
+to ``OUT/real_scenes.md``): the successes per scene, the pooled rate with its 95 % interval,
+and the other outcomes.
+
+The default agents are the references and the shipped models: explicit-lsd on the true
+mask, just-land, the pixel policy ``fast-scenes-64.zip``, the planner on the shipped
+detector (``explicit-learned:segmenter-scenes-64.pt``) and the shipped policy
+``segmenter-copy-ppo-64.zip``. Each evaluation is written to ``OUT/AGENT/SCENE`` and reused by
+a later run with the same episodes and seed (and a model file no newer than it), so an
+interrupted run resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from importlib.resources import files
+from pathlib import Path
+
+from safeland.agents import EXPLICIT_LEARNED
+from safeland.cli._assignments import parse_env_overrides
+from safeland.config import ConfigError, EnvConfig, EvaluationConfig
+from safeland.evaluation.compare import agent_labels
+from safeland.evaluation.results import recorded_summary
+from safeland.evaluation.stats import rate_text
+
+SCENES = Path(__file__).resolve().parent / "real_scenes"
+_DATA = files("safeland") / "data"
+AGENTS = (
+    "explicit-lsd",
+    "just-land",
+    str(_DATA / "fast-scenes-64.zip"),
+    f"explicit-learned:{_DATA / 'segmenter-scenes-64.pt'}",
+    str(_DATA / "segmenter-copy-ppo-64.zip"),
+)
+OUTCOMES = ("collision", "unsafe-landing", "timeout")
+
+
+def _log(message: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
+
+
+def scene_files(folder: Path) -> list[Path]:
+    """The scene descriptors (``*.json``, ``*.yaml``, ``*.yml``) of ``folder``, by name."""
+    found = sorted(p for p in folder.iterdir() if p.suffix in (".json", ".yaml", ".yml"))
+    if not found:
+        raise ConfigError(f"--scenes: no scene file (.json, .yaml, .yml) in {str(folder)!r}")
+    return found
+
+
+def agent_name(spec: str) -> str:
+    """A short name of an agent spec: a model file's stem (``explicit-learned-`` before a
+    segmenter's), else the spec."""
+    if spec.startswith(EXPLICIT_LEARNED):
+        return "explicit-learned-" + Path(spec.removeprefix(EXPLICIT_LEARNED)).stem
+    return Path(spec).stem if spec.endswith(".zip") else spec
+
+
+def evaluation_summary(agent: str, scene: Path, out: Path, args, config: EnvConfig) -> dict:
+    """The summary of ``agent`` on ``scene``: reused from ``out``, or flown and written there."""
+    from safeland.agents import make_agent
+    from safeland.evaluation import evaluate
+    from safeland.evaluation.results import write_result
+
+    deterministic = not args.stochastic
+    cfg = config.replace(scene__name=str(scene))
+    summary = recorded_summary(out, agent, cfg.scene.name, args.episodes, args.seed,
+                               deterministic)  # fmt: skip
+    if summary is None:
+        ev = EvaluationConfig(episodes=args.episodes, seed=args.seed, deterministic=deterministic)
+        result = evaluate(make_agent(agent, cfg), cfg, ev, progress=False)
+        write_result(result, out, overwrite=True)
+        summary = result.summary()
+    return summary
+
+
+def agent_row(label: str, summaries: list[dict]) -> str:
+    """One markdown row: successes per scene, pooled, and the failures by kind."""
+    wins = sum(s["successes"] for s in summaries)
+    n = sum(s["episodes"] for s in summaries)
+    fails = [sum(s["outcomes"].get(o, 0) for s in summaries) for o in OUTCOMES]
+    cells = [str(s["successes"]) for s in summaries]
+    return "| " + " | ".join([label, *cells, rate_text(wins, n), *map(str, fails)]) + " |"
+
+
+def table(scenes: list[Path], rows: list[tuple[str, list[dict]]], episodes: int) -> str:
+    head = ["agent", *(p.stem for p in scenes), "pooled", *OUTCOMES]
+    lines = [f"Successes of {episodes} episodes per scene.", "",
+             "| " + " | ".join(head) + " |", "|---" + "|---:" * (len(head) - 1) + "|"]  # fmt: skip
+    lines += [agent_row(label, summaries) for label, summaries in rows]
+    return "\n".join(lines) + "\n"
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True, help="folder of the evaluations")
+    ap.add_argument("--agents", default=",".join(AGENTS),
+                    help="comma-separated agent specs, as safeland evaluate --agent takes "
+                         "them (default: the references and the shipped models)")  # fmt: skip
+    ap.add_argument("--scenes", type=Path, default=SCENES, help="folder of scene files")
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
+    ap.add_argument("--stochastic", action="store_true", help="sample trained policies")
+    ap.add_argument("--env", action="append", default=[], metavar="SECTION__FIELD=VALUE",
+                    help="env config field for every evaluation (repeatable)")  # fmt: skip
+    args = ap.parse_args(argv)
+    if args.episodes < 1:
+        ap.error(f"--episodes must be >= 1, got {args.episodes}")
+    if not args.scenes.is_dir():
+        ap.error(f"--scenes: {str(args.scenes)!r} is not a folder")
+    return args
+
+
+def main(argv: list[str] | None = None) -> str:
+    args = parse_args(argv)
+    config = EnvConfig().replace(**parse_env_overrides(args.env))
+    scenes = scene_files(args.scenes)
+    agents = [a for a in args.agents.split(",") if a]
+    labels = agent_labels([agent_name(a) for a in agents])
+    rows = []
+    total, done = len(agents) * len(scenes), 0
+    for agent, label in zip(agents, labels, strict=True):
+        summaries = []
+        for scene in scenes:
+            summaries.append(evaluation_summary(agent, scene, args.out / label / scene.stem,
+                                                args, config))  # fmt: skip
+            done += 1
+            _log(f"{done}/{total} {label} on {scene.stem}: {summaries[-1]['successes']}"
+                 f"/{summaries[-1]['episodes']}")  # fmt: skip
+        rows.append((label, summaries))
+    text = table(scenes, rows, args.episodes)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "real_scenes.md").write_text(text)
+    print(text, end="")
+    return text
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,103 @@
+"""benchmarks/bench_real_scenes.py and make_real_scenes.py: the shipped real orthophoto
+scenes load as file scenes, keep the rule they were cut by, and the study reuses what it
+recorded."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from safeland.config import ConfigError, SceneConfig
+from safeland.sim.scenes.make import make_scene
+
+_ROOT = Path(__file__).resolve().parents[2] / "benchmarks"
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(name, _ROOT / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+bench = _load("bench_real_scenes")
+maker = _load("make_real_scenes")
+
+
+def test_the_shipped_scenes_load_and_keep_their_rule():
+    scenes = bench.scene_files(bench.SCENES)
+    assert len(scenes) == 11
+    for path in scenes:
+        descriptor = json.loads(path.read_text())
+        metres = descriptor["metres"]
+        assert metres in ([60.0, 60.0], [40.0, 40.0])
+        scene = make_scene(SceneConfig(name=str(path)))
+        # The safe mask, at 10 px/m, is what make_real_scenes cut: less than 90 % of the
+        # flight area safe, and some of it safe.
+        safe = np.asarray(scene.safe)
+        n = safe.shape[0]
+        assert safe.shape == (int(metres[0] * 10), int(metres[1] * 10))
+        inside = safe[n // 2 - 150 : n // 2 + 150, n // 2 - 150 : n // 2 + 150]
+        assert 0.3 < inside.mean() < maker.MAX_SAFE_INSIDE
+        assert not safe[:5].any()  # fenced off beyond the walls, as any file scene
+
+
+def test_crown_boxes_are_unsafe_and_the_rest_safe(tmp_path):
+    xml = tmp_path / "t.xml"
+    xml.write_text(
+        "<annotation><object><name>Tree</name><bndbox><xmin>1</xmin><ymin>2</ymin>"
+        "<xmax>3.0</xmax><ymax>4</ymax></bndbox></object></annotation>"
+    )
+    boxes = maker.crown_boxes(xml)
+    assert boxes == [(1, 2, 3, 4)]
+    safe = maker.safe_mask((6, 6), boxes)
+    assert (~safe).sum() == 9 and not safe[2:5, 1:4].any() and safe[5].all()
+
+
+def test_the_maker_cuts_and_keeps_scenes_by_the_rule(tmp_path, monkeypatch):
+    from PIL import Image
+
+    data, out = tmp_path / "data", tmp_path / "out"
+    data.mkdir()
+    rgb = np.random.default_rng(0).integers(0, 255, (400, 800, 3), dtype=np.uint8)
+    Image.fromarray(rgb).save(data / "T.png")
+    # A crown box over the middle of the left half; the right half has none.
+    (data / "T.xml").write_text(
+        "<annotation><object><bndbox><xmin>100</xmin><ymin>100</ymin><xmax>299</xmax>"
+        "<ymax>299</ymax></bndbox></object></annotation>"
+    )
+    monkeypatch.setattr(maker, "TILES", (("T", "t", 400),))
+    monkeypatch.setattr("sys.argv", ["make", "--data", str(data), "--out", str(out)])
+    maker.main()
+    assert sorted(p.name for p in out.iterdir()) == ["t-00-safe.png", "t-00.jpg", "t-00.json"]
+    assert json.loads((out / "t-00.json").read_text())["metres"] == [40.0, 40.0]
+    safe = np.asarray(Image.open(out / "t-00-safe.png")) > 0
+    assert not safe[100:300, 100:300].any() and safe[:100].all()
+
+
+def test_the_study_tabulates_and_reuses_its_evaluations(tmp_path, past_the_walls_writer):
+    scenes = tmp_path / "scenes"
+    past_the_walls_writer(scenes, texels_per_metre=5.0)
+    argv = ["--out", str(tmp_path / "out"), "--scenes", str(scenes), "--episodes", "4",
+            "--agents", "explicit-lsd,just-land"]  # fmt: skip
+    text = bench.main(argv)
+    assert "| explicit-lsd | 4 | 4/4 = 100% [51%, 100%] | 0 | 0 | 0 |" in text
+    assert "| just-land | 0 |" in text
+    assert (tmp_path / "out" / "real_scenes.md").read_text() == text
+    summary = tmp_path / "out" / "explicit-lsd" / "scene" / "summary.json"
+    stamp = summary.stat().st_mtime_ns
+    assert bench.main(argv) == text and summary.stat().st_mtime_ns == stamp  # reused
+    with pytest.raises(ConfigError, match="choose another --out"):
+        bench.main([*argv[:-4], "--episodes", "5", *argv[-2:]])
+
+
+def test_bad_input_fails_clearly(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        bench.parse_args(["--out", str(tmp_path), "--scenes", str(tmp_path / "none")])
+    assert "is not a folder" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="no scene file"):
+        bench.scene_files(tmp_path)
+    assert bench.agent_name("explicit-learned:/a/seg.pt") == "explicit-learned-seg"
+    assert bench.agent_name("/a/b/policy.zip") == "policy" and bench.agent_name("just-land")
