@@ -70,3 +70,23 @@ def test_config_off_by_default_and_validated():
         RandomizationConfig(blur=-1)
     cfg = EnvConfig().replace(randomize__exposure=0.5)
     assert EnvConfig.from_dict(cfg.to_dict()) == cfg
+
+
+def test_cast_shadows_darken_soft_blobs_bluish_and_only_the_chosen_frames():
+    from safeland.sim.randomization import cast_shadows
+
+    image = np.full((40, 3, 64, 64), 200, np.uint8)
+    shade = cast_shadows(image, np.random.default_rng(0), share=0.5)
+    hit = shade.reshape(40, -1).max(axis=1) > 0
+    assert 10 < hit.sum() < 30  # about half the frames
+    assert (image[~hit] == 200).all()  # the others untouched
+    covered = (shade[hit] > 0.5).reshape(hit.sum(), -1).mean(axis=1)
+    assert covered.min() > 0.1 and covered.max() < 0.7  # coverage drawn in [0.2, 0.6]
+    soft = (shade[hit] > 0.05) & (shade[hit] < 0.95)
+    assert soft.any()  # soft edges, not a hard cut
+    full = shade > 0.99
+    r, g, b = (image[:, c][full] for c in range(3))
+    assert (r == g).all() and (b > r).all() and r.max() <= 141  # keeps 30-70 %, blue more
+    nothing = np.full((4, 3, 8, 8), 9, np.uint8)
+    assert not cast_shadows(nothing, np.random.default_rng(0), share=0.0).any()
+    assert (nothing == 9).all()

@@ -243,14 +243,16 @@ def test_cli_train_sets_training_and_augmentation_fields_and_records_them(tmp_pa
             "--no-progress"]  # fmt: skip
     seg = tmp_path / "low.pt"
     extra = ["--train", "low_share=0.6", "--train", "augment__noise=2", "--train",
-             "augment__blur=0.5"]  # fmt: skip
+             "augment__blur=0.5", "--train", "shadows=0.5"]  # fmt: skip
     assert main([*argv, *extra, "--out", str(seg)]) == 0
     meta = load_segmenter(seg)[1]
     assert meta["training"]["low_share"] == 0.6 and meta["training"]["steps"] == 2
+    assert meta["training"]["shadows"] == 0.5
     assert meta["augment"] == {"exposure": 0.7, "colour": 0.2, "noise": 2.0, "blur": 0.5}
     for bad, message in (
         ("steps=3", "set steps with --steps"),
         ("low_share=2", "low_share must be in [0, 1]"),
+        ("shadows=-0.1", "shadows must be in [0, 1]"),
         ("augment__hue=1", "RandomizationConfig has no field 'hue'"),
         ("low_share", "FIELD=VALUE"),
     ):
@@ -389,3 +391,15 @@ def test_explicit_learned_warns_when_the_detector_saw_another_camera(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ExplicitLearnedAgent.from_file(seg, EnvConfig())
+
+
+def test_shadowed_views_keep_their_targets_and_no_shadows_draw_nothing():
+    scene = checkerboard_scene()
+    cam, motion = CameraConfig(), MotionConfig()
+    plain = sample_views([scene], 32, np.random.default_rng(4), cam, motion)
+    again = sample_views([scene], 32, np.random.default_rng(4), cam, motion, shadows=0.0)
+    for a, b in zip(plain, again, strict=True):
+        assert np.array_equal(a, b)  # shadows off: the generator's draws are as before
+    shaded = sample_views([scene], 32, np.random.default_rng(4), cam, motion, shadows=1.0)
+    assert np.array_equal(shaded[1], plain[1]) and np.array_equal(shaded[2], plain[2])
+    assert shaded[0].mean() < plain[0].mean()  # darker images, the same poses and targets

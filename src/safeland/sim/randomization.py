@@ -1,4 +1,5 @@
-"""Domain randomisation of camera images: exposure, colour shift, blur and sensor noise.
+"""Domain randomisation of camera images: exposure, colour shift, blur and sensor noise, and
+cast shadows for training a detector (:func:`cast_shadows`).
 
 :func:`sample_episode_randomization` draws one episode's exposure, colour gains, blur and
 noise key from that env's generator; :func:`randomize_images` applies them to a batch of
@@ -21,6 +22,7 @@ __all__ = [
     "randomize_images",
     "gaussian_kernel",
     "counter_normals",
+    "cast_shadows",
 ]
 
 
@@ -157,3 +159,57 @@ def randomize_images(
         out,
     )
     return out
+
+
+SHADOW_GRID = 5
+"""Control points per side of a cast shadow's smooth random field: blobs of about a fifth
+of the view."""
+
+
+def _bilinear_weights(size: int, points: int) -> np.ndarray:
+    """``(size, points)`` weights that interpolate ``points`` evenly spaced values to
+    ``size`` pixel centres."""
+    at = (np.arange(size) + 0.5) / size * (points - 1)
+    lo = np.minimum(np.floor(at).astype(np.int64), points - 2)
+    frac = at - lo
+    weights = np.zeros((size, points))
+    weights[np.arange(size), lo] = 1.0 - frac
+    weights[np.arange(size), lo + 1] = frac
+    return weights
+
+
+def cast_shadows(
+    image: np.ndarray,
+    rng: np.random.Generator,
+    share: float,
+    coverage: tuple[float, float] = (0.2, 0.6),
+    darkness: tuple[float, float] = (0.3, 0.7),
+) -> np.ndarray:
+    """Darken soft-edged random blobs of ``share`` of the frames ``image`` ``(N, 3, H, W)``
+    uint8, in place, as the shadows of trees, buildings and clouds fall on ground without
+    changing whether it is safe.
+
+    Each chosen frame draws a smooth random field (:data:`SHADOW_GRID` x
+    :data:`SHADOW_GRID` normals, bilinear), the share of the view it shades (``coverage``)
+    and how much light the shade keeps (``darkness``, of red and green; blue keeps 30 % of
+    the rest more, as skylight lights a shadow). Returns the per-pixel shade ``(N, H, W)``
+    (0 unshaded, 1 fully). The mask and l stay as they are: a training-time augmentation.
+    """
+    n, _, h, w = image.shape
+    shade = np.zeros((n, h, w))
+    rows = np.flatnonzero(rng.random(n) < share)
+    if rows.size == 0:
+        return shade
+    k = rows.size
+    field = rng.standard_normal((k, SHADOW_GRID, SHADOW_GRID))
+    field = _bilinear_weights(h, SHADOW_GRID) @ field @ _bilinear_weights(w, SHADOW_GRID).T
+    field /= field.std(axis=(1, 2), keepdims=True) + 1e-9
+    cover = rng.uniform(*coverage, k)
+    ranked = np.sort(field.reshape(k, -1), axis=1)
+    edge = ranked[np.arange(k), np.rint((1.0 - cover) * (h * w - 1)).astype(np.int64)]
+    shade[rows] = np.clip((field - edge[:, None, None]) / 0.3 + 0.5, 0.0, 1.0)
+    kept = rng.uniform(*darkness, k)
+    light = np.stack([kept, kept, kept + 0.3 * (1.0 - kept)], axis=1)  # (k, 3)
+    factor = 1.0 - shade[rows][:, None] * (1.0 - light[:, :, None, None])
+    image[rows] = np.clip(np.rint(image[rows] * factor), 0, 255).astype(np.uint8)
+    return shade

@@ -77,6 +77,10 @@ class SegmenterTraining:
     )
     """Per-view domain randomisation (exposure, colour gains, blur, noise), stronger than any
     evaluation setting, so the detector does not key on one palette."""
+    shadows: float = 0.0
+    """Share of views given a cast shadow before the randomisation
+    (:func:`~safeland.sim.randomization.cast_shadows`): soft blobs that darken the ground
+    without changing its safety, so that shade alone does not read as unsafe."""
     threads: int = 1
     """torch threads while training (the renderer runs on one numba thread: its idle OpenMP
     workers spin and starve torch's; measured on the shared 2-core machine, one torch thread
@@ -106,10 +110,14 @@ class SegmenterTraining:
             raise ConfigError(
                 f"SegmenterTraining.prefetch must be true or false, got {self.prefetch!r}"
             )
-        if not 0.0 <= self.low_share <= 1.0:
-            raise ConfigError(
-                f"SegmenterTraining.low_share must be in [0, 1], got {self.low_share!r}"
-            )
+        for name in ("low_share", "shadows"):
+            value = getattr(self, name)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not (0.0 <= value <= 1.0)
+            ):
+                raise ConfigError(f"SegmenterTraining.{name} must be in [0, 1], got {value!r}")
 
 
 def cell_targets(safe: np.ndarray) -> np.ndarray:
@@ -148,12 +156,18 @@ def sample_views(
     touchdown: float = 0.6,
     low_share: float = 0.3,
     augment: RandomizationConfig | None = None,
+    shadows: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``n`` rendered views of ``scenes`` (a sequence of :class:`~safeland.sim.scene.Scene`)
-    at random poses: ``image`` ``(n, 3, H, W)`` uint8 (randomised by ``augment``),
+    at random poses: ``image`` ``(n, 3, H, W)`` uint8 (``shadows`` of them shaded, then
+    all randomised by ``augment``),
     ``altitude`` ``(n,)`` float32 and the per-cell safe fraction ``(n, H/4, W/4)``."""
     from safeland.sim.camera import render
-    from safeland.sim.randomization import randomize_images, sample_episode_randomization
+    from safeland.sim.randomization import (
+        cast_shadows,
+        randomize_images,
+        sample_episode_randomization,
+    )
 
     pick = rng.integers(0, len(scenes), n)
     pos, yaw = sample_poses(rng, n, motion, touchdown, low_share)
@@ -164,6 +178,8 @@ def sample_views(
         im, sf = render(scenes[int(k)], pos, yaw, camera, index=rows)
         image[rows] = im
         safe[rows] = sf
+    if shadows > 0.0:
+        cast_shadows(image, rng, shadows)
     if augment is not None and augment.enabled:
         draws = [sample_episode_randomization(rng, augment) for _ in range(n)]
         gain = np.stack([d[0] for d in draws])
@@ -241,7 +257,7 @@ def train_segmenter(
         numba.set_num_threads(1)  # numba's thread count is per calling thread
         return sample_views(
             scenes, training.batch_size, rng, camera, motion,
-            low_share=training.low_share, augment=training.augment,
+            low_share=training.low_share, augment=training.augment, shadows=training.shadows,
         )  # fmt: skip
 
     for step, (image, z, target) in enumerate(_batches(draw, training.steps, training.prefetch), 1):
