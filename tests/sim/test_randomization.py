@@ -86,7 +86,7 @@ def test_cast_shadows_darken_soft_blobs_bluish_and_only_the_chosen_frames():
     assert soft.any()  # soft edges, not a hard cut
     full = shade > 0.99
     r, g, b = (image[:, c][full] for c in range(3))
-    assert (r == g).all() and (b > r).all() and r.max() <= 141  # keeps 30-70 %, blue more
+    assert (r == g).all() and (b > r).all() and r.max() <= 91  # keeps 15-45 %, blue more
     nothing = np.full((4, 3, 8, 8), 9, np.uint8)
     assert not cast_shadows(nothing, np.random.default_rng(0), share=0.0).any()
     assert (nothing == 9).all()

@@ -243,16 +243,21 @@ def test_cli_train_sets_training_and_augmentation_fields_and_records_them(tmp_pa
             "--no-progress"]  # fmt: skip
     seg = tmp_path / "low.pt"
     extra = ["--train", "low_share=0.6", "--train", "augment__noise=2", "--train",
-             "augment__blur=0.5", "--train", "shadows=0.5"]  # fmt: skip
+             "augment__blur=0.5", "--train", "shadows=0.5", "--train",
+             "shadow_light=0.3,0.7"]  # fmt: skip
     assert main([*argv, *extra, "--out", str(seg)]) == 0
     meta = load_segmenter(seg)[1]
     assert meta["training"]["low_share"] == 0.6 and meta["training"]["steps"] == 2
-    assert meta["training"]["shadows"] == 0.5
+    assert meta["training"]["shadows"] == 0.5 and tuple(meta["training"]["shadow_light"]) == (
+        0.3,
+        0.7,
+    )
     assert meta["augment"] == {"exposure": 0.7, "colour": 0.2, "noise": 2.0, "blur": 0.5}
     for bad, message in (
         ("steps=3", "set steps with --steps"),
         ("low_share=2", "low_share must be in [0, 1]"),
         ("shadows=-0.1", "shadows must be in [0, 1]"),
+        ("shadow_light=0.5,0.2", "shadow_light must be two numbers"),
         ("augment__hue=1", "RandomizationConfig has no field 'hue'"),
         ("low_share", "FIELD=VALUE"),
     ):

@@ -183,7 +183,7 @@ def cast_shadows(
     rng: np.random.Generator,
     share: float,
     coverage: tuple[float, float] = (0.2, 0.6),
-    darkness: tuple[float, float] = (0.3, 0.7),
+    darkness: tuple[float, float] = (0.15, 0.45),
 ) -> np.ndarray:
     """Darken soft-edged random blobs of ``share`` of the frames ``image`` ``(N, 3, H, W)``
     uint8, in place, as the shadows of trees, buildings and clouds fall on ground without
@@ -191,9 +191,10 @@ def cast_shadows(
 
     Each chosen frame draws a smooth random field (:data:`SHADOW_GRID` x
     :data:`SHADOW_GRID` normals, bilinear), the share of the view it shades (``coverage``)
-    and how much light the shade keeps (``darkness``, of red and green; blue keeps 30 % of
-    the rest more, as skylight lights a shadow). Returns the per-pixel shade ``(N, H, W)``
-    (0 unshaded, 1 fully). The mask and l stay as they are: a training-time augmentation.
+    and the share of the light the shade keeps (``darkness``, of red and green; blue keeps
+    30 % of the rest more: in clear weather shade is lit by the blue sky alone). Returns
+    the per-pixel shade ``(N, H, W)`` (0 unshaded, 1 fully). The mask and l stay as they
+    are: a training-time augmentation.
     """
     n, _, h, w = image.shape
     shade = np.zeros((n, h, w))

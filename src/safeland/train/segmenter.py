@@ -81,6 +81,10 @@ class SegmenterTraining:
     """Share of views given a cast shadow before the randomisation
     (:func:`~safeland.sim.randomization.cast_shadows`): soft blobs that darken the ground
     without changing its safety, so that shade alone does not read as unsafe."""
+    shadow_light: tuple[float, float] = (0.15, 0.45)
+    """Range of the share of the light a cast shadow keeps (of red and green; blue keeps
+    more), drawn per view: in clear weather shade is lit by the sky alone, a fraction of
+    full sun."""
     threads: int = 1
     """torch threads while training (the renderer runs on one numba thread: its idle OpenMP
     workers spin and starve torch's; measured on the shared 2-core machine, one torch thread
@@ -118,6 +122,17 @@ class SegmenterTraining:
                 or not (0.0 <= value <= 1.0)
             ):
                 raise ConfigError(f"SegmenterTraining.{name} must be in [0, 1], got {value!r}")
+        light = self.shadow_light
+        if not (
+            isinstance(light, tuple)
+            and len(light) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in light)
+            and 0.0 < light[0] <= light[1] <= 1.0
+        ):
+            raise ConfigError(
+                f"SegmenterTraining.shadow_light must be two numbers 0 < low <= high <= 1, "
+                f"got {light!r}"
+            )
 
 
 def cell_targets(safe: np.ndarray) -> np.ndarray:
@@ -157,10 +172,11 @@ def sample_views(
     low_share: float = 0.3,
     augment: RandomizationConfig | None = None,
     shadows: float = 0.0,
+    shadow_light: tuple[float, float] = (0.15, 0.45),
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``n`` rendered views of ``scenes`` (a sequence of :class:`~safeland.sim.scene.Scene`)
-    at random poses: ``image`` ``(n, 3, H, W)`` uint8 (``shadows`` of them shaded, then
-    all randomised by ``augment``),
+    at random poses: ``image`` ``(n, 3, H, W)`` uint8 (``shadows`` of them shaded, keeping
+    ``shadow_light`` of the light, then all randomised by ``augment``),
     ``altitude`` ``(n,)`` float32 and the per-cell safe fraction ``(n, H/4, W/4)``."""
     from safeland.sim.camera import render
     from safeland.sim.randomization import (
@@ -179,7 +195,7 @@ def sample_views(
         image[rows] = im
         safe[rows] = sf
     if shadows > 0.0:
-        cast_shadows(image, rng, shadows)
+        cast_shadows(image, rng, shadows, darkness=shadow_light)
     if augment is not None and augment.enabled:
         draws = [sample_episode_randomization(rng, augment) for _ in range(n)]
         gain = np.stack([d[0] for d in draws])
@@ -258,6 +274,7 @@ def train_segmenter(
         return sample_views(
             scenes, training.batch_size, rng, camera, motion,
             low_share=training.low_share, augment=training.augment, shadows=training.shadows,
+            shadow_light=training.shadow_light,
         )  # fmt: skip
 
     for step, (image, z, target) in enumerate(_batches(draw, training.steps, training.prefetch), 1):
