@@ -183,7 +183,7 @@ def cast_shadows(
     rng: np.random.Generator,
     share: float,
     coverage: tuple[float, float] = (0.2, 0.6),
-    darkness: tuple[float, float] = (0.15, 0.45),
+    light: tuple[float, float] = (0.15, 0.45),
 ) -> np.ndarray:
     """Darken soft-edged random blobs of ``share`` of the frames ``image`` ``(N, 3, H, W)``
     uint8, in place, as the shadows of trees, buildings and clouds fall on ground without
@@ -191,7 +191,7 @@ def cast_shadows(
 
     Each chosen frame draws a smooth random field (:data:`SHADOW_GRID` x
     :data:`SHADOW_GRID` normals, bilinear), the share of the view it shades (``coverage``)
-    and the share of the light the shade keeps (``darkness``, of red and green; blue keeps
+    and the share of the light the shade keeps (``light``, of red and green; blue keeps
     30 % of the rest more: in clear weather shade is lit by the blue sky alone). Returns
     the per-pixel shade ``(N, H, W)`` (0 unshaded, 1 fully). The mask and l stay as they
     are: a training-time augmentation.
@@ -209,8 +209,8 @@ def cast_shadows(
     ranked = np.sort(field.reshape(k, -1), axis=1)
     edge = ranked[np.arange(k), np.rint((1.0 - cover) * (h * w - 1)).astype(np.int64)]
     shade[rows] = np.clip((field - edge[:, None, None]) / 0.3 + 0.5, 0.0, 1.0)
-    kept = rng.uniform(*darkness, k)
-    light = np.stack([kept, kept, kept + 0.3 * (1.0 - kept)], axis=1)  # (k, 3)
-    factor = 1.0 - shade[rows][:, None] * (1.0 - light[:, :, None, None])
+    kept = rng.uniform(*light, k)
+    kept_rgb = np.stack([kept, kept, kept + 0.3 * (1.0 - kept)], axis=1)  # (k, 3)
+    factor = 1.0 - shade[rows][:, None] * (1.0 - kept_rgb[:, :, None, None])
     image[rows] = np.clip(np.rint(image[rows] * factor), 0, 255).astype(np.uint8)
     return shade

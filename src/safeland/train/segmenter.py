@@ -195,7 +195,7 @@ def sample_views(
         image[rows] = im
         safe[rows] = sf
     if shadows > 0.0:
-        cast_shadows(image, rng, shadows, darkness=shadow_light)
+        cast_shadows(image, rng, shadows, light=shadow_light)
     if augment is not None and augment.enabled:
         draws = [sample_episode_randomization(rng, augment) for _ in range(n)]
         gain = np.stack([d[0] for d in draws])
