@@ -79,6 +79,7 @@ from safeland.cli._assignments import parse_env_overrides
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.results import recorded_summary
 from safeland.evaluation.stats import rate_text, wilson_interval
+from safeland.progress import log_line as _log
 from safeland.sim.scenes import family_names
 from safeland.sim.scenes.spec import check_disjoint, parse_scene_set
 from safeland.sim.scenes.store import use_scene_store
@@ -92,10 +93,6 @@ BASELINES = ("just-land", "explicit-lsd")
 
 def _steps(n: int) -> str:
     return f"{n / 1e6:.1f} M" if n >= 100_000 else f"{n:,}"
-
-
-def _log(message: str) -> None:
-    print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
 
 
 # -- training: the one pluggable step, and the reuse of run directories ---------------------

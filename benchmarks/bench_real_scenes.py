@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from importlib.resources import files
 from pathlib import Path
 
@@ -34,6 +33,8 @@ from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.compare import agent_labels
 from safeland.evaluation.results import recorded_summary
 from safeland.evaluation.stats import rate_text
+from safeland.progress import log_line as _log
+from safeland.sim.scenes.files import DESCRIPTOR_SUFFIXES
 
 SCENES = Path(__file__).resolve().parent / "real_scenes"
 _DATA = files("safeland") / "data"
@@ -47,15 +48,13 @@ AGENTS = (
 OUTCOMES = ("collision", "unsafe-landing", "timeout")
 
 
-def _log(message: str) -> None:
-    print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
-
-
 def scene_files(folder: Path) -> list[Path]:
     """The scene descriptors (``*.json``, ``*.yaml``, ``*.yml``) of ``folder``, by name."""
-    found = sorted(p for p in folder.iterdir() if p.suffix in (".json", ".yaml", ".yml"))
+    found = sorted(p for p in folder.iterdir() if p.suffix in DESCRIPTOR_SUFFIXES)
     if not found:
-        raise ConfigError(f"--scenes: no scene file (.json, .yaml, .yml) in {str(folder)!r}")
+        raise ConfigError(
+            f"--scenes: no scene file ({', '.join(DESCRIPTOR_SUFFIXES)}) in {str(folder)!r}"
+        )
     return found
 
 
@@ -127,6 +126,10 @@ def main(argv: list[str] | None = None) -> str:
     config = EnvConfig().replace(**parse_env_overrides(args.env))
     scenes = scene_files(args.scenes)
     agents = [a for a in args.agents.split(",") if a]
+    from safeland.agents import make_agent
+
+    for agent in agents:  # every spec checked before the first episode flies
+        make_agent(agent, config)
     labels = agent_labels([agent_name(a) for a in agents])
     rows = []
     total, done = len(agents) * len(scenes), 0
@@ -147,4 +150,8 @@ def main(argv: list[str] | None = None) -> str:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except (ConfigError, ValueError, FileNotFoundError) as exc:
+        print(f"bench_real_scenes: {exc}", file=sys.stderr)
+        sys.exit(2)

@@ -5,8 +5,15 @@ updating line on stderr. It imports nothing of safeland, so every layer may use 
 from __future__ import annotations
 
 import sys
+import time
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "log_line"]
+
+
+def log_line(message: str) -> None:
+    """``message`` on stderr behind the wall-clock time, ``[HH:MM:SS] message``: the
+    progress of a study's steps, each too long for a bar of its own."""
+    print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
 
 
 class Progress:

@@ -99,5 +99,8 @@ def test_bad_input_fails_clearly(tmp_path, capsys):
     assert "is not a folder" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="no scene file"):
         bench.scene_files(tmp_path)
+    with pytest.raises(ValueError, match="agent must be one of"):
+        bench.main(["--out", str(tmp_path / "o"), "--agents", "just-land,nope"])
+    assert not (tmp_path / "o").exists()  # refused before anything flew
     assert bench.agent_name("explicit-learned:/a/seg.pt") == "explicit-learned-seg"
     assert bench.agent_name("/a/b/policy.zip") == "policy" and bench.agent_name("just-land")
