@@ -2,7 +2,8 @@
 
     python benchmarks/bench_real_scenes.py --out runs/real
         [--agents explicit-lsd,just-land,...] [--scenes benchmarks/real_scenes]
-        [--episodes 50] [--seed 0] [--stochastic] [--env SECTION__FIELD=VALUE ...]
+        [--episodes 50] [--seed 0] [--stochastic] [--patience STEPS]
+        [--env SECTION__FIELD=VALUE ...]
 
 Every agent flies ``--episodes`` episodes of every scene file in ``--scenes`` (default: the
 eleven of ``benchmarks/real_scenes``, 10 cm ground sampling, see its ``SOURCE.md``), as
@@ -16,8 +17,10 @@ The default agents are the references and the shipped models: explicit-lsd on th
 mask, just-land, the pixel policy ``fast-scenes-64.zip``, the planner on the shipped
 detector (``explicit-learned:segmenter-scenes-64.pt``) and the shipped policy
 ``segmenter-copy-ppo-64.zip``. Each evaluation is written to ``OUT/AGENT/SCENE`` and reused by
-a later run with the same episodes and seed (and a model file no newer than it), so an
-interrupted run resumes where it stopped.
+a later run with the same episodes, seed, action mode and patience (and a model file no newer
+than it), so an interrupted run resumes where it stopped. ``--patience STEPS`` flies every
+agent with its patience bounded (``safeland evaluate --patience``): after STEPS steps without
+descending it descends every step.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from pathlib import Path
 
 from safeland.agents import EXPLICIT_LEARNED
 from safeland.cli._assignments import parse_env_overrides
+from safeland.cli._evaluation_args import int_at_least
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.compare import agent_labels
 from safeland.evaluation.results import recorded_summary
@@ -75,9 +79,10 @@ def evaluation_summary(agent: str, scene: Path, out: Path, args, config: EnvConf
     deterministic = not args.stochastic
     cfg = config.replace(scene__name=str(scene))
     summary = recorded_summary(out, agent, cfg.scene.name, args.episodes, args.seed,
-                               deterministic)  # fmt: skip
+                               deterministic, args.patience)  # fmt: skip
     if summary is None:
-        ev = EvaluationConfig(episodes=args.episodes, seed=args.seed, deterministic=deterministic)
+        ev = EvaluationConfig(episodes=args.episodes, seed=args.seed, deterministic=deterministic,
+                              patience=args.patience)  # fmt: skip
         result = evaluate(make_agent(agent, cfg), cfg, ev, progress=False)
         write_result(result, out, overwrite=True)
         summary = result.summary()
@@ -93,9 +98,11 @@ def agent_row(label: str, summaries: list[dict]) -> str:
     return "| " + " | ".join([label, *cells, rate_text(wins, n), *map(str, fails)]) + " |"
 
 
-def table(scenes: list[Path], rows: list[tuple[str, list[dict]]], episodes: int) -> str:
+def table(scenes: list[Path], rows: list[tuple[str, list[dict]]], episodes: int,
+          patience: int | None = None) -> str:  # fmt: skip
     head = ["agent", *(p.stem for p in scenes), "pooled", *OUTCOMES]
-    lines = [f"Successes of {episodes} episodes per scene.", "",
+    bound = "" if patience is None else f", every agent's patience bounded at {patience} steps"
+    lines = [f"Successes of {episodes} episodes per scene{bound}.", "",
              "| " + " | ".join(head) + " |", "|---" + "|---:" * (len(head) - 1) + "|"]  # fmt: skip
     lines += [agent_row(label, summaries) for label, summaries in rows]
     return "\n".join(lines) + "\n"
@@ -111,6 +118,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
     ap.add_argument("--stochastic", action="store_true", help="sample trained policies")
+    ap.add_argument("--patience", type=int_at_least(0, "--patience"), default=None,
+                    metavar="STEPS", help="bound every agent's patience at STEPS steps without "
+                    "descending (default: each agent as built)")  # fmt: skip
     ap.add_argument("--env", action="append", default=[], metavar="SECTION__FIELD=VALUE",
                     help="env config field for every evaluation (repeatable)")  # fmt: skip
     args = ap.parse_args(argv)
@@ -126,10 +136,10 @@ def main(argv: list[str] | None = None) -> str:
     config = EnvConfig().replace(**parse_env_overrides(args.env))
     scenes = scene_files(args.scenes)
     agents = [a for a in args.agents.split(",") if a]
-    from safeland.agents import make_agent
+    from safeland.agents import make_agent, with_patience
 
     for agent in agents:  # every spec checked before the first episode flies
-        make_agent(agent, config)
+        with_patience(make_agent(agent, config), args.patience)
     labels = agent_labels([agent_name(a) for a in agents])
     rows = []
     total, done = len(agents) * len(scenes), 0
@@ -142,7 +152,7 @@ def main(argv: list[str] | None = None) -> str:
             _log(f"{done}/{total} {label} on {scene.stem}: {summaries[-1]['successes']}"
                  f"/{summaries[-1]['episodes']}")  # fmt: skip
         rows.append((label, summaries))
-    text = table(scenes, rows, args.episodes)
+    text = table(scenes, rows, args.episodes, args.patience)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "real_scenes.md").write_text(text)
     print(text, end="")

@@ -1219,6 +1219,12 @@ class EvaluationConfig:
     """Keep the env config's early termination on at test. False (the project's rule) turns
     it off, early termination being a training device (thesis 5.3); the thesis's code tested
     in its training env, so it stayed on there (``lander.py``)."""
+    patience: int | None = None
+    """Bound every lattice agent's patience at test: once it has not descended on this many
+    steps of an episode, each of its actions descends, keeping its horizontal move
+    (:mod:`safeland.agents.patience`; the explicit planners' own ``patience`` is set to it).
+    None flies each agent as it is built: the explicit planners with their own 60, a trained
+    policy unbounded, as the thesis tested it."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -1240,6 +1246,14 @@ class EvaluationConfig:
             "an integer >= 1",
             self.num_envs,
         )
+        require(
+            self.patience is None
+            or (isinstance(self.patience, int) and not isinstance(self.patience, bool)
+                and self.patience >= 0),
+            "EvaluationConfig.patience",
+            "an integer >= 0 (steps without descending) or None",
+            self.patience,
+        )  # fmt: skip
 
     def check_steps(self, max_steps: int) -> None:
         """Refuse an evaluation that could record more than :data:`MAX_RECORDED_STEPS` steps

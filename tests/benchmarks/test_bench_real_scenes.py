@@ -91,6 +91,12 @@ def test_the_study_tabulates_and_reuses_its_evaluations(tmp_path, past_the_walls
     assert bench.main(argv) == text and summary.stat().st_mtime_ns == stamp  # reused
     with pytest.raises(ConfigError, match="choose another --out"):
         bench.main([*argv[:-4], "--episodes", "5", *argv[-2:]])
+    with pytest.raises(ConfigError, match="patience"):  # recorded without a bound
+        bench.main([*argv, "--patience", "3"])
+    bounded = bench.main(["--out", str(tmp_path / "p"), *argv[2:], "--patience", "3"])
+    assert "patience bounded at 3 steps" in bounded and "| explicit-lsd |" in bounded
+    recorded = json.loads((tmp_path / "p" / "just-land" / "scene" / "summary.json").read_text())
+    assert recorded["patience"] == 3
 
 
 def test_bad_input_fails_clearly(tmp_path, capsys):
@@ -101,6 +107,9 @@ def test_bad_input_fails_clearly(tmp_path, capsys):
         bench.scene_files(tmp_path)
     with pytest.raises(ValueError, match="agent must be one of"):
         bench.main(["--out", str(tmp_path / "o"), "--agents", "just-land,nope"])
+    with pytest.raises(ValueError, match="lattice agents"):
+        bench.main(["--out", str(tmp_path / "o"), "--agents", "just-land", "--patience", "5",
+                    "--env", "motion__action_space=continuous"])  # fmt: skip
     assert not (tmp_path / "o").exists()  # refused before anything flew
     assert bench.agent_name("explicit-learned:/a/seg.pt") == "explicit-learned-seg"
     assert bench.agent_name("/a/b/policy.zip") == "policy" and bench.agent_name("just-land")

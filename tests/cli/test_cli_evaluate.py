@@ -89,3 +89,27 @@ def test_env_override_applies_after_the_config_file(tmp_path, capsys):
     assert code == 0
     randomize = json.loads((tmp_path / "b" / "config.json").read_text())["env"]["randomize"]
     assert randomize["noise"] == 4.0 and randomize["blur"] == 1.5
+
+
+def test_patience_is_recorded_and_checked(tmp_path, capsys):
+    out = tmp_path / "p"
+    code, text, _ = _run(capsys, "evaluate", "--agent", "random", "--episodes", "2",
+                         "--patience", "5", "--out", str(out), "--no-progress")  # fmt: skip
+    assert code == 0 and json.loads((out / "summary.json").read_text())["patience"] == 5
+    assert "--patience 60" not in text
+    assert json.loads((out / "config.json").read_text())["evaluation"]["patience"] == 5
+    code, _, err = _run(capsys, "evaluate", "--agent", "random", "--patience", "-2",
+                        "--out", str(tmp_path / "q"))  # fmt: skip
+    assert code == 2 and "--patience must be an integer >= 0" in err
+    code, _, err = _run(capsys, "evaluate", "--agent", "just-land", "--patience", "5",
+                        "--env", "motion__action_space=continuous",
+                        "--out", str(tmp_path / "c"), "--no-progress")  # fmt: skip
+    assert code == 2 and "lattice agents" in err and not (tmp_path / "c").exists()
+
+
+def test_timeouts_point_to_patience(tmp_path, capsys):
+    # Three steps are too few for random to land from the reset altitudes.
+    code, text, _ = _run(capsys, "evaluate", "--agent", "random", "--episodes", "2",
+                         "--env", "task__max_steps=3", "--out", str(tmp_path / "r"),
+                         "--no-progress")  # fmt: skip
+    assert code == 0 and "note: 2 of 2 episodes ran out of time; --patience 60" in text

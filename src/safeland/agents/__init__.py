@@ -3,6 +3,7 @@ landing-site detector, and trained Stable-Baselines3 policies."""
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from safeland.agents.baselines import (
     RandomDownAgent,
 )
 from safeland.agents.explicit_lsd import ContinuousExplicitLSDAgent, ExplicitLSDAgent
+from safeland.agents.patience import PatientAgent, check_patience
 from safeland.config import EnvConfig
 
 __all__ = [
@@ -28,11 +30,13 @@ __all__ = [
     "ExplicitLSDAgent",
     "JustLandAgent",
     "NON_CLIMBING_ACTIONS",
+    "PatientAgent",
     "RandomAgent",
     "RandomDownAgent",
     "EXPLICIT_LEARNED",
     "agent_model_file",
     "make_agent",
+    "with_patience",
 ]
 
 AGENTS: dict[str, type[Agent]] = {
@@ -96,3 +100,23 @@ def make_agent(
         f"agent must be one of {sorted(AGENTS)}, explicit-learned:FILE.pt or the path of a "
         f"saved Stable-Baselines3 model (.zip), got {text!r}"
     )
+
+
+def with_patience(agent: Any, patience: int | None) -> Any:
+    """``agent`` flown with its patience bounded at ``patience`` steps: itself for None; a
+    copy with its own ``patience`` set for the explicit planners (whose rule also relaxes
+    their safe level once committed); otherwise a :class:`PatientAgent` around it.
+    ValueError for a continuous-task agent."""
+    if patience is None:
+        return agent
+    check_patience(patience)
+    if getattr(agent, "continuous", False):
+        raise ValueError(
+            f"patience applies to lattice agents; {getattr(agent, 'name', agent)!r} is a "
+            "continuous-task agent: leave EvaluationConfig.patience (--patience) unset"
+        )
+    if isinstance(agent, ExplicitLSDAgent):
+        planner = copy.copy(agent)
+        planner.patience = patience
+        return planner
+    return PatientAgent(agent, patience)

@@ -23,6 +23,7 @@ import numpy as np
 
 from safeland.agents.base import Agent
 from safeland.agents.baselines import flare_descent
+from safeland.agents.patience import check_patience, descending, does_not_descend
 from safeland.config import CameraConfig, DynamicsConfig, EnvConfig, FlareConfig, MotionConfig
 from safeland.sim.distance import distance_to_unsafe
 from safeland.sim.dynamics import ACTION_DIM
@@ -72,7 +73,8 @@ class ExplicitLSDAgent(Agent):
     it commits to land: it descends every step, still steering toward its target, and while
     the view shows nothing at its level it lowers that level by ``relax_per_step`` a step
     (down to ``min_level``), so it lands on the ground it rates safest rather than not at
-    all. The count and level are the state :meth:`predict` returns and takes back (SB3's
+    all (:mod:`safeland.agents.patience`, which gives the same rule to any lattice agent). The
+    count and level are the state :meth:`predict` returns and takes back (SB3's
     recurrent-policy protocol), reset at each ``episode_start``; :meth:`act` alone is the
     plain rule. ``patience=None`` keeps the plain rule throughout.
     """
@@ -101,10 +103,7 @@ class ExplicitLSDAgent(Agent):
             )
         if not 0.0 <= relax_per_step <= 1.0:
             raise ValueError(f"relax_per_step must be in [0, 1], got {relax_per_step!r}")
-        if patience is not None and (isinstance(patience, bool) or not isinstance(patience, int)
-                                     or patience < 0):  # fmt: skip
-            raise ValueError(f"patience must be an integer >= 0 or None, got {patience!r}")
-        self.patience = patience
+        self.patience = check_patience(patience)
         self.safe_level = float(safe_level)
         self.relax_per_step = float(relax_per_step)
         self.min_level = float(min_level)
@@ -142,10 +141,10 @@ class ExplicitLSDAgent(Agent):
         central = np.hypot(bx, by) <= 0.5 * z * self.camera.half_tan
         return bx, by, z, pixel, seen, central
 
-    def plan_actions(self, observation, n, safe, level, committed=None):
+    def plan_actions(self, observation, n, safe, level):
         """``(actions, seen)`` of a batched observation planned on the map ``safe`` at
         ``level`` (a scalar or one per MAV): the lattice actions, and whether each view shows
-        ground at its level. ``committed`` MAVs (``(N,)`` bool) descend whatever they see."""
+        ground at its level."""
         bx, by, z, pixel, seen, central = self._plan(safe, observation, n, level)
         mx, my = self._in_action_frame(observation, bx, by)
         # Offsets under half a step, or under one pixel (the target's resolution), are reached.
@@ -154,8 +153,6 @@ class ExplicitLSDAgent(Agent):
         dy = np.where(np.abs(my) > dead, np.sign(my), 0).astype(np.int64)
         can_climb = z + self.motion.step < self.motion.top
         dz = np.where(seen, np.where(central, -1, 0), np.where(can_climb, 1, 0)).astype(np.int64)
-        if committed is not None:
-            dz[committed] = -1
         return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1), seen
 
     def act(self, observation, n):
@@ -176,8 +173,9 @@ class ExplicitLSDAgent(Agent):
             waited[fresh], level[fresh] = 0.0, self.safe_level
         committed = waited >= self.patience
         safe = self.safe_map(observation)
-        actions, seen = self.plan_actions(observation, n, safe, level, committed)
-        waited += actions % 3 != 0  # dz = action % 3 - 1: held or climbed
+        actions, seen = self.plan_actions(observation, n, safe, level)
+        actions = np.where(committed, descending(actions), actions)
+        waited += does_not_descend(actions)
         lowered = np.maximum(self.min_level, level - self.relax_per_step)
         level = np.where(committed & ~seen, lowered, level)
         return self._returned(actions, n, batched), np.stack([waited, level], axis=1)
@@ -230,7 +228,7 @@ class ContinuousExplicitLSDAgent(ExplicitLSDAgent):
     def from_config(cls, config: EnvConfig, seed: int | None = None) -> ContinuousExplicitLSDAgent:
         return cls(camera=config.camera, motion=config.motion, dynamics=config.dynamics, seed=seed)
 
-    def plan_actions(self, observation, n, safe, level, committed=None):
+    def plan_actions(self, observation, n, safe, level):
         bx, by, z, _, seen, central = self._plan(safe, observation, n, level)
         dyn, flare = self.dynamics, self.flare
         vx, vy = flare.position_gain * bx, flare.position_gain * by

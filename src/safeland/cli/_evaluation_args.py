@@ -100,6 +100,15 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
         help="sample trained policies' actions instead of taking the most likely one",
     )
     parser.add_argument(
+        "--patience",
+        type=int_at_least(0, "--patience"),
+        default=None,
+        metavar="STEPS",
+        help="bound every lattice agent's patience: after STEPS steps without descending it "
+        "descends every step (default: each agent as built, the explicit planners with their "
+        "own 60 and trained policies unbounded)",
+    )
+    parser.add_argument(
         "--algo",
         default=None,
         help="SB3 algorithm of a .zip agent (default: read from the file: PPO, SAC, A2C, DQN)",
@@ -155,4 +164,5 @@ def evaluation_config(args: argparse.Namespace) -> EvaluationConfig:
         seed=args.seed,
         num_envs=args.num_envs,
         deterministic=not args.stochastic,
+        patience=args.patience,
     )

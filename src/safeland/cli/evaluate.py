@@ -33,6 +33,11 @@ def run(args: argparse.Namespace) -> int:
     if len(summary["families"]) > 1:
         print(family_table(summary), end="")
     print(f"{ev.episodes} episodes in {result.elapsed_s:.1f} s; results in {out}")
+    timeouts = summary["outcomes"].get("timeout", 0)
+    if timeouts and ev.patience is None and not cfg.continuous:
+        print(f"note: {timeouts} of {ev.episodes} episodes ran out of time; --patience 60 makes "
+              "an agent that has not descended on 60 steps descend (see README, Evaluating "
+              "agents)")  # fmt: skip
     if args.plot:
         from safeland.plots import plot_directory
 

@@ -243,13 +243,19 @@ def read_summary(directory: str | Path) -> dict[str, Any]:
 
 
 def recorded_summary(
-    directory: str | Path, agent: str, scene: str, episodes: int, seed: int, deterministic: bool
+    directory: str | Path,
+    agent: str,
+    scene: str,
+    episodes: int,
+    seed: int,
+    deterministic: bool,
+    patience: int | None = None,
 ) -> dict[str, Any] | None:
     """The summary an evaluation of ``agent`` recorded in ``directory``, to reuse instead of
     flying it again: None when there is none, or when ``agent``'s model file (a policy or a
     segmenter) is missing or newer than it (trained again since). ConfigError when it was
-    recorded for another scene set, episode count, seed or action mode: a resumed study
-    must not mix evaluations."""
+    recorded for another scene set, episode count, seed, action mode or patience: a resumed
+    study must not mix evaluations."""
     from safeland.agents import agent_model_file
     from safeland.config import ConfigError
 
@@ -261,12 +267,12 @@ def recorded_summary(
         return None
     summary = read_summary(directory)
     recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"),
-                summary.get("deterministic", True))  # fmt: skip
-    wanted = (scene, episodes, seed, deterministic)
+                summary.get("deterministic", True), summary.get("patience"))  # fmt: skip
+    wanted = (scene, episodes, seed, deterministic, patience)
     if recorded != wanted:
         raise ConfigError(
-            f"{str(path)!r} records scene, episodes, seed, deterministic = {recorded}, not "
-            f"{wanted}; choose another --out"
+            f"{str(path)!r} records scene, episodes, seed, deterministic, patience = "
+            f"{recorded}, not {wanted}; choose another --out"
         )
     return summary
 

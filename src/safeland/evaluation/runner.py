@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from safeland.agents import with_patience
 from safeland.agents.base import AgentProtocol, Predictor, as_agent, config_for
 from safeland.agents.rollout import (
     STEP_FIELDS,
@@ -220,6 +221,7 @@ class EvaluationResult:
             "episode_seeds": [int(seeds[0]), int(seeds[-1])],
             "num_envs": self.evaluation.num_envs,
             "deterministic": self.evaluation.deterministic,
+            "patience": self.evaluation.patience,
             "early_termination": bool(self.config.task.early_termination),
             "safeland_version": __version__,
             **(
@@ -319,8 +321,8 @@ def evaluate(
     :class:`~safeland.agents.base.AgentProtocol`) through the evaluation's episodes, in
     ``backend`` (a name or a :class:`~safeland.backends.base.Backend` of ``num_envs`` MAVs, as
     :class:`~safeland.envs.LandingEnv` takes it)."""
-    agent = as_agent(agent)
     ev = evaluation if evaluation is not None else EvaluationConfig()
+    agent = with_patience(as_agent(agent), ev.patience)
     cfg = config_for(agent, evaluation_env_config(config, ev.early_termination))
     name = name or agent.name
     ev.check_steps(cfg.task.max_steps)
