@@ -17,7 +17,9 @@ left-out families apart. A leave-out study also prints the mean and the minimum 
 left-out families of their success, and the mean held-out success on the trained families.
 A recipe with a planner beside its policy also prints the policy against it on the same
 episodes (paired difference, Newcombe's interval, McNemar's test). ``--stochastic`` flies the
-trained policies with sampled actions, as the thesis tested (``dist.sample()``).
+trained policies with sampled actions, as the thesis tested (``dist.sample()``);
+``--patience STEPS`` flies them with their patience bounded (``safeland evaluate
+--patience``).
 
 A training recipe (``--recipe``, from :data:`RECIPES`) turns a scene set and a seed into a
 model; it is the one pluggable step. ``fast-finetune`` is the README's: the ``fast`` preset
@@ -39,7 +41,8 @@ unit of progress, so stopping and starting the benchmark again continues where i
     RECIPE/JOB/...               the recipe's training runs (``safeland train`` run dirs)
     RECIPE/JOB/seedS-segmenter.pt  a segmenter recipe's detector (reused when it is there)
     RECIPE/JOB/eval-seedS/FAMILY the final model's evaluation (``safeland evaluate`` files;
-                                 ``eval-seedS-sampled`` with ``--stochastic``)
+                                 ``eval-seedS-sampled`` with ``--stochastic``,
+                                 ``eval-seedS-patienceP`` with ``--patience P``)
     baselines/AGENT/FAMILY       the baselines' evaluations
     models/PATH/FAMILY           evaluations of ``--models`` (PATH: the model's, flattened)
     scenes/                      the generated family scenes, read back by every later stage
@@ -76,6 +79,7 @@ from typing import Any
 
 from safeland.agents import EXPLICIT_LEARNED
 from safeland.cli._assignments import parse_env_overrides
+from safeland.cli._evaluation_args import int_at_least
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.results import recorded_summary
 from safeland.evaluation.stats import rate_text, wilson_interval
@@ -487,6 +491,8 @@ class Evaluation:
     """The summary once read or run."""
     deterministic: bool = True
     """Greedy actions; False samples them (``--stochastic``, for the trained models only)."""
+    patience: int | None = None
+    """Bound on the steps without descending (``--patience``, for the trained models only)."""
 
 
 def job_dir(job: Job, args: argparse.Namespace) -> Path:
@@ -515,12 +521,15 @@ def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> l
         agent, base = RECIPES[args.recipe].agent(tj), tj.out / f"eval-seed{job.seed}"
     if args.stochastic:
         base = base.with_name(base.name + "-sampled")
+    if args.patience is not None:
+        base = base.with_name(f"{base.name}-patience{args.patience}")
     out = []
     for family in args.families:
         scene = f"{family}:{args.eval_scenes}"
         check_disjoint(job.scenes, scene)
-        out.append(Evaluation(agent, family, scene, base / family,
-                              deterministic=not args.stochastic))  # fmt: skip
+        greedy = not args.stochastic
+        out.append(Evaluation(agent, family, scene, base / family, deterministic=greedy,
+                              patience=args.patience))  # fmt: skip
     return out
 
 
@@ -529,7 +538,7 @@ def reuse_summary(ev: Evaluation, args: argparse.Namespace) -> dict | None:
     written after the model (None otherwise); ConfigError when it was recorded for other
     scenes, episodes or seed (:func:`~safeland.evaluation.results.recorded_summary`)."""
     return recorded_summary(ev.out, ev.agent, ev.scene, args.episodes, args.eval_seed,
-                            ev.deterministic)  # fmt: skip
+                            ev.deterministic, ev.patience)  # fmt: skip
 
 
 def run_evaluation(ev: Evaluation, args: argparse.Namespace, config: EnvConfig) -> dict:
@@ -544,7 +553,10 @@ def run_evaluation(ev: Evaluation, args: argparse.Namespace, config: EnvConfig) 
             make_agent(ev.agent),
             config.replace(scene__name=ev.scene, reward="fast"),
             EvaluationConfig(
-                episodes=args.episodes, seed=args.eval_seed, deterministic=ev.deterministic
+                episodes=args.episodes,
+                seed=args.eval_seed,
+                deterministic=ev.deterministic,
+                patience=ev.patience,
             ),
             progress=False,
         )
@@ -659,6 +671,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="evaluate the trained models with sampled actions (the thesis's test; "
                    "in RECIPE/JOB/eval-seedS-sampled) instead of greedy; planners and "
                    "baselines fly as always")  # fmt: skip
+    p.add_argument("--patience", type=int_at_least(0, "--patience"), default=None,
+                   metavar="STEPS", help="evaluate the trained models with their patience "
+                   "bounded at STEPS steps without descending (safeland evaluate --patience; "
+                   "in RECIPE/JOB/eval-seedS-patienceSTEPS); planners and baselines fly as "
+                   "always")  # fmt: skip
     p.add_argument("--no-baselines", action="store_true")
     p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                    help="train the models as Ray Tune trials: on this machine, or on the Ray "

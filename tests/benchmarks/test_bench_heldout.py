@@ -330,6 +330,11 @@ def test_tiny_copy_study_distils_then_fine_tunes(tmp_path, monkeypatch, capsys):
     assert sampled["deterministic"] is False and sampled["episodes"] == 2
     assert planner.stat().st_mtime_ns == stamp
     assert not (job / "eval-seed0-sampled-explicit-learned").exists()
+    # Bounded patience: the policy again into its own folder, the planner as always.
+    assert bench.main([*argv, "--patience", "5"]) == 0
+    bounded = json.loads((job / "eval-seed0-patience5" / "meadow" / "summary.json").read_text())
+    assert bounded["patience"] == 5 and bounded["deterministic"] is True
+    assert planner.stat().st_mtime_ns == stamp
 
 
 def test_explicit_learned_recipe_trains_no_policy_and_evaluates_its_segmenter(tmp_path):

@@ -75,6 +75,9 @@ def test_a_trial_round_trips_through_its_record():
 
     again = Sweep.from_dict(json.loads(json.dumps(sweep.to_dict())))
     assert again == sweep
+    bounded = parse_sweep(_doc(evaluate={"patience": 60}))
+    bounded_again = Sweep.from_dict(json.loads(json.dumps(bounded.to_dict())))
+    assert bounded_again == bounded and bounded_again.trials[0].evaluation.patience == 60
     assert again.trials[0].config.randomize.noise == 4.0
 
 
@@ -122,6 +125,7 @@ def test_a_trial_round_trips_through_its_record():
         ({"evaluate": {"held_out": "yes"}}, "evaluate.held_out must be true or false"),
         ({"evaluate": {"held_out": True}}, "evaluation scenes must be disjoint"),
         ({"evaluate": {"rounds": 3}}, "evaluate.rounds must be a field of evaluate"),
+        ({"evaluate": {"patience": -1}}, "evaluate.patience must be an integer >= 0"),
         ({"resources": {"threads": 0}}, "resources.threads must be an integer in [1, 256]"),
         ({"resources": {"max_failures": -1}}, "resources.max_failures must be an integer"),
         ({"name": "a b"}, "name must be 1 to 64 letters"),

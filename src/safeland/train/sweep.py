@@ -23,6 +23,7 @@ evaluation after each training::
       scenes: null                 # default: the trial's training scenes
       held_out: false              # refuse scenes the trial trained on (--train-scenes)
       stochastic: false
+      patience: null               # or STEPS: as safeland evaluate --patience
     resources:
       threads: 1                   # torch and numba threads of a trial, and its CPUs
       max_failures: 3              # retries of a trial that dies, from its last checkpoint
@@ -109,7 +110,7 @@ _SECTIONS = {
     "": ("name", "train", "axes", "evaluate", "resources"),
     "train": (*SCALAR_AXES, *MAPPING_AXES),
     "axes": (*SCALAR_AXES, *MAPPING_AXES),
-    "evaluate": ("episodes", "seed", "scenes", "held_out", "stochastic", "num_envs"),
+    "evaluate": ("episodes", "seed", "scenes", "held_out", "stochastic", "num_envs", "patience"),
     "resources": ("threads", "max_failures"),
 }
 _THREAD_FIELDS = ("torch_threads", "numba_threads")
@@ -342,6 +343,7 @@ def _evaluation(doc: dict) -> tuple[EvaluationConfig, str | None, bool]:
             seed=ev.get("seed", defaults.seed),
             num_envs=ev.get("num_envs", defaults.num_envs),
             deterministic=not stochastic,
+            patience=ev.get("patience", defaults.patience),
         )
     except ConfigError as exc:
         raise ConfigError(str(exc).replace("EvaluationConfig.", "evaluate.")) from None
