@@ -64,6 +64,9 @@ def test_patience_turns_a_hovering_agents_timeouts_into_landings():
     summary = patient.summary()
     assert summary["outcomes"]["timeout"] == 0 and summary["patience"] == 5
     assert summary["agent"] == "hover"
+    wrapped = evaluate(PatientAgent(Hover(), 5), cfg, EvaluationConfig(episodes=4),
+                       progress=False).summary()  # fmt: skip
+    assert wrapped["patience"] == 5 and wrapped["outcomes"] == summary["outcomes"]
     actions = patient.trajectory(0)["action"]
     assert (actions[:5] == STATIONARY_ACTION).all() and (LATTICE[actions[5:], 2] == -1).all()
 
@@ -76,6 +79,8 @@ def test_with_patience_sets_the_planners_own_and_wraps_the_rest():
     assert with_patience(planner, None) is planner
     wrapped = with_patience(JustLandAgent(), 7)
     assert isinstance(wrapped, PatientAgent) and wrapped.name == "just-land"
+    rewrapped = with_patience(wrapped, 9)
+    assert rewrapped.patience == 9 and rewrapped.agent is wrapped.agent  # one bound, not two
     continuous = make_agent("just-land", EnvConfig().replace(motion__action_space="continuous"))
     with pytest.raises(ValueError, match="lattice agents"):
         with_patience(continuous, 7)

@@ -119,4 +119,6 @@ def with_patience(agent: Any, patience: int | None) -> Any:
         planner = copy.copy(agent)
         planner.patience = patience
         return planner
+    if isinstance(agent, PatientAgent):  # one bound, not two
+        return PatientAgent(agent.agent, patience)
     return PatientAgent(agent, patience)

@@ -51,7 +51,8 @@ class PatientAgent:
     The wrapped agent's own ``predict`` state travels inside this one's: the state is
     ``(agent's state, waited)``, ``waited`` the ``(N,)`` count of steps without descending,
     reset at each ``episode_start``. Everything else (name, observation space, safe mask,
-    geofence, seeding) is the wrapped agent's; ``patience`` is recorded beside it.
+    geofence, seeding) is the wrapped agent's; an evaluation records ``patience`` in its
+    summary.
     """
 
     def __init__(self, agent: Any, patience: int = 60):

@@ -15,12 +15,12 @@ training env (``lander.py``), did.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from safeland.agents import with_patience
+from safeland.agents import PatientAgent, with_patience
 from safeland.agents.base import AgentProtocol, Predictor, as_agent, config_for
 from safeland.agents.rollout import (
     STEP_FIELDS,
@@ -323,6 +323,8 @@ def evaluate(
     :class:`~safeland.envs.LandingEnv` takes it)."""
     ev = evaluation if evaluation is not None else EvaluationConfig()
     agent = with_patience(as_agent(agent), ev.patience)
+    if isinstance(agent, PatientAgent) and ev.patience is None:  # wrapped by the caller
+        ev = replace(ev, patience=agent.patience)
     cfg = config_for(agent, evaluation_env_config(config, ev.early_termination))
     name = name or agent.name
     ev.check_steps(cfg.task.max_steps)
