@@ -89,6 +89,12 @@ def require(ok: bool, field_name: str, allowed: str, value: Any) -> None:
         raise ConfigError(f"{field_name} must be {allowed}, got {value!r}")
 
 
+def is_patience(value: Any) -> bool:
+    """Whether ``value`` is a bound on the steps an agent may go without descending: an
+    integer >= 0 (:attr:`EvaluationConfig.patience`, :mod:`safeland.agents.patience`)."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
 def read_user_text(
     path: str | os.PathLike, max_bytes: int, what: str, error: type[ValueError] = ConfigError
 ) -> str:
@@ -1247,13 +1253,11 @@ class EvaluationConfig:
             self.num_envs,
         )
         require(
-            self.patience is None
-            or (isinstance(self.patience, int) and not isinstance(self.patience, bool)
-                and self.patience >= 0),
+            self.patience is None or is_patience(self.patience),
             "EvaluationConfig.patience",
             "an integer >= 0 (steps without descending) or None",
             self.patience,
-        )  # fmt: skip
+        )
 
     def check_steps(self, max_steps: int) -> None:
         """Refuse an evaluation that could record more than :data:`MAX_RECORDED_STEPS` steps

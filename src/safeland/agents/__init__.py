@@ -17,7 +17,7 @@ from safeland.agents.baselines import (
     RandomDownAgent,
 )
 from safeland.agents.explicit_lsd import ContinuousExplicitLSDAgent, ExplicitLSDAgent
-from safeland.agents.patience import PatientAgent, check_patience
+from safeland.agents.patience import PatientAgent, check_lattice, check_patience
 from safeland.config import EnvConfig
 
 __all__ = [
@@ -110,11 +110,7 @@ def with_patience(agent: Any, patience: int | None) -> Any:
     if patience is None:
         return agent
     check_patience(patience)
-    if getattr(agent, "continuous", False):
-        raise ValueError(
-            f"patience applies to lattice agents; {getattr(agent, 'name', agent)!r} is a "
-            "continuous-task agent: leave EvaluationConfig.patience (--patience) unset"
-        )
+    check_lattice(agent)
     if isinstance(agent, ExplicitLSDAgent):
         planner = copy.copy(agent)
         planner.patience = patience

@@ -23,7 +23,7 @@ import numpy as np
 
 from safeland.agents.base import Agent
 from safeland.agents.baselines import flare_descent
-from safeland.agents.patience import check_patience, descending, does_not_descend
+from safeland.agents.patience import bound_patience, check_patience
 from safeland.config import CameraConfig, DynamicsConfig, EnvConfig, FlareConfig, MotionConfig
 from safeland.sim.distance import distance_to_unsafe
 from safeland.sim.dynamics import ACTION_DIM
@@ -171,11 +171,9 @@ class ExplicitLSDAgent(Agent):
         if episode_start is not None:
             fresh = np.asarray(episode_start, dtype=bool).reshape(n)
             waited[fresh], level[fresh] = 0.0, self.safe_level
-        committed = waited >= self.patience
         safe = self.safe_map(observation)
         actions, seen = self.plan_actions(observation, n, safe, level)
-        actions = np.where(committed, descending(actions), actions)
-        waited += does_not_descend(actions)
+        actions, committed, waited = bound_patience(actions, waited, self.patience)
         lowered = np.maximum(self.min_level, level - self.relax_per_step)
         level = np.where(committed & ~seen, lowered, level)
         return self._returned(actions, n, batched), np.stack([waited, level], axis=1)

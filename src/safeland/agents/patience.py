@@ -20,8 +20,16 @@ from typing import Any
 import numpy as np
 
 from safeland.agents.base import as_agent, batch_size
+from safeland.config import is_patience
 
-__all__ = ["PatientAgent", "check_patience", "descending", "does_not_descend"]
+__all__ = [
+    "PatientAgent",
+    "bound_patience",
+    "check_lattice",
+    "check_patience",
+    "descending",
+    "does_not_descend",
+]
 
 
 def does_not_descend(actions: np.ndarray) -> np.ndarray:
@@ -36,12 +44,31 @@ def descending(actions: np.ndarray) -> np.ndarray:
     return actions - actions % 3
 
 
+def bound_patience(
+    actions: np.ndarray, waited: np.ndarray, patience: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rule itself: ``(actions, committed, waited after)``. The MAVs that have gone
+    ``patience`` steps without descending (``waited``, ``(N,)``) are committed and their
+    actions made :func:`descending`; then the steps that do not descend are counted."""
+    committed = np.asarray(waited) >= patience
+    actions = np.where(committed, descending(actions), actions)
+    return actions, committed, waited + does_not_descend(actions)
+
+
 def check_patience(patience: Any) -> int | None:
     """``patience`` when it is an integer >= 0 or None, else ValueError naming it."""
-    if patience is not None and (isinstance(patience, bool) or not isinstance(patience, int)
-                                 or patience < 0):  # fmt: skip
+    if patience is not None and not is_patience(patience):
         raise ValueError(f"patience must be an integer >= 0 or None, got {patience!r}")
     return patience
+
+
+def check_lattice(agent: Any) -> None:
+    """ValueError unless ``agent`` acts on the lattice: patience counts lattice descents."""
+    if getattr(agent, "continuous", False):
+        raise ValueError(
+            f"patience applies to lattice agents; {getattr(agent, 'name', agent)!r} is a "
+            "continuous-task agent: leave EvaluationConfig.patience (--patience) unset"
+        )
 
 
 class PatientAgent:
@@ -57,11 +84,7 @@ class PatientAgent:
 
     def __init__(self, agent: Any, patience: int = 60):
         self.agent = as_agent(agent)
-        if getattr(self.agent, "continuous", False):
-            raise ValueError(
-                f"patience applies to lattice agents; {self.agent.name!r} is a continuous-task "
-                "agent"
-            )
+        check_lattice(self.agent)
         if check_patience(patience) is None:
             raise ValueError("patience must be an integer >= 0, got None")
         self.patience = patience
@@ -70,7 +93,6 @@ class PatientAgent:
         self.needs_geofence = self.agent.needs_geofence
         self.observation_space = self.agent.observation_space
         self.continuous = False
-        self.sha256 = getattr(self.agent, "sha256", None)
 
     def seed(self, seeds: Sequence[int]) -> None:
         self.agent.seed(seeds)
@@ -86,8 +108,7 @@ class PatientAgent:
             observation, state=inner, episode_start=episode_start, deterministic=deterministic
         )
         flat = np.asarray(actions, dtype=np.int64).reshape(n)
-        flat = np.where(waited >= self.patience, descending(flat), flat)
-        waited += does_not_descend(flat)
+        flat, _, waited = bound_patience(flat, waited, self.patience)
         actions = flat if batched else flat[0].reshape(())
         return actions, (inner, waited)
 
