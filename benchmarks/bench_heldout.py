@@ -19,7 +19,7 @@ A recipe with a planner beside its policy also prints the policy against it on t
 episodes (paired difference, Newcombe's interval, McNemar's test). ``--stochastic`` flies the
 trained policies with sampled actions, as the thesis tested (``dist.sample()``);
 ``--patience STEPS`` flies them with their patience bounded (``safeland evaluate
---patience``).
+--patience``; ``off`` lifts the bound a model file's record deploys it with).
 
 A training recipe (``--recipe``, from :data:`RECIPES`) turns a scene set and a seed into a
 model; it is the one pluggable step. ``fast-finetune`` is the README's: the ``fast`` preset
@@ -79,7 +79,7 @@ from typing import Any
 
 from safeland.agents import EXPLICIT_LEARNED
 from safeland.cli._assignments import parse_env_overrides
-from safeland.cli._evaluation_args import int_at_least
+from safeland.cli._evaluation_args import patience_setting
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.results import recorded_summary
 from safeland.evaluation.stats import rate_text, wilson_interval
@@ -491,8 +491,9 @@ class Evaluation:
     """The summary once read or run."""
     deterministic: bool = True
     """Greedy actions; False samples them (``--stochastic``, for the trained models only)."""
-    patience: int | None = None
-    """Bound on the steps without descending (``--patience``, for the trained models only)."""
+    patience: int | str | None = None
+    """Bound on the steps without descending (``--patience``, for the trained models only;
+    ``off`` lifts a model's deployed bound)."""
 
 
 def job_dir(job: Job, args: argparse.Namespace) -> Path:
@@ -671,11 +672,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="evaluate the trained models with sampled actions (the thesis's test; "
                    "in RECIPE/JOB/eval-seedS-sampled) instead of greedy; planners and "
                    "baselines fly as always")  # fmt: skip
-    p.add_argument("--patience", type=int_at_least(0, "--patience"), default=None,
-                   metavar="STEPS", help="evaluate the trained models with their patience "
-                   "bounded at STEPS steps without descending (safeland evaluate --patience; "
-                   "in RECIPE/JOB/eval-seedS-patienceSTEPS); planners and baselines fly as "
-                   "always")  # fmt: skip
+    p.add_argument("--patience", type=patience_setting(), default=None,
+                   metavar="STEPS|off", help="evaluate the trained models with their patience "
+                   "bounded at STEPS steps without descending, or off: unbounded (safeland "
+                   "evaluate --patience; in RECIPE/JOB/eval-seedS-patienceSTEPS); planners "
+                   "and baselines fly as always")  # fmt: skip
     p.add_argument("--no-baselines", action="store_true")
     p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                    help="train the models as Ray Tune trials: on this machine, or on the Ray "

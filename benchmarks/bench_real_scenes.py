@@ -2,7 +2,7 @@
 
     python benchmarks/bench_real_scenes.py --out runs/real
         [--agents explicit-lsd,just-land,...] [--scenes benchmarks/real_scenes]
-        [--episodes 50] [--seed 0] [--stochastic] [--patience STEPS]
+        [--episodes 50] [--seed 0] [--stochastic] [--patience STEPS|off]
         [--env SECTION__FIELD=VALUE ...]
 
 Every agent flies ``--episodes`` episodes of every scene file in ``--scenes`` (default: the
@@ -20,7 +20,9 @@ detector (``explicit-learned:segmenter-scenes-64.pt``) and the shipped policy
 a later run with the same episodes, seed, action mode and patience (and a model file no newer
 than it), so an interrupted run resumes where it stopped. ``--patience STEPS`` flies every
 agent with its patience bounded (``safeland evaluate --patience``): after STEPS steps without
-descending it descends every step.
+descending it descends every step; ``--patience off`` flies every agent unbounded. Without
+it each agent flies as built (the planners with their own 60, the shipped policy with the 60
+its record deploys it with), and a row names a deployed bound.
 """
 
 from __future__ import annotations
@@ -32,8 +34,8 @@ from pathlib import Path
 
 from safeland.agents import EXPLICIT_LEARNED
 from safeland.cli._assignments import parse_env_overrides
-from safeland.cli._evaluation_args import int_at_least
-from safeland.config import ConfigError, EnvConfig, EvaluationConfig
+from safeland.cli._evaluation_args import patience_setting
+from safeland.config import NO_PATIENCE, ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.compare import agent_labels
 from safeland.evaluation.results import recorded_summary
 from safeland.evaluation.stats import rate_text
@@ -99,9 +101,11 @@ def agent_row(label: str, summaries: list[dict]) -> str:
 
 
 def table(scenes: list[Path], rows: list[tuple[str, list[dict]]], episodes: int,
-          patience: int | None = None) -> str:  # fmt: skip
+          patience: int | str | None = None) -> str:  # fmt: skip
     head = ["agent", *(p.stem for p in scenes), "pooled", *OUTCOMES]
-    bound = "" if patience is None else f", every agent's patience bounded at {patience} steps"
+    bound = {None: "", NO_PATIENCE: ", every agent's patience unbounded"}.get(
+        patience, f", every agent's patience bounded at {patience} steps"
+    )
     lines = [f"Successes of {episodes} episodes per scene{bound}.", "",
              "| " + " | ".join(head) + " |", "|---" + "|---:" * (len(head) - 1) + "|"]  # fmt: skip
     lines += [agent_row(label, summaries) for label, summaries in rows]
@@ -118,9 +122,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
     ap.add_argument("--stochastic", action="store_true", help="sample trained policies")
-    ap.add_argument("--patience", type=int_at_least(0, "--patience"), default=None,
-                    metavar="STEPS", help="bound every agent's patience at STEPS steps without "
-                    "descending (default: each agent as built)")  # fmt: skip
+    ap.add_argument("--patience", type=patience_setting(), default=None,
+                    metavar="STEPS|off", help="bound every agent's patience at STEPS steps without "
+                    "descending, or off: unbounded (default: each agent as built)")  # fmt: skip
     ap.add_argument("--env", action="append", default=[], metavar="SECTION__FIELD=VALUE",
                     help="env config field for every evaluation (repeatable)")  # fmt: skip
     args = ap.parse_args(argv)
@@ -151,7 +155,8 @@ def main(argv: list[str] | None = None) -> str:
             done += 1
             _log(f"{done}/{total} {label} on {scene.stem}: {summaries[-1]['successes']}"
                  f"/{summaries[-1]['episodes']}")  # fmt: skip
-        rows.append((label, summaries))
+        deployed = summaries[0].get("patience") if args.patience is None else None
+        rows.append((label if deployed is None else f"{label} (patience {deployed})", summaries))
     text = table(scenes, rows, args.episodes, args.patience)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "real_scenes.md").write_text(text)

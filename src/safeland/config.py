@@ -57,6 +57,7 @@ __all__ = [
     "MAX_ZIP_DIRECTORY_BYTES",
     "MAX_RECORDED_STEPS",
     "MAX_ROLLOUT_BYTES",
+    "NO_PATIENCE",
     "EvaluationConfig",
     "RandomizationConfig",
     "check_fields",
@@ -93,6 +94,17 @@ def is_patience(value: Any) -> bool:
     """Whether ``value`` is a bound on the steps an agent may go without descending: an
     integer >= 0 (:attr:`EvaluationConfig.patience`, :mod:`safeland.agents.patience`)."""
     return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+NO_PATIENCE = "off"
+"""The patience setting that flies every agent unbounded: a model's deployed bound and the
+explicit planners' own are lifted (:attr:`EvaluationConfig.patience`)."""
+
+
+def is_patience_setting(value: Any) -> bool:
+    """Whether ``value`` is an :attr:`EvaluationConfig.patience`: None (each agent as it is
+    built), :data:`NO_PATIENCE` or a bound (:func:`is_patience`)."""
+    return value is None or value == NO_PATIENCE or is_patience(value)
 
 
 def read_user_text(
@@ -1225,12 +1237,15 @@ class EvaluationConfig:
     """Keep the env config's early termination on at test. False (the project's rule) turns
     it off, early termination being a training device (thesis 5.3); the thesis's code tested
     in its training env, so it stayed on there (``lander.py``)."""
-    patience: int | None = None
+    patience: int | str | None = None
     """Bound every lattice agent's patience at test: once it has not descended on this many
     steps of an episode, each of its actions descends, keeping its horizontal move
     (:mod:`safeland.agents.patience`; the explicit planners' own ``patience`` is set to it).
     None flies each agent as it is built: the explicit planners with their own 60, a trained
-    policy unbounded, as the thesis tested it."""
+    policy with the bound its model's record deploys it with (``deploy.patience`` of the
+    ``.json`` beside the ``.zip``, :func:`safeland.agents.deployed_patience`) and otherwise
+    unbounded, as the thesis tested it. :data:`NO_PATIENCE` (``"off"``) flies every agent
+    unbounded."""
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -1253,9 +1268,9 @@ class EvaluationConfig:
             self.num_envs,
         )
         require(
-            self.patience is None or is_patience(self.patience),
+            is_patience_setting(self.patience),
             "EvaluationConfig.patience",
-            "an integer >= 0 (steps without descending) or None",
+            f"an integer >= 0 (steps without descending), {NO_PATIENCE!r} or None",
             self.patience,
         )
 

@@ -88,7 +88,22 @@ def test_with_patience_sets_the_planners_own_and_wraps_the_rest():
         PatientAgent(Hover(), patience=-1)
 
 
-@pytest.mark.parametrize("bad", [-1, 2.5, True, "60"])
+def test_patience_off_lifts_every_bound():
+    planner = ExplicitLSDAgent()
+    unbounded = with_patience(planner, "off")
+    assert isinstance(unbounded, ExplicitLSDAgent) and unbounded.patience is None
+    assert planner.patience == 60
+    wrapped = PatientAgent(Hover(), 5)
+    assert with_patience(wrapped, "off") is wrapped.agent
+    hover = Hover()
+    assert with_patience(hover, "off") is hover
+    assert EvaluationConfig(patience="off").patience == "off"
+    summary = evaluate(wrapped, EnvConfig(), EvaluationConfig(episodes=2, patience="off"),
+                       progress=False).summary()  # fmt: skip
+    assert summary["patience"] == "off" and summary["outcomes"]["timeout"] == 2
+
+
+@pytest.mark.parametrize("bad", [-1, 2.5, True, "60", "none"])
 def test_evaluation_patience_is_checked(bad):
     with pytest.raises(ConfigError, match="EvaluationConfig.patience"):
         EvaluationConfig(patience=bad)

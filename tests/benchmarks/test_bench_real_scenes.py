@@ -97,6 +97,22 @@ def test_the_study_tabulates_and_reuses_its_evaluations(tmp_path, past_the_walls
     assert "patience bounded at 3 steps" in bounded and "| explicit-lsd |" in bounded
     recorded = json.loads((tmp_path / "p" / "just-land" / "scene" / "summary.json").read_text())
     assert recorded["patience"] == 3
+    off = bench.main(["--out", str(tmp_path / "off"), *argv[2:], "--patience", "off"])
+    assert "every agent's patience unbounded" in off and "| explicit-lsd | 4 |" in off
+
+
+def test_a_deployed_bound_is_named_in_its_row(tmp_path, past_the_walls_writer):
+    from importlib.resources import files
+
+    scenes = tmp_path / "scenes"
+    past_the_walls_writer(scenes, texels_per_metre=5.0)
+    policy = str(files("safeland") / "data" / "segmenter-copy-ppo-64.zip")
+    argv = ["--out", str(tmp_path / "out"), "--scenes", str(scenes), "--episodes", "1",
+            "--agents", policy, "--env", "task__max_steps=70"]  # fmt: skip
+    assert "| segmenter-copy-ppo-64 (patience 60) |" in bench.main(argv)
+    assert bench.main(argv) == bench.main(argv)  # reused with its deployed bound
+    off = bench.main(["--out", str(tmp_path / "off"), *argv[2:], "--patience", "off"])
+    assert "| segmenter-copy-ppo-64 |" in off
 
 
 def test_bad_input_fails_clearly(tmp_path, capsys):

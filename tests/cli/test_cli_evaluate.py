@@ -107,6 +107,29 @@ def test_patience_is_recorded_and_checked(tmp_path, capsys):
     assert code == 2 and "lattice agents" in err and not (tmp_path / "c").exists()
 
 
+def test_patience_off_flies_every_agent_unbounded(tmp_path, capsys):
+    out = tmp_path / "off"
+    code, _, _ = _run(capsys, "evaluate", "--agent", "explicit-lsd", "--episodes", "2",
+                      "--patience", "off", "--out", str(out), "--no-progress")  # fmt: skip
+    assert code == 0 and json.loads((out / "summary.json").read_text())["patience"] == "off"
+    code, _, err = _run(capsys, "evaluate", "--agent", "random", "--patience", "soon",
+                        "--out", str(tmp_path / "s"))  # fmt: skip
+    assert code == 2 and "--patience must be an integer >= 0" in err and "'off'" in err
+    assert not (tmp_path / "s").exists()
+
+
+def test_the_shipped_policy_flies_with_its_deployed_patience(tmp_path, capsys):
+    from importlib.resources import files
+
+    policy = str(files("safeland") / "data" / "segmenter-copy-ppo-64.zip")
+    argv = ["evaluate", "--agent", policy, "--episodes", "1", "--env", "task__max_steps=70",
+            "--no-progress"]  # fmt: skip
+    assert _run(capsys, *argv, "--out", str(tmp_path / "d"))[0] == 0
+    assert json.loads((tmp_path / "d" / "summary.json").read_text())["patience"] == 60
+    assert _run(capsys, *argv, "--patience", "off", "--out", str(tmp_path / "o"))[0] == 0
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["patience"] == "off"
+
+
 def test_timeouts_point_to_patience(tmp_path, capsys):
     # Three steps are too few for random to land from the reset altitudes.
     code, text, _ = _run(capsys, "evaluate", "--agent", "random", "--episodes", "2",

@@ -18,7 +18,7 @@ from safeland.agents.baselines import (
 )
 from safeland.agents.explicit_lsd import ContinuousExplicitLSDAgent, ExplicitLSDAgent
 from safeland.agents.patience import PatientAgent, check_lattice, check_patience
-from safeland.config import EnvConfig
+from safeland.config import NO_PATIENCE, EnvConfig
 
 __all__ = [
     "AGENTS",
@@ -35,7 +35,9 @@ __all__ = [
     "RandomDownAgent",
     "EXPLICIT_LEARNED",
     "agent_model_file",
+    "deployed_patience",
     "make_agent",
+    "recorded_patience",
     "with_patience",
 ]
 
@@ -93,22 +95,52 @@ def make_agent(
 
         return ExplicitLearnedAgent.from_file(text.removeprefix(EXPLICIT_LEARNED), config)
     if text.endswith(".zip") or Path(text).is_file():
-        from safeland.agents.sb3 import load_sb3_agent
+        from safeland.agents.sb3 import deployed_patience, load_sb3_agent
 
-        return load_sb3_agent(text, algorithm=algorithm)
+        policy = load_sb3_agent(text, algorithm=algorithm)
+        patience = deployed_patience(text, policy.sha256)
+        return policy if patience is None else PatientAgent(policy, patience)
     raise ValueError(
         f"agent must be one of {sorted(AGENTS)}, explicit-learned:FILE.pt or the path of a "
         f"saved Stable-Baselines3 model (.zip), got {text!r}"
     )
 
 
-def with_patience(agent: Any, patience: int | None) -> Any:
+def deployed_patience(spec: str | Path) -> int | None:
+    """The bound the policy file ``spec`` of :func:`make_agent` is deployed with (its record's
+    ``deploy.patience``, :func:`safeland.agents.sb3.deployed_patience`); None for any other
+    agent."""
+    text = str(spec)
+    if text in AGENTS or text in CONTINUOUS_AGENTS or text.startswith(EXPLICIT_LEARNED):
+        return None
+    from safeland.agents.sb3 import deployed_patience as record_patience
+
+    return record_patience(text) if Path(text).is_file() else None
+
+
+def recorded_patience(spec: str | Path, patience: int | str | None) -> int | str | None:
+    """The ``patience`` an evaluation of the agent ``spec`` under the setting ``patience``
+    (:attr:`~safeland.config.EvaluationConfig.patience`) records in its summary: the setting,
+    or for None the bound the agent is deployed with (:func:`deployed_patience`)."""
+    return patience if patience is not None else deployed_patience(spec)
+
+
+def with_patience(agent: Any, patience: int | str | None) -> Any:
     """``agent`` flown with its patience bounded at ``patience`` steps: itself for None; a
     copy with its own ``patience`` set for the explicit planners (whose rule also relaxes
     their safe level once committed); otherwise a :class:`PatientAgent` around it.
-    ValueError for a continuous-task agent."""
+    :data:`~safeland.config.NO_PATIENCE` lifts every bound: the planners' own, and a
+    :class:`PatientAgent`'s (a model's deployed bound). ValueError for a continuous-task
+    agent."""
     if patience is None:
         return agent
+    if patience == NO_PATIENCE:
+        check_lattice(agent)
+        if isinstance(agent, ExplicitLSDAgent):
+            planner = copy.copy(agent)
+            planner.patience = None
+            return planner
+        return agent.agent if isinstance(agent, PatientAgent) else agent
     check_patience(patience)
     check_lattice(agent)
     if isinstance(agent, ExplicitLSDAgent):

@@ -9,6 +9,7 @@ from pathlib import Path
 from safeland.cli._assignments import parse_env_overrides
 from safeland.config import (
     MAX_TEXT_FILE_BYTES,
+    NO_PATIENCE,
     REWARD_PRESETS,
     ConfigError,
     EnvConfig,
@@ -32,6 +33,25 @@ def int_at_least(low: int, flag: str):
         if value < low:
             raise argparse.ArgumentTypeError(f"{flag} must be an integer >= {low}, got {value}")
         return value
+
+    return parse
+
+
+def patience_setting(flag: str = "--patience"):
+    """An argparse ``type`` taking ``flag``'s patience setting: an integer >= 0 (steps without
+    descending) or ``off`` (:data:`~safeland.config.NO_PATIENCE`)."""
+    steps = int_at_least(0, flag)
+
+    def parse(text: str) -> int | str:
+        if text == NO_PATIENCE:
+            return text
+        try:
+            return steps(text)
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(
+                f"{flag} must be an integer >= 0 (steps without descending) or "
+                f"{NO_PATIENCE!r}, got {text!r}"
+            ) from None
 
     return parse
 
@@ -101,12 +121,14 @@ def add_episode_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--patience",
-        type=int_at_least(0, "--patience"),
+        type=patience_setting(),
         default=None,
-        metavar="STEPS",
+        metavar="STEPS|off",
         help="bound every lattice agent's patience: after STEPS steps without descending it "
-        "descends every step (default: each agent as built, the explicit planners with their "
-        "own 60 and trained policies unbounded)",
+        "descends every step; off flies every agent unbounded (default: each agent as built: "
+        "the explicit planners with their own 60, a policy with the bound its model's record "
+        "NAME.json deploys it with, e.g. the shipped segmenter-copy-ppo-64.zip's 60, other "
+        "policies unbounded)",
     )
     parser.add_argument(
         "--algo",

@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
         print(family_table(summary), end="")
     print(f"{ev.episodes} episodes in {result.elapsed_s:.1f} s; results in {out}")
     timeouts = summary["outcomes"].get("timeout", 0)
-    if timeouts and ev.patience is None and not cfg.continuous:
+    if timeouts and summary["patience"] is None and not cfg.continuous:
         print(f"note: {timeouts} of {ev.episodes} episodes ran out of time; --patience 60 makes "
               "an agent that has not descended on 60 steps descend (see README, Evaluating "
               "agents)")  # fmt: skip

@@ -249,14 +249,15 @@ def recorded_summary(
     episodes: int,
     seed: int,
     deterministic: bool,
-    patience: int | None = None,
+    patience: int | str | None = None,
 ) -> dict[str, Any] | None:
     """The summary an evaluation of ``agent`` recorded in ``directory``, to reuse instead of
     flying it again: None when there is none, or when ``agent``'s model file (a policy or a
     segmenter) is missing or newer than it (trained again since). ConfigError when it was
-    recorded for another scene set, episode count, seed, action mode or patience: a resumed
-    study must not mix evaluations."""
-    from safeland.agents import agent_model_file
+    recorded for another scene set, episode count, seed, action mode or patience (the setting
+    as the evaluation records it, a model's deployed bound for None:
+    :func:`~safeland.agents.recorded_patience`): a resumed study must not mix evaluations."""
+    from safeland.agents import agent_model_file, recorded_patience
     from safeland.config import ConfigError
 
     path = Path(directory) / "summary.json"
@@ -268,7 +269,7 @@ def recorded_summary(
     summary = read_summary(directory)
     recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"),
                 summary.get("deterministic", True), summary.get("patience"))  # fmt: skip
-    wanted = (scene, episodes, seed, deterministic, patience)
+    wanted = (scene, episodes, seed, deterministic, recorded_patience(agent, patience))
     if recorded != wanted:
         raise ConfigError(
             f"{str(path)!r} records scene, episodes, seed, deterministic, patience = "

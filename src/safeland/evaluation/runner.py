@@ -323,7 +323,7 @@ def evaluate(
     :class:`~safeland.envs.LandingEnv` takes it)."""
     ev = evaluation if evaluation is not None else EvaluationConfig()
     agent = with_patience(as_agent(agent), ev.patience)
-    if isinstance(agent, PatientAgent) and ev.patience is None:  # wrapped by the caller
+    if isinstance(agent, PatientAgent) and ev.patience is None:  # by the caller or its record
         ev = replace(ev, patience=agent.patience)
     cfg = config_for(agent, evaluation_env_config(config, ev.early_termination))
     name = name or agent.name

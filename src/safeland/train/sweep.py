@@ -23,7 +23,7 @@ evaluation after each training::
       scenes: null                 # default: the trial's training scenes
       held_out: false              # refuse scenes the trial trained on (--train-scenes)
       stochastic: false
-      patience: null               # or STEPS: as safeland evaluate --patience
+      patience: null               # or STEPS, or off: as safeland evaluate --patience
     resources:
       threads: 1                   # torch and numba threads of a trial, and its CPUs
       max_failures: 3              # retries of a trial that dies, from its last checkpoint
