@@ -101,6 +101,8 @@ def test_patience_off_lifts_every_bound():
     summary = evaluate(wrapped, EnvConfig(), EvaluationConfig(episodes=2, patience="off"),
                        progress=False).summary()  # fmt: skip
     assert summary["patience"] == "off" and summary["outcomes"]["timeout"] == 2
+    continuous = make_agent("just-land", EnvConfig().replace(motion__action_space="continuous"))
+    assert with_patience(continuous, "off") is continuous  # nothing to lift
 
 
 @pytest.mark.parametrize("bad", [-1, 2.5, True, "60", "none"])

@@ -164,3 +164,18 @@ def test_the_shipped_policy_is_deployed_with_the_planners_patience():
     assert isinstance(agent, PatientAgent) and agent.patience == ExplicitLSDAgent().patience
     for other in ("fast-scenes-64.zip", "fast-checkerboard-64.zip"):
         assert not isinstance(make_agent(str(files("safeland") / "data" / other)), PatientAgent)
+
+
+def test_a_continuous_policy_cannot_be_deployed_with_patience(tmp_path):
+    from stable_baselines3 import PPO
+
+    from safeland.envs.sb3 import SB3VecEnv
+
+    cfg = EnvConfig().replace(motion__action_space="continuous")
+    model = PPO("MultiInputPolicy", SB3VecEnv(LandingVectorEnv(2, cfg)), n_steps=8,
+                batch_size=8, seed=0, device="cpu", policy_kwargs={"net_arch": [8]})  # fmt: skip
+    path = tmp_path / "flyer.zip"
+    model.save(path)
+    _record(path, sha256=_sha256(path), deploy={"patience": 60})
+    with pytest.raises(ValueError, match="flyer.json.*applies to lattice policies"):
+        make_agent(str(path), cfg)

@@ -99,7 +99,17 @@ def make_agent(
 
         policy = load_sb3_agent(text, algorithm=algorithm)
         patience = deployed_patience(text, policy.sha256)
-        return policy if patience is None else PatientAgent(policy, patience)
+        if patience is None:
+            return policy
+        if policy.continuous:
+            from safeland.agents.model_file import ModelFileError
+            from safeland.agents.sb3 import model_record_path
+
+            raise ModelFileError(
+                f"model record {str(model_record_path(text))!r}: deploy.patience applies to "
+                f"lattice policies; {policy.name!r} acts in the continuous task"
+            )
+        return PatientAgent(policy, patience)
     raise ValueError(
         f"agent must be one of {sorted(AGENTS)}, explicit-learned:FILE.pt or the path of a "
         f"saved Stable-Baselines3 model (.zip), got {text!r}"
@@ -130,13 +140,12 @@ def with_patience(agent: Any, patience: int | str | None) -> Any:
     copy with its own ``patience`` set for the explicit planners (whose rule also relaxes
     their safe level once committed); otherwise a :class:`PatientAgent` around it.
     :data:`~safeland.config.NO_PATIENCE` lifts every bound: the planners' own, and a
-    :class:`PatientAgent`'s (a model's deployed bound). ValueError for a continuous-task
-    agent."""
+    :class:`PatientAgent`'s (a model's deployed bound), and leaves a continuous-task agent as
+    it is. ValueError for a bound on a continuous-task agent."""
     if patience is None:
         return agent
-    if patience == NO_PATIENCE:
-        check_lattice(agent)
-        if isinstance(agent, ExplicitLSDAgent):
+    if patience == NO_PATIENCE:  # a continuous-task agent has no bound to lift
+        if isinstance(agent, ExplicitLSDAgent) and not agent.continuous:
             planner = copy.copy(agent)
             planner.patience = None
             return planner
