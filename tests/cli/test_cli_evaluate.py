@@ -124,9 +124,11 @@ def test_the_shipped_policy_flies_with_its_deployed_patience(tmp_path, capsys):
     policy = str(files("safeland") / "data" / "segmenter-copy-ppo-64.zip")
     argv = ["evaluate", "--agent", policy, "--episodes", "1", "--env", "task__max_steps=70",
             "--no-progress"]  # fmt: skip
-    assert _run(capsys, *argv, "--out", str(tmp_path / "d"))[0] == 0
+    code, text, _ = _run(capsys, *argv, "--out", str(tmp_path / "d"))
+    assert code == 0 and "flies with the patience its model's record deploys: after 60" in text
     assert json.loads((tmp_path / "d" / "summary.json").read_text())["patience"] == 60
-    assert _run(capsys, *argv, "--patience", "off", "--out", str(tmp_path / "o"))[0] == 0
+    code, text, _ = _run(capsys, *argv, "--patience", "off", "--out", str(tmp_path / "o"))
+    assert code == 0 and "record deploys" not in text
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["patience"] == "off"
 
 

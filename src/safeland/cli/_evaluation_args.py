@@ -56,6 +56,17 @@ def patience_setting(flag: str = "--patience"):
     return parse
 
 
+def note_deployed_patience(agent, ev: EvaluationConfig) -> None:
+    """Say so when ``agent`` flies with the patience its model's record deploys it with (no
+    ``--patience`` given): nothing a user did not type changes how an agent flies unseen."""
+    from safeland.agents import PatientAgent
+
+    if ev.patience is None and isinstance(agent, PatientAgent):
+        print(f"note: {agent.name} flies with the patience its model's record deploys: after "
+              f"{agent.patience} steps without descending it descends (--patience off: as "
+              "trained)")  # fmt: skip
+
+
 def _add_int_argument(parser: argparse.ArgumentParser, flag: str, low: int, default: int,
                       help: str) -> None:  # fmt: skip
     """An integer ``flag`` that must be at least ``low``; ``help`` gets the default appended."""

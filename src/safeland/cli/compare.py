@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from safeland.cli._evaluation_args import add_episode_arguments, env_config, evaluation_config
+from safeland.cli._evaluation_args import (
+    add_episode_arguments,
+    env_config,
+    evaluation_config,
+    note_deployed_patience,
+)
 
 BASELINES = ("random", "random-down", "just-land", "explicit-lsd")
 
@@ -29,6 +34,8 @@ def run(args: argparse.Namespace) -> int:
     ev = evaluation_config(args)
     prepare_output_dir(args.out, args.overwrite)
     agents = [make_agent(a, cfg, algorithm=args.algo) for a in args.agents]
+    for agent in agents:
+        note_deployed_patience(agent, ev)
     results, paths = compare(
         agents, args.out, cfg, ev, overwrite=args.overwrite, progress=not args.no_progress
     )

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from safeland.cli._evaluation_args import add_episode_arguments, env_config, evaluation_config
+from safeland.cli._evaluation_args import (
+    add_episode_arguments,
+    env_config,
+    evaluation_config,
+    note_deployed_patience,
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,6 +31,7 @@ def run(args: argparse.Namespace) -> int:
     ev = evaluation_config(args)
     prepare_output_dir(args.out, args.overwrite)
     agent = make_agent(args.agent, cfg, algorithm=args.algo)
+    note_deployed_patience(agent, ev)
     result = evaluate(agent, cfg, ev, progress=not args.no_progress)
     out = write_result(result, args.out, overwrite=args.overwrite)
     summary = result.summary()
