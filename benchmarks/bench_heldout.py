@@ -534,33 +534,33 @@ def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> l
     return out
 
 
-def reuse_summary(ev: Evaluation, args: argparse.Namespace) -> dict | None:
-    """``ev``'s recorded summary if its ``summary.json`` exists and, for a model file, was
-    written after the model (None otherwise); ConfigError when it was recorded for other
-    scenes, episodes or seed (:func:`~safeland.evaluation.results.recorded_summary`)."""
+def reuse_summary(
+    ev: Evaluation, args: argparse.Namespace, flown: EnvConfig | None = None
+) -> dict | None:
+    """``ev``'s recorded summary if its ``summary.json`` exists and, for a model file, records
+    that file (None otherwise); ConfigError when it was recorded for other scenes, episodes,
+    seed, action mode, patience or, given ``flown``, env config
+    (:func:`~safeland.evaluation.results.recorded_summary`)."""
     return recorded_summary(ev.out, ev.agent, ev.scene, args.episodes, args.eval_seed,
-                            ev.deterministic, ev.patience)  # fmt: skip
+                            ev.deterministic, ev.patience, flown)  # fmt: skip
 
 
 def run_evaluation(ev: Evaluation, args: argparse.Namespace, config: EnvConfig) -> dict:
-    """``ev``'s summary: reused from its directory, or flown and written there."""
-    from safeland.agents import make_agent
+    """``ev``'s summary: reused from its directory when it was flown in the same env config,
+    or flown and written there."""
+    from safeland.agents import make_agent, with_patience
     from safeland.evaluation import evaluate
     from safeland.evaluation.results import write_result
+    from safeland.evaluation.runner import flown_config
 
-    summary = reuse_summary(ev, args)
+    cfg = config.replace(scene__name=ev.scene, reward="fast")
+    evaluation = EvaluationConfig(episodes=args.episodes, seed=args.eval_seed,
+                                  deterministic=ev.deterministic, patience=ev.patience)  # fmt: skip
+    agent = make_agent(ev.agent, cfg)
+    flown = flown_config(with_patience(agent, evaluation.patience), cfg, evaluation)
+    summary = reuse_summary(ev, args, flown)
     if summary is None:
-        result = evaluate(
-            make_agent(ev.agent),
-            config.replace(scene__name=ev.scene, reward="fast"),
-            EvaluationConfig(
-                episodes=args.episodes,
-                seed=args.eval_seed,
-                deterministic=ev.deterministic,
-                patience=ev.patience,
-            ),
-            progress=False,
-        )
+        result = evaluate(agent, cfg, evaluation, progress=False)
         write_result(result, ev.out, overwrite=True)
         summary = result.summary()
     ev.summary = summary

@@ -17,12 +17,13 @@ The default agents are the references and the shipped models: explicit-lsd on th
 mask, just-land, the pixel policy ``fast-scenes-64.zip``, the planner on the shipped
 detector (``explicit-learned:segmenter-scenes-64.pt``) and the shipped policy
 ``segmenter-copy-ppo-64.zip``. Each evaluation is written to ``OUT/AGENT/SCENE`` and reused by
-a later run with the same episodes, seed, action mode and patience (and a model file no newer
-than it), so an interrupted run resumes where it stopped. ``--patience STEPS`` flies every
-agent with its patience bounded (``safeland evaluate --patience``): after STEPS steps without
-descending it descends every step; ``--patience off`` flies every agent unbounded. Without
-it each agent flies as built (the planners with their own 60, the shipped policy with the 60
-its record deploys it with), and a row names a deployed bound.
+a later run with the same episodes, seed, action mode, patience and env config (``--env``) and
+the same model file (its SHA-256), so an interrupted run resumes where it stopped.
+``--patience STEPS`` flies every agent with its patience bounded (``safeland evaluate
+--patience``): after STEPS steps without descending it descends every step; ``--patience
+off`` flies every agent unbounded. Without it each agent flies as built (the planners with
+their own 60, the shipped policy with the 60 its record deploys it with), and a row names a
+deployed bound.
 """
 
 from __future__ import annotations
@@ -73,19 +74,23 @@ def agent_name(spec: str) -> str:
 
 
 def evaluation_summary(agent: str, scene: Path, out: Path, args, config: EnvConfig) -> dict:
-    """The summary of ``agent`` on ``scene``: reused from ``out``, or flown and written there."""
-    from safeland.agents import make_agent
+    """The summary of ``agent`` on ``scene``: reused from ``out`` when it was flown with the
+    same model file, episodes and env config, or flown and written there."""
+    from safeland.agents import make_agent, with_patience
     from safeland.evaluation import evaluate
     from safeland.evaluation.results import write_result
+    from safeland.evaluation.runner import flown_config
 
     deterministic = not args.stochastic
     cfg = config.replace(scene__name=str(scene))
+    ev = EvaluationConfig(episodes=args.episodes, seed=args.seed, deterministic=deterministic,
+                          patience=args.patience)  # fmt: skip
+    built = make_agent(agent, cfg)
+    flown = flown_config(with_patience(built, ev.patience), cfg, ev)
     summary = recorded_summary(out, agent, cfg.scene.name, args.episodes, args.seed,
-                               deterministic, args.patience)  # fmt: skip
+                               deterministic, args.patience, flown)  # fmt: skip
     if summary is None:
-        ev = EvaluationConfig(episodes=args.episodes, seed=args.seed, deterministic=deterministic,
-                              patience=args.patience)  # fmt: skip
-        result = evaluate(make_agent(agent, cfg), cfg, ev, progress=False)
+        result = evaluate(built, cfg, ev, progress=False)
         write_result(result, out, overwrite=True)
         summary = result.summary()
     return summary

@@ -129,3 +129,34 @@ def test_bad_input_fails_clearly(tmp_path, capsys):
     assert not (tmp_path / "o").exists()  # refused before anything flew
     assert bench.agent_name("explicit-learned:/a/seg.pt") == "explicit-learned-seg"
     assert bench.agent_name("/a/b/policy.zip") == "policy" and bench.agent_name("just-land")
+
+
+def test_reuse_checks_the_model_file_and_the_env_config(tmp_path, past_the_walls_writer):
+    import hashlib
+    import os
+    import shutil
+    from importlib.resources import files
+
+    scenes = tmp_path / "scenes"
+    past_the_walls_writer(scenes, texels_per_metre=5.0)
+    data = files("safeland") / "data"
+    models = {}
+    for name in ("fast-scenes-64", "fast-checkerboard-64"):  # two files of one stem, both old
+        path = tmp_path / name / "model.zip"
+        path.parent.mkdir()
+        shutil.copy(data / f"{name}.zip", path)
+        os.utime(path, (0, 0))
+        models[name] = (path, hashlib.sha256(path.read_bytes()).hexdigest())
+    argv = ["--out", str(tmp_path / "out"), "--scenes", str(scenes), "--episodes", "2",
+            "--env", "task__max_steps=40"]  # fmt: skip
+    summary = tmp_path / "out" / "model" / "scene" / "summary.json"
+    for name, (path, sha) in models.items():
+        bench.main([*argv, "--agents", str(path)])
+        assert json.loads(summary.read_text())["model_sha256"] == sha, name  # flown anew
+    path = str(models["fast-checkerboard-64"][0])
+    stamp = summary.stat().st_mtime_ns
+    bench.main([*argv, "--agents", path])
+    assert summary.stat().st_mtime_ns == stamp  # the same file: reused
+    with pytest.raises(ConfigError, match="another env config.*task.max_steps = 40, not 30"):
+        bench.main([*argv[:-1], "task__max_steps=30", "--agents", path])
+    assert summary.stat().st_mtime_ns == stamp  # nothing lost

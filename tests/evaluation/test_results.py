@@ -106,3 +106,26 @@ def test_a_continuous_result_round_trips_with_its_velocities(tmp_path):
         [res.summary() | {"outcomes": {k: v for k, v in summary["outcomes"].items()
                                        if k != "crash"}}]
     )  # fmt: skip
+
+
+def test_a_segmenters_evaluation_is_reused_only_for_that_file(tmp_path):
+    import os
+    import shutil
+    from importlib.resources import files
+
+    from safeland.agents import make_agent
+    from safeland.agents.detector import file_sha256
+    from safeland.evaluation.results import recorded_summary
+
+    seg = tmp_path / "seg.pt"
+    shutil.copy(files("safeland") / "data" / "segmenter-scenes-64.pt", seg)
+    spec, cfg = f"explicit-learned:{seg}", EnvConfig().replace(task__max_steps=20)
+    ev = EvaluationConfig(episodes=1)
+    out = write_result(evaluate(make_agent(spec, cfg), cfg, ev, progress=False), tmp_path / "e")
+    assert read_summary(out)["model_sha256"] == file_sha256(seg)
+    again = (out, spec, "checkerboard", 1, 0, True)
+    assert recorded_summary(*again) is not None
+    with open(seg, "ab") as fh:  # another file under the same name, older than the record
+        fh.write(b"\0")
+    os.utime(seg, (0, 0))
+    assert recorded_summary(*again) is None

@@ -44,10 +44,12 @@ class ExplicitLearnedAgent(ExplicitLSDAgent):
         super().__init__(camera=camera, motion=motion, safe_level=safe_level, seed=seed,
                          patience=patience, relax_per_step=relax_per_step,
                          min_level=min_level)  # fmt: skip
-        from safeland.agents.detector import camera_note, load_segmenter
+        from safeland.agents.detector import camera_note, file_sha256, load_segmenter
 
         self.segmenter_path = str(segmenter)
         self.net, self.meta = load_segmenter(segmenter)
+        self.sha256 = file_sha256(segmenter)
+        """SHA-256 of the segmenter file, recorded by an evaluation."""
         cam = self.camera
         note = camera_note(self.meta, cam)
         if note is not None:

@@ -78,8 +78,8 @@ class PatientAgent:
     The wrapped agent's own ``predict`` state travels inside this one's: the state is
     ``(agent's state, waited)``, ``waited`` the ``(N,)`` count of steps without descending,
     reset at each ``episode_start``. Everything else (name, observation space, safe mask,
-    geofence, seeding) is the wrapped agent's; an evaluation records ``patience`` in its
-    summary.
+    geofence, seeding, the ``sha256`` of its model file) is the wrapped agent's; an
+    evaluation records ``patience`` in its summary.
     """
 
     def __init__(self, agent: Any, patience: int = 60):
@@ -92,6 +92,7 @@ class PatientAgent:
         self.needs_safe_mask = self.agent.needs_safe_mask
         self.needs_geofence = self.agent.needs_geofence
         self.observation_space = self.agent.observation_space
+        self.sha256 = getattr(self.agent, "sha256", None)
         self.continuous = False
 
     def seed(self, seeds: Sequence[int]) -> None:

@@ -250,23 +250,34 @@ def recorded_summary(
     seed: int,
     deterministic: bool,
     patience: int | str | None = None,
+    config: EnvConfig | None = None,
 ) -> dict[str, Any] | None:
     """The summary an evaluation of ``agent`` recorded in ``directory``, to reuse instead of
     flying it again: None when there is none, or when ``agent``'s model file (a policy or a
-    segmenter) is missing or newer than it (trained again since). ConfigError when it was
+    segmenter) is missing or is not the file it recorded (its ``model_sha256``; for a summary
+    without one, a file newer than it: trained again since). ConfigError when it was
     recorded for another scene set, episode count, seed, action mode or patience (the setting
     as the evaluation records it, a model's deployed bound for None:
-    :func:`~safeland.agents.recorded_patience`): a resumed study must not mix evaluations."""
+    :func:`~safeland.agents.recorded_patience`), or, given ``config`` (the env config the
+    evaluation would fly in, :func:`~safeland.evaluation.runner.flown_config`), in another
+    env config: a resumed study must not mix evaluations."""
     from safeland.agents import agent_model_file, recorded_patience
+    from safeland.agents.detector import file_sha256
     from safeland.config import ConfigError
 
     path = Path(directory) / "summary.json"
     if not path.is_file():
         return None
     model = agent_model_file(agent)
-    if model is not None and (not model.is_file() or model.stat().st_mtime > path.stat().st_mtime):
+    if model is not None and not model.is_file():
         return None
     summary = read_summary(directory)
+    if model is not None:
+        sha256 = summary.get("model_sha256")
+        if isinstance(sha256, str) and sha256 != file_sha256(model):
+            return None
+        if not isinstance(sha256, str) and model.stat().st_mtime > path.stat().st_mtime:
+            return None
     recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"),
                 summary.get("deterministic", True), summary.get("patience"))  # fmt: skip
     wanted = (scene, episodes, seed, deterministic, recorded_patience(agent, patience))
@@ -275,7 +286,33 @@ def recorded_summary(
             f"{str(path)!r} records scene, episodes, seed, deterministic, patience = "
             f"{recorded}, not {wanted}; choose another --out"
         )
+    if config is not None:
+        if not (Path(directory) / "config.json").is_file():
+            return None  # an incomplete record: fly it again
+        flown = _read_json(Path(directory) / "config.json")
+        env = flown.get("env") if isinstance(flown, dict) else None
+        wanted_env = json.loads(json.dumps(config.to_dict()))  # tuples as JSON has them
+        changed = _changed_fields(env if isinstance(env, dict) else {}, wanted_env)
+        if changed:
+            raise ConfigError(
+                f"{str(path)!r} was flown in another env config ({'; '.join(changed[:4])}"
+                f"{'; ...' if len(changed) > 4 else ''}); choose another --out"
+            )
     return summary
+
+
+def _changed_fields(recorded: dict[str, Any], wanted: dict[str, Any], prefix: str = "") -> list:
+    """``"section.field = recorded, not wanted"`` for each field of the nested mappings that
+    differs (a field missing on one side counts as changed)."""
+    out = []
+    for key in sorted(set(recorded) | set(wanted), key=str):
+        a, b = recorded.get(key), wanted.get(key)
+        name = f"{prefix}{key}"
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _changed_fields(a, b, name + ".")
+        elif a != b:
+            out.append(f"{name} = {a!r}, not {b!r}")
+    return out
 
 
 def _is_tally(summary: Any) -> bool:
@@ -376,6 +413,7 @@ def read_result(directory: str | Path) -> EvaluationResult:
         steps=steps,
         offsets=offsets,
         backend=backend,
+        model_sha256=summary.get("model_sha256"),
     )
 
 

@@ -45,6 +45,7 @@ __all__ = [
     "evaluate",
     "evaluation_env_config",
     "evaluation_seeds",
+    "flown_config",
     "family_summaries",
     "scene_family",
     "OUTCOMES",
@@ -170,6 +171,10 @@ class EvaluationResult:
     backend: str = "builtin"
     """Name of the backend the episodes were flown in (:attr:`Backend.name`); only
     ``builtin`` episodes fly over the scenes they name, which figures may redraw."""
+    model_sha256: str | None = None
+    """SHA-256 of the file the agent was loaded from (a policy ``.zip``, an
+    ``explicit-learned`` segmenter ``.pt``; the agent's ``sha256``), None for a built-in
+    agent: what a study checks before it reuses the evaluation."""
 
     @property
     def num_episodes(self) -> int:
@@ -222,6 +227,7 @@ class EvaluationResult:
             "num_envs": self.evaluation.num_envs,
             "deterministic": self.evaluation.deterministic,
             "patience": self.evaluation.patience,
+            "model_sha256": self.model_sha256,
             "early_termination": bool(self.config.task.early_termination),
             "safeland_version": __version__,
             **(
@@ -298,13 +304,22 @@ class _Run:
             self.rows[f].append(v)
 
     def result(self, name: str, ev: EvaluationConfig, elapsed: float) -> EvaluationResult:
+        sha256 = getattr(self.agent, "sha256", None)
         episodes = {f: np.array(v) for f, v in self.rows.items()}
         episodes["outcome"] = episodes["outcome"].astype(str)
         episodes["scene"] = episodes["scene"].astype(str)
         offsets = np.concatenate([[0], np.cumsum(episodes["steps"])]).astype(np.int64)
         steps = {f: np.concatenate(v) for f, v in self.step_rows.items()}
         return EvaluationResult(name, self.env.config, ev, episodes, steps, offsets, elapsed,
-                                self.env.backend.name)  # fmt: skip
+                                self.env.backend.name, sha256)  # fmt: skip
+
+
+def flown_config(agent: Any, config: EnvConfig | None, ev: EvaluationConfig) -> EnvConfig:
+    """The env config :func:`evaluate` flies ``agent`` in under ``config`` and ``ev``:
+    without early termination (:func:`evaluation_env_config`), with the observations the
+    agent reads switched on (:func:`~safeland.agents.base.config_for`). ``agent`` as
+    :func:`evaluate` flies it (after :func:`~safeland.agents.with_patience`)."""
+    return config_for(agent, evaluation_env_config(config, ev.early_termination))
 
 
 def evaluate(
@@ -325,7 +340,7 @@ def evaluate(
     agent = with_patience(as_agent(agent), ev.patience)
     if isinstance(agent, PatientAgent) and ev.patience is None:  # by the caller or its record
         ev = replace(ev, patience=agent.patience)
-    cfg = config_for(agent, evaluation_env_config(config, ev.early_termination))
+    cfg = flown_config(agent, config, ev)
     name = name or agent.name
     ev.check_steps(cfg.task.max_steps)
     seeds = evaluation_seeds(ev.seed, ev.episodes)
