@@ -195,7 +195,7 @@ CASES = {
     "env-nan": (evaluate("--env", "reward__c_fov=nan"), ["RewardConfig.c_fov", "finite"]),
     "env-inf": (evaluate("--env", "reward__c_fov=inf"), ["RewardConfig.c_fov"]),
     "env-bool-yes": (evaluate("--env", "task__early_termination=yes"),
-                     ["task__early_termination", "bool"]),
+                     ["task__early_termination", "true or false"]),
     "env-int-text": (evaluate("--env", "scene__cache_size=abc"), ["scene__cache_size"]),
     "env-unknown-section": (evaluate("--env", "world__x=1"), ["--env section", "'world'"]),
     "env-unknown-field": (evaluate("--env", "scene__cach=3"), ["SceneConfig", "'cach'"]),

@@ -24,7 +24,7 @@ def test_parse_env_overrides_converts_to_the_field_types():
     assert parse_env_overrides(["scene__fence=none", "scene__metres=None"]) == {
         "scene__fence": None, "scene__metres": None,
     }  # fmt: skip
-    with pytest.raises(ConfigError, match="camera__fov_deg must be float"):
+    with pytest.raises(ConfigError, match="camera__fov_deg must be a number"):
         parse_env_overrides(["camera__fov_deg=none"])
 
 
@@ -35,9 +35,9 @@ def test_parse_env_overrides_converts_to_the_field_types():
         ("cache_size=3", "SECTION__FIELD=VALUE"),
         ("world__size=3", "section must be one of .*scene"),
         ("scene__cach=3", "SceneConfig has no field 'cach'.*cache_size"),
-        ("randomize__noise=loud", "randomize__noise must be float"),
+        ("randomize__noise=loud", "randomize__noise must be a number"),
         ("motion__x_range=a,b", "x_range must be a comma-separated list of numbers"),
-        ("scene__safe_first=yes", "safe_first must be bool"),
+        ("scene__safe_first=yes", "safe_first must be true or false"),
     ],
 )
 def test_parse_env_overrides_rejects_bad_items(item, match):
@@ -68,9 +68,9 @@ def test_parse_hp_overrides_converts_to_the_field_types():
         ("ent_coef", "FIELD=VALUE"),
         ("learning_rat=1e-3", "no field 'learning_rat'.*learning_rate"),
         ("name=x", "no field 'name'"),
-        ("n_steps=1.5", "n_steps must be int"),
+        ("n_steps=1.5", "n_steps must be an integer"),
         ("cnn_channels=a,b", "cnn_channels must be a comma-separated list"),
-        ("share_features_extractor=yes", "share_features_extractor must be bool"),
+        ("share_features_extractor=yes", "share_features_extractor must be true or false"),
     ],
 )
 def test_parse_hp_overrides_rejects_bad_items(item, match):

@@ -138,3 +138,55 @@ def test_timeouts_point_to_patience(tmp_path, capsys):
                          "--env", "task__max_steps=3", "--out", str(tmp_path / "r"),
                          "--no-progress")  # fmt: skip
     assert code == 0 and "note: 2 of 2 episodes ran out of time; --patience 60" in text
+
+
+@pytest.mark.parametrize(
+    "assignment, message",
+    [
+        ("scene__fence=maybe", "--env scene__fence must be a number or none, got 'maybe'"),
+        ("task__early_termination=yes", "must be true or false, got 'yes'"),
+        ("task__max_steps=many", "--env task__max_steps must be an integer, got 'many'"),
+    ],
+)
+def test_env_values_name_the_values_a_field_takes(tmp_path, capsys, assignment, message):
+    code, _, err = _run(capsys, "evaluate", "--agent", "just-land", "--env", assignment,
+                        "--out", str(tmp_path / "e"))  # fmt: skip
+    assert code == 2 and message in err and not (tmp_path / "e").exists()
+
+
+def test_an_empty_segmenter_spec_is_named(tmp_path, capsys):
+    code, _, err = _run(capsys, "evaluate", "--agent", "explicit-learned:",
+                        "--out", str(tmp_path / "e"))  # fmt: skip
+    assert code == 2 and "names no segmenter: explicit-learned:FILE.pt" in err
+
+
+def test_warnings_are_one_line_each(tmp_path, capsys, ortho_small):
+    code, _, err = _run(capsys, "evaluate", "--agent", "just-land", "--episodes", "2",
+                        "--scene", str(ortho_small), "--out", str(tmp_path / "w"),
+                        "--no-progress")  # fmt: skip
+    lines = [x for x in err.splitlines() if "warning" in x]
+    assert code == 0 and len(lines) == 1
+    assert (
+        lines[0].startswith("safeland evaluate: warning: file scene") and "reaches past" in lines[0]
+    )
+
+
+@pytest.fixture()
+def ortho_small(tmp_path):
+    """A 4 m x 4 m photo, smaller than the default +-15 m flight area."""
+    import numpy as np
+    from PIL import Image
+
+    Image.fromarray(np.full((40, 40, 3), 90, np.uint8)).save(tmp_path / "o.png")
+    Image.fromarray(np.full((40, 40), 255, np.uint8)).save(tmp_path / "m.png")
+    path = tmp_path / "small.json"
+    path.write_text(json.dumps({"image": "o.png", "safe_mask": "m.png", "metres": [4, 4]}))
+    return path
+
+
+def test_a_planner_that_times_out_gets_no_patience_note(tmp_path, capsys):
+    code, text, _ = _run(capsys, "evaluate", "--agent", "explicit-lsd", "--episodes", "2",
+                         "--env", "task__max_steps=3", "--out", str(tmp_path / "p"),
+                         "--no-progress")  # fmt: skip
+    summary = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert code == 0 and summary["outcomes"]["timeout"] == 2 and "ran out of time" not in text

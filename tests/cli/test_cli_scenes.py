@@ -17,5 +17,7 @@ def test_images_written_per_family(tmp_path, capsys):
     for name in family_names():
         im = np.asarray(Image.open(tmp_path / f"{name}.png").convert("RGB"))
         assert im.shape == (40, 86, 3)
+    capsys.readouterr()
     assert main(["scenes", "--images", str(tmp_path), "--seeds", "x"]) == 2
-    assert "--seeds must be comma-separated integers" in capsys.readouterr().err
+    out, err = capsys.readouterr()
+    assert "--seeds must be comma-separated integers" in err and out == ""  # refused first

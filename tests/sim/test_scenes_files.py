@@ -84,7 +84,7 @@ def test_label_image_with_class_mapping_yaml(tmp_path):
         "paved: {id: 0, safe: false}\ngrass: {id: 1, safe: true}\ncar: {id: 7, safe: false}\n"
     )
     (tmp_path / "s.yaml").write_text(
-        "image: o.jpg\nlabels: l.png\nclasses: classes.yaml\nmetres: [15, 10]\n"
+        "image: o.jpg\nlabels: l.png\nclasses: classes.yaml\nmetres: [15, 10]\nwalls: 5\n"
     )
     sc = make_scene(SceneConfig(name=str(tmp_path / "s.yaml")))
     assert sc.extent == (-7.5, 7.5, -5.0, 5.0)
@@ -135,7 +135,7 @@ def test_colour_label_image_with_hex_ids(tmp_path):
     )
     cfg = SceneConfig(
         name="file", image=str(tmp_path / "o.tif"), labels=str(tmp_path / "l.png"),
-        classes=str(tmp_path / "c.json"), metres=(4, 4),
+        classes=str(tmp_path / "c.json"), metres=(4, 4), fence=None,
     )  # fmt: skip
     sc = make_scene(cfg)
     assert sc.safe[:, :4].all() and not sc.safe[:, 4:].any()
@@ -292,3 +292,36 @@ def test_bad_walls_name_the_field_and_the_file(tmp_path, past_the_walls_writer, 
     path = past_the_walls_writer(tmp_path, 1.0, walls=walls)
     with pytest.raises(ConfigError, match=r"scene\.json.*walls must be \[\[x_min, x_max\]"):
         make_scene(SceneConfig(name=str(path)))
+
+
+def test_walls_past_the_photo_are_refused(tmp_path, past_the_walls_writer):
+    path = past_the_walls_writer(tmp_path, 1.0, walls=40)  # the photo spans +-30 m
+    with pytest.raises(ConfigError, match=r"scene\.json.*walls \[\[-40, 40\].* reaches past "
+                       r"the photo's ground \[\[-30, 30\].*must lie inside it"):  # fmt: skip
+        make_scene(SceneConfig(name=str(path)))
+
+
+def test_a_flight_area_past_a_small_photo_warns(ortho):
+    _, d = ortho
+    cfg = SceneConfig(name="file", image=str(d / "ortho.png"), safe_mask=str(d / "mask.png"),
+                      metres=(0.5, 0.5))  # fmt: skip
+    with pytest.warns(UserWarning, match=r"flight area at SceneConfig.fence \[\[-15, 15\].*"
+                      r"\[\[-0.25, 0.25\]"):  # fmt: skip
+        make_scene(cfg)
+
+
+def test_texels_must_be_square(ortho):
+    _, d = ortho
+    cfg = SceneConfig(name="file", image=str(d / "ortho.png"), safe_mask=str(d / "mask.png"),
+                      metres=(40, 20), fence=None)  # fmt: skip
+    with pytest.raises(ConfigError, match=r"metres = \[40, 20\] over its 200 x 200 pixels.*"
+                       r"must be square, e.g. metres = \[40, 40\]"):  # fmt: skip
+        make_scene(cfg)
+
+
+def test_metres_that_are_no_numbers_are_named_as_written(ortho):
+    _, d = ortho
+    doc = {"image": "ortho.png", "safe_mask": "mask.png", "metres": "big"}
+    (d / "s.json").write_text(json.dumps(doc))
+    with pytest.raises(ConfigError, match="SceneConfig.metres must be .*got 'big'"):
+        make_scene(SceneConfig(name=str(d / "s.json")))

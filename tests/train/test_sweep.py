@@ -92,7 +92,7 @@ def test_a_trial_round_trips_through_its_record():
         ({"train": {"total_steps": 0}}, "train.total_steps must be an integer >= 1"),
         ({"train": {"scenes": "moon:1"}}, "moon"),
         ({"train": {"hp": {"lr": 1}}}, "train.hp: TrainPreset has no field 'lr'"),
-        ({"train": {"hp": {"n_epochs": "many"}}}, "train.hp n_epochs must be int"),
+        ({"train": {"hp": {"n_epochs": "many"}}}, "train.hp n_epochs must be an integer"),
         (
             {"train": {"hp": {"torch_threads": 4}}},
             "train.hp.torch_threads must be left to resources.threads",

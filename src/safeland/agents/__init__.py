@@ -93,6 +93,12 @@ def make_agent(
     if text.startswith(EXPLICIT_LEARNED):
         from safeland.agents.explicit_learned import ExplicitLearnedAgent
 
+        if not text.removeprefix(EXPLICIT_LEARNED).strip():
+            raise ValueError(
+                f"agent {text!r} names no segmenter: explicit-learned:FILE.pt, FILE.pt a "
+                "detector from safeland train-segmenter"
+            )
+
         return ExplicitLearnedAgent.from_file(text.removeprefix(EXPLICIT_LEARNED), config)
     if text.endswith(".zip") or Path(text).is_file():
         from safeland.agents.sb3 import deployed_patience, load_sb3_agent

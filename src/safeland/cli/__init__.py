@@ -13,6 +13,7 @@ import argparse
 import importlib
 import sys
 import typing
+import warnings
 
 __all__ = ["main", "COMMANDS"]
 
@@ -76,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(exc, file=sys.stderr)
         return 2
+    shown = warnings.showwarning
+    warnings.showwarning = _one_line_warning(args.command)
     try:
         # (a sweep hands its --scene-store to its trials once its file is checked)
         if args.command not in SCENE_STORE_COMMANDS or args.scene_store is None:
@@ -91,6 +94,22 @@ def main(argv: list[str] | None = None) -> int:
         message = " ".join(str(exc).split())  # one line, whatever the library wrote
         print(f"safeland {args.command}: error: {message}", file=sys.stderr)
         return 2
+    finally:
+        warnings.showwarning = shown
+
+
+def _one_line_warning(command: str):
+    """A ``warnings.showwarning`` that prints a library warning as one line on stderr, as
+    errors are, without the source line Python's default shows, and each text once."""
+    seen: set[str] = set()
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = " ".join(str(message).split())
+        if text not in seen:
+            seen.add(text)
+            print(f"safeland {command}: warning: {text}", file=sys.stderr)
+
+    return show
 
 
 if __name__ == "__main__":

@@ -34,12 +34,14 @@ def value_like(hint: Any, text: str, label: str) -> Any:
         if type(None) in args and text.lower() in ("none", "null"):
             return None
         arms = [a for a in args if a is not type(None)]
-        for arm in arms[:-1]:
+        for arm in arms:
             try:
                 return value_like(arm, text, label)
             except ConfigError:
                 continue
-        return value_like(arms[-1], text, label)
+        kinds = [_KINDS.get(a, getattr(a, "__name__", str(a))) for a in arms]
+        kinds += ["none"] if type(None) in args else []
+        raise ConfigError(f"{label} must be {' or '.join(kinds)}, got {text!r}")
     if typing.get_origin(hint) is tuple:
         item = args[0] if args else float
         parts = [t for t in text.split(",") if t.strip()]
@@ -60,8 +62,13 @@ def value_like(hint: Any, text: str, label: str) -> Any:
         if hint is float:
             return float(text.replace("_", ""))
     except ValueError:
-        raise ConfigError(f"{label} must be {hint.__name__}, got {text!r}") from None
+        kind = _KINDS.get(hint, getattr(hint, "__name__", str(hint)))
+        raise ConfigError(f"{label} must be {kind}, got {text!r}") from None
     return text
+
+
+_KINDS = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+"""How an error names the values a field of each type takes."""
 
 
 def parse_assignments(

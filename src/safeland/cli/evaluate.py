@@ -40,7 +40,8 @@ def run(args: argparse.Namespace) -> int:
         print(family_table(summary), end="")
     print(f"{ev.episodes} episodes in {result.elapsed_s:.1f} s; results in {out}")
     timeouts = summary["outcomes"].get("timeout", 0)
-    if timeouts and summary["patience"] is None and not cfg.continuous:
+    bounded = summary["patience"] is not None or getattr(agent, "patience", None) is not None
+    if timeouts and not bounded and not cfg.continuous:  # (the planners have their own 60)
         print(f"note: {timeouts} of {ev.episodes} episodes ran out of time; --patience 60 makes "
               "an agent that has not descended on 60 steps descend (see README, Evaluating "
               "agents)")  # fmt: skip

@@ -50,15 +50,29 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--prune needs --store DIR (the scene store to prune)")
     if args.store is not None:
         return _survey_store(args.store, args.prune)
+    seeds = _image_seeds(args) if args.images else None  # bad arguments refused first
     for fam in FAMILIES.values():
         lo, hi = fam.safe_band
         print(f"{fam.name}\tsafe {lo:.0%}-{hi:.0%} of the flyable area\t{fam.description}")
     if args.images:
-        _write_images(args)
+        _write_images(args, seeds)
     return 0
 
 
-def _write_images(args: argparse.Namespace) -> None:
+def _image_seeds(args: argparse.Namespace) -> list[int]:
+    """The seeds ``--images`` draws, ``--seeds`` and ``--size`` checked."""
+    try:
+        seeds = [int(s) for s in args.seeds.split(",")]
+    except ValueError:
+        raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
+    if not 16 <= args.size <= 2048:
+        raise ValueError(f"--size must be in [16, 2048] pixels, got {args.size}")
+    if not 1 <= len(seeds) <= 16:
+        raise ValueError(f"--seeds must name 1 to 16 seeds, got {len(seeds)}")
+    return seeds
+
+
+def _write_images(args: argparse.Namespace, seeds: list[int]) -> None:
     import numpy as np
 
     try:
@@ -69,14 +83,6 @@ def _write_images(args: argparse.Namespace) -> None:
         ) from None
     from safeland.sim.scenes import FAMILIES, family_scene, safe_overlay
 
-    try:
-        seeds = [int(s) for s in args.seeds.split(",")]
-    except ValueError:
-        raise ValueError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
-    if not 16 <= args.size <= 2048:
-        raise ValueError(f"--size must be in [16, 2048] pixels, got {args.size}")
-    if not 1 <= len(seeds) <= 16:
-        raise ValueError(f"--seeds must name 1 to 16 seeds, got {len(seeds)}")
     os.makedirs(args.images, exist_ok=True)
 
     def panel(rgb: np.ndarray) -> np.ndarray:

@@ -133,7 +133,10 @@ def read_scene_file(path: str) -> dict[str, Any]:
             out[key] = full
     if out.get("metres") is not None:
         m = out["metres"]
-        out["metres"] = (float(m), float(m)) if isinstance(m, (int, float)) else tuple(m)
+        if isinstance(m, (int, float)) and not isinstance(m, bool):
+            out["metres"] = (float(m), float(m))
+        elif isinstance(m, list):
+            out["metres"] = tuple(m)  # anything else: SceneConfig names it as it is
     if out.get("walls") is not None:
         out["walls"] = check_walls(out["walls"], f"scene file {path!r}: walls")
     return out
@@ -270,10 +273,50 @@ def _load(cfg: SceneConfig, name: str, walls=None) -> Scene:
             )
         safe = _safe_from_labels(other, cfg.classes, cfg.labels)
     w, h = cfg.metres
+    check_square_texels(cfg.metres, photo.size, cfg.image)
     extent = (-w / 2.0, w / 2.0, -h / 2.0, h / 2.0)
+    if walls is not None:
+        problem = outside(walls, extent, "walls", cfg.image)
+        if problem:
+            raise ConfigError(f"{problem}; a scene's walls must lie inside it")
+    elif cfg.fence is not None:
+        problem = outside(check_walls(cfg.fence, "fence"), extent, "the flight area at "
+                          "SceneConfig.fence", cfg.image)  # fmt: skip
+        if problem:
+            warnings.warn(f"{problem}: a MAV there flies over ground the photo does not show "
+                          "(give the scene file its walls, or check its metres)",
+                          stacklevel=3)  # fmt: skip
     if cfg.fence is not None:
         texture, safe = _fenced(texture, safe, extent, walls or check_walls(cfg.fence, "fence"))
     return Scene(texture=texture, safe=safe, extent=extent, name=name, walls=walls)
+
+
+def check_square_texels(metres: tuple[float, float], pixels: tuple[int, int], image) -> None:
+    """ConfigError unless ``metres`` (width, height) over ``pixels`` (width, height) gives
+    square texels (within 0.1 %): the camera and the touchdown footprint measure the ground
+    in one texel size."""
+    (w, h), (px, py) = metres, pixels
+    tx, ty = w / px, h / py
+    if abs(tx - ty) > 1e-3 * max(tx, ty):
+        raise ConfigError(
+            f"file scene {image!r}: SceneConfig.metres = [{w:g}, {h:g}] over its {px} x {py} "
+            f"pixels gives texels of {tx:.4g} x {ty:.4g} m; they must be square, e.g. metres "
+            f"= [{w:g}, {w * py / px:.6g}] ({tx:.4g} m a pixel)"
+        )
+
+
+def outside(walls: tuple[float, float, float, float], extent, what: str, image) -> str | None:
+    """What is wrong when the flight area ``walls`` reaches past the photo's ``extent`` (both
+    ``(x_min, x_max, y_min, y_max)`` in metres), else None."""
+    x0, x1, y0, y1 = walls
+    e0, e1, f0, f1 = extent
+    if x0 >= e0 and x1 <= e1 and y0 >= f0 and y1 <= f1:
+        return None
+    return (
+        f"file scene {image!r}: {what} [[{x0:g}, {x1:g}], [{y0:g}, {y1:g}]] m reaches past "
+        f"the photo's ground [[{e0:g}, {e1:g}], [{f0:g}, {f1:g}]] m (SceneConfig.metres, "
+        f"centred on the origin)"
+    )
 
 
 def _fenced(texture: np.ndarray, safe: np.ndarray, extent, walls) -> tuple[np.ndarray, np.ndarray]:
