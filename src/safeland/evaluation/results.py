@@ -291,14 +291,22 @@ def recorded_summary(
             return None  # an incomplete record: fly it again
         flown = _read_json(Path(directory) / "config.json")
         env = flown.get("env") if isinstance(flown, dict) else None
-        wanted_env = json.loads(json.dumps(config.to_dict()))  # tuples as JSON has them
-        changed = _changed_fields(env if isinstance(env, dict) else {}, wanted_env)
+        try:  # a field added since the record was written reads as its default
+            env = EnvConfig.from_dict(env).to_dict()
+        except (ConfigError, TypeError, ValueError):
+            env = env if isinstance(env, dict) else {}
+        changed = _changed_fields(_as_json(env), _as_json(config.to_dict()))
         if changed:
             raise ConfigError(
                 f"{str(path)!r} was flown in another env config ({'; '.join(changed[:4])}"
                 f"{'; ...' if len(changed) > 4 else ''}); choose another --out"
             )
     return summary
+
+
+def _as_json(value: Any) -> Any:
+    """``value`` as JSON reads it back (tuples as lists)."""
+    return json.loads(json.dumps(value))
 
 
 def _changed_fields(recorded: dict[str, Any], wanted: dict[str, Any], prefix: str = "") -> list:
