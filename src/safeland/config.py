@@ -1134,17 +1134,36 @@ class RandomizationConfig:
     blur: float = 0.0
     """Defocus and motion blur: each episode blurs with a Gaussian whose standard deviation
     in pixels is uniform in [0, blur]."""
+    gamma: float = 0.0
+    """Tone curve, after the noise (a camera's processing): each episode raises the image
+    (scaled to 0..1) to the power 2**g, g uniform in [-gamma, gamma]: shade deeper or
+    lighter against sunlit ground."""
+    saturation: float = 0.0
+    """Colour saturation, after the tone curve: each episode scales each pixel's departure
+    from its grey (the mean of its channels) by a factor uniform in
+    [1 - saturation, 1 + saturation]."""
+    contrast: float = 0.0
+    """Contrast, last: each episode scales the image's departure from its mean by a factor
+    uniform in [1 - contrast, 1 + contrast]."""
 
     def __post_init__(self) -> None:
         check_fields(self)
-        for name, hi in (("exposure", 4.0), ("colour", 1.0), ("noise", 128.0), ("blur", 8.0)):
+        for name, hi in (("exposure", 4.0), ("colour", 1.0), ("noise", 128.0), ("blur", 8.0),
+                         ("gamma", 2.0), ("saturation", 1.0), ("contrast", 1.0)):  # fmt: skip
             value = getattr(self, name)
             require(0.0 <= value <= hi, f"RandomizationConfig.{name}", f"in [0, {hi}]", value)
 
     @property
+    def tone_enabled(self) -> bool:
+        """Whether the tone curve, saturation or contrast is randomised."""
+        return any(v > 0 for v in (self.gamma, self.saturation, self.contrast))
+
+    @property
     def enabled(self) -> bool:
         """Whether any randomisation is on."""
-        return any(v > 0 for v in (self.exposure, self.colour, self.noise, self.blur))
+        return self.tone_enabled or any(
+            v > 0 for v in (self.exposure, self.colour, self.noise, self.blur)
+        )
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,10 @@ def _check_vector_equals_single_envs(n: int, steps: int, **kw) -> np.ndarray:
     return outcomes
 
 
-@pytest.mark.parametrize("extra", [{}, DR], ids=["plain", "randomised"])
+TONE = dict(DR, randomize__gamma=0.5, randomize__saturation=0.5, randomize__contrast=0.3)
+
+
+@pytest.mark.parametrize("extra", [{}, DR, TONE], ids=["plain", "randomised", "toned"])
 def test_vector_env_equals_single_envs(extra):
     _check_vector_equals_single_envs(4, 40, **SET, **extra)
 

@@ -8,6 +8,9 @@ from safeland.sim.randomization import (
     gaussian_kernel,
     randomize_images,
     sample_episode_randomization,
+    sample_episode_tone,
+    tone_factors,
+    tone_images,
 )
 
 
@@ -61,6 +64,33 @@ def test_episode_draws_follow_config_ranges():
     sigmas = np.array([s for _, s, _ in draws])
     assert gains.min() >= 0.5 * 0.8 - 1e-6 and gains.max() <= 2.0 * 1.2 + 1e-6
     assert sigmas.min() >= 0 and sigmas.max() <= 2.0 and sigmas.mean() == pytest.approx(1, 0.1)
+
+
+def test_tone_curve_saturation_and_contrast():
+    img = np.random.default_rng(0).integers(0, 256, (2, 3, 8, 8), dtype=np.uint8)
+    assert np.array_equal(tone_images(img, np.ones((2, 3))), img)  # all factors 1
+    grey = np.full((1, 3, 4, 4), 64, np.uint8)
+    assert (tone_images(grey, [[0.5, 1.0, 1.0]]) == 128).all()  # (64/255)**0.5 * 255
+    colour = np.zeros((1, 3, 4, 4), np.uint8)
+    colour[0, 0] = 200
+    flat = tone_images(colour, [[1.0, 0.0, 1.0]])  # no saturation: each pixel its grey
+    assert (flat == 67).all()
+    edge = np.zeros((1, 3, 4, 4), np.uint8)
+    edge[..., 2:] = 200
+    low = tone_images(edge, [[1.0, 1.0, 0.5]]).astype(int)
+    assert low[..., :2].max() == 50 and low[..., 2:].min() == 150  # halfway to the mean
+    cfg = RandomizationConfig(gamma=0.5, saturation=0.4, contrast=0.2)
+    f = tone_factors(np.array([[1.0, -1.0, 0.5]]), cfg)[0]
+    assert f.tolist() == pytest.approx([2**0.5, 0.6, 1.1])
+    draws = np.array([sample_episode_tone(np.random.default_rng(s), cfg) for s in range(300)])
+    assert draws[:, 0].min() >= 2**-0.5 and draws[:, 0].max() <= 2**0.5
+    assert draws[:, 1].min() >= 0.6 and draws[:, 2].max() <= 1.2
+    rng = np.random.default_rng(1)
+    assert sample_episode_tone(rng, RandomizationConfig(noise=2.0)).tolist() == [1, 1, 1]
+    assert rng.uniform() == np.random.default_rng(1).uniform()  # nothing drawn when off
+    assert cfg.enabled and cfg.tone_enabled and not RandomizationConfig(blur=1).tone_enabled
+    with pytest.raises(ConfigError, match="RandomizationConfig.gamma"):
+        RandomizationConfig(gamma=3.0)
 
 
 def test_config_off_by_default_and_validated():

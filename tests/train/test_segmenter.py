@@ -244,7 +244,7 @@ def test_cli_train_sets_training_and_augmentation_fields_and_records_them(tmp_pa
     seg = tmp_path / "low.pt"
     extra = ["--train", "low_share=0.6", "--train", "augment__noise=2", "--train",
              "augment__blur=0.5", "--train", "shadows=0.5", "--train",
-             "shadow_light=0.3,0.7"]  # fmt: skip
+             "shadow_light=0.3,0.7", "--train", "augment__gamma=0.5"]  # fmt: skip
     assert main([*argv, *extra, "--out", str(seg)]) == 0
     meta = load_segmenter(seg)[1]
     assert meta["training"]["low_share"] == 0.6 and meta["training"]["steps"] == 2
@@ -252,7 +252,8 @@ def test_cli_train_sets_training_and_augmentation_fields_and_records_them(tmp_pa
         0.3,
         0.7,
     )
-    assert meta["augment"] == {"exposure": 0.7, "colour": 0.2, "noise": 2.0, "blur": 0.5}
+    assert meta["augment"] == {"exposure": 0.7, "colour": 0.2, "noise": 2.0, "blur": 0.5,
+                               "gamma": 0.5, "saturation": 0.0, "contrast": 0.0}  # fmt: skip
     for bad, message in (
         ("steps=3", "set steps with --steps"),
         ("low_share=2", "low_share must be in [0, 1]"),

@@ -30,6 +30,8 @@ from safeland.sim.randomization import (
     counter_normals,
     randomize_images,
     sample_episode_randomization,
+    sample_episode_tone,
+    tone_images,
 )
 from safeland.sim.rewards import continuous_terms, reward_terms
 from safeland.sim.scene import Scene
@@ -222,6 +224,7 @@ class LandingCore:
             self._gain = np.ones((n, 3), dtype=np.float32)
             self._blur = np.zeros(n, dtype=np.float64)
             self._noise_key = np.zeros(n, dtype=np.uint64)
+            self._tone = np.ones((n, 3), dtype=np.float64)
         self.continuous = config.continuous
         """Whether actions are continuous set-points (else lattice moves)."""
         self.velocity = np.zeros((n, 3))
@@ -273,6 +276,8 @@ class LandingCore:
                 image, self._gain[sel], self._blur[sel], self._randomize.noise,
                 self._noise_key[sel], self.steps[sel],
             )  # fmt: skip
+            if self._randomize.tone_enabled:
+                image = tone_images(image, self._tone[sel])
         self.image[sel] = image
         walls = self.walls[sel]
         rows = self.safe_view if index is None else np.empty_like(safe, dtype=np.float32)
@@ -332,6 +337,7 @@ class LandingCore:
                 self._gain[i], self._blur[i], self._noise_key[i] = sample_episode_randomization(
                     rngs[i], self._randomize
                 )
+                self._tone[i] = sample_episode_tone(rngs[i], self._randomize)
             if self._wind is not None:
                 self._steady[i], self._gust_key[i] = sample_episode_wind(rngs[i], self._wind)
         self.backend.set_poses(index, position, yaw)

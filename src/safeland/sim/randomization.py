@@ -1,5 +1,6 @@
-"""Domain randomisation of camera images: exposure, colour shift, blur and sensor noise, and
-cast shadows for training a detector (:func:`cast_shadows`).
+"""Domain randomisation of camera images: exposure, colour shift, blur and sensor noise, then
+a tone curve, saturation and contrast (:func:`tone_images`), and cast shadows for training a
+detector (:func:`cast_shadows`).
 
 :func:`sample_episode_randomization` draws one episode's exposure, colour gains, blur and
 noise key from that env's generator; :func:`randomize_images` applies them to a batch of
@@ -19,6 +20,9 @@ from safeland.config import RandomizationConfig
 
 __all__ = [
     "sample_episode_randomization",
+    "sample_episode_tone",
+    "tone_factors",
+    "tone_images",
     "randomize_images",
     "gaussian_kernel",
     "counter_normals",
@@ -37,6 +41,43 @@ def sample_episode_randomization(
     gain = exposure * (1.0 + config.colour * np.array([c0, c1, c2]))
     sigma = config.blur * (b + 1.0) / 2.0
     return gain.astype(np.float32), float(sigma), np.uint64(key)
+
+
+def tone_factors(u: np.ndarray, config: RandomizationConfig) -> np.ndarray:
+    """Tone draws ``u`` ``(K, 3)``, uniform in [-1, 1], as each frame's ``(gamma exponent,
+    saturation factor, contrast factor)`` ``(K, 3)`` float64: ``2**(gamma u0)``,
+    ``1 + saturation u1``, ``1 + contrast u2``."""
+    u = np.asarray(u, dtype=np.float64).reshape(-1, 3)
+    scale = np.array([config.saturation, config.contrast])
+    return np.column_stack([2.0 ** (config.gamma * u[:, 0]), 1.0 + scale * u[:, 1:]])
+
+
+def sample_episode_tone(rng: np.random.Generator, config: RandomizationConfig) -> np.ndarray:
+    """One episode's :func:`tone_factors` ``(3,)``; draws three numbers from ``rng``, and only
+    when ``config.tone_enabled`` (so that a config without them keeps its episodes)."""
+    if not config.tone_enabled:
+        return np.ones(3)
+    return tone_factors(rng.uniform(-1.0, 1.0, 3), config)[0]
+
+
+def tone_images(image: np.ndarray, tone: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``image`` ``(K, 3, H, W)`` uint8 through each frame's tone ``(K, 3)``
+    (:func:`tone_factors`): scaled to 0..1 and raised to the power ``tone[:, 0]``, each
+    pixel's departure from its grey (its channels' mean) scaled by ``tone[:, 1]``, the
+    frame's departure from its mean by ``tone[:, 2]``; rounded and clipped to 0..255.
+    ``out`` may be ``image`` itself."""
+    k = image.shape[0]
+    tone = np.asarray(tone, dtype=np.float64).reshape(k, 3)
+    x = image.astype(np.float32) / 255.0
+    x = x ** tone[:, 0].reshape(k, 1, 1, 1)
+    grey = x.mean(axis=1, keepdims=True)
+    x = grey + tone[:, 1].reshape(k, 1, 1, 1) * (x - grey)
+    mean = x.mean(axis=(1, 2, 3), keepdims=True)
+    x = mean + tone[:, 2].reshape(k, 1, 1, 1) * (x - mean)
+    if out is None:
+        out = np.empty_like(image)
+    out[:] = np.clip(np.rint(x * 255.0), 0, 255).astype(np.uint8)
+    return out
 
 
 def gaussian_kernel(sigma: float) -> np.ndarray:

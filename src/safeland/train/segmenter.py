@@ -183,6 +183,8 @@ def sample_views(
         cast_shadows,
         randomize_images,
         sample_episode_randomization,
+        tone_factors,
+        tone_images,
     )
 
     pick = rng.integers(0, len(scenes), n)
@@ -202,6 +204,8 @@ def sample_views(
         sigma = np.array([d[1] for d in draws], dtype=np.float64)
         key = np.array([d[2] for d in draws], dtype=np.uint64)
         randomize_images(image, gain, sigma, augment.noise, key, np.zeros(n, np.int64), out=image)
+        if augment.tone_enabled:
+            tone_images(image, tone_factors(rng.uniform(-1.0, 1.0, (n, 3)), augment), out=image)
     return image, pos[:, 2].astype(np.float32), cell_targets(safe)
 
 
