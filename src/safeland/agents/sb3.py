@@ -10,7 +10,6 @@ SB3 is imported only when a model is loaded (``pip install 'safeland[sb3]'``).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import warnings
 from collections.abc import Sequence
@@ -126,8 +125,9 @@ def deployed_patience(path: str | Path, sha256: str | None = None) -> int | None
             f"deploys, got {doc.get('sha256')!r}"
         )
     if sha256 is None:
-        with open(path, "rb") as fh:
-            sha256 = hashlib.file_digest(fh, "sha256").hexdigest()
+        from safeland.agents.detector import file_sha256
+
+        sha256 = file_sha256(path)
     if doc["sha256"] != sha256:
         warnings.warn(
             f"model record {str(record)!r} describes another model (sha256 "
