@@ -1,7 +1,7 @@
 """Agents on real orthophotos: the shipped scenes of NEON imagery, each with its safe mask.
 
     python benchmarks/bench_real_scenes.py --out runs/real
-        [--agents explicit-lsd,just-land,...] [--scenes benchmarks/real_scenes]
+        [--agents explicit-lsd just-land ...] [--scenes benchmarks/real_scenes]
         [--episodes 50] [--seed 0] [--stochastic] [--patience STEPS|off]
         [--env SECTION__FIELD=VALUE ...]
 
@@ -35,7 +35,7 @@ from pathlib import Path
 
 from safeland.agents import EXPLICIT_LEARNED
 from safeland.cli._assignments import parse_env_overrides
-from safeland.cli._evaluation_args import patience_setting
+from safeland.cli._evaluation_args import agent_specs, patience_setting
 from safeland.config import NO_PATIENCE, ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.compare import agent_labels
 from safeland.evaluation.results import recorded_summary
@@ -120,9 +120,10 @@ def table(scenes: list[Path], rows: list[tuple[str, list[dict]]], episodes: int,
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="folder of the evaluations")
-    ap.add_argument("--agents", default=",".join(AGENTS),
-                    help="comma-separated agent specs, as safeland evaluate --agent takes "
-                         "them (default: the references and the shipped models)")  # fmt: skip
+    ap.add_argument("--agents", nargs="+", default=list(AGENTS), metavar="AGENT",
+                    help="agent specs, as safeland evaluate --agent takes them, space- or "
+                         "comma-separated (default: the references and the shipped "
+                         "models)")  # fmt: skip
     ap.add_argument("--scenes", type=Path, default=SCENES, help="folder of scene files")
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
@@ -144,7 +145,7 @@ def main(argv: list[str] | None = None) -> str:
     args = parse_args(argv)
     config = EnvConfig().replace(**parse_env_overrides(args.env))
     scenes = scene_files(args.scenes)
-    agents = [a for a in args.agents.split(",") if a]
+    agents = agent_specs(args.agents)
     from safeland.agents import make_agent, with_patience
 
     for agent in agents:  # every spec checked before the first episode flies

@@ -89,6 +89,7 @@ def test_the_study_tabulates_and_reuses_its_evaluations(tmp_path, past_the_walls
     summary = tmp_path / "out" / "explicit-lsd" / "scene" / "summary.json"
     stamp = summary.stat().st_mtime_ns
     assert bench.main(argv) == text and summary.stat().st_mtime_ns == stamp  # reused
+    assert bench.main([*argv[:-1], "explicit-lsd", "just-land"]) == text  # space-separated
     with pytest.raises(ConfigError, match="choose another --out"):
         bench.main([*argv[:-4], "--episodes", "5", *argv[-2:]])
     with pytest.raises(ConfigError, match="patience"):  # recorded without a bound

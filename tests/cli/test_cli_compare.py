@@ -16,6 +16,17 @@ def test_compare_writes_one_table_and_figures(tmp_path, capsys):
     assert (out / "just-land" / "figures" / "episode.gif").stat().st_size > 1000
 
 
+def test_agents_may_be_given_space_or_comma_separated(tmp_path, capsys):
+    from safeland.cli._evaluation_args import agent_specs
+
+    assert agent_specs(["a,b", "c", "d,"]) == ["a", "b", "c", "d"]
+    code = main(["compare", "--agents", "just-land,explicit-lsd", "--episodes", "1",
+                 "--out", str(tmp_path / "c"), "--no-progress"])  # fmt: skip
+    assert code == 0
+    table = json.loads((tmp_path / "c" / "comparison.json").read_text())
+    assert [t["agent"] for t in table] == ["just-land", "explicit-lsd"]
+
+
 def test_compare_rejects_an_unknown_agent_before_running(tmp_path, capsys):
     code = main(["compare", "--agents", "just-land", "hover", "--out", str(tmp_path / "c")])
     assert code == 2 and "got 'hover'" in capsys.readouterr().err

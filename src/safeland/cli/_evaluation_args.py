@@ -56,6 +56,12 @@ def patience_setting(flag: str = "--patience"):
     return parse
 
 
+def agent_specs(values: list[str]) -> list[str]:
+    """The agent specs of ``--agents`` words, each one spec or several comma-separated:
+    ``--agents a b``, ``--agents a,b`` and ``--agents a,b c`` name the same agents."""
+    return [spec for value in values for spec in value.split(",") if spec]
+
+
 def note_deployed_patience(agent, ev: EvaluationConfig) -> None:
     """Say so when ``agent`` flies with the patience its model's record deploys it with (no
     ``--patience`` given): nothing a user did not type changes how an agent flies unseen."""

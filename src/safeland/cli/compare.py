@@ -6,6 +6,7 @@ import argparse
 
 from safeland.cli._evaluation_args import (
     add_episode_arguments,
+    agent_specs,
     env_config,
     evaluation_config,
     note_deployed_patience,
@@ -20,7 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         default=list(BASELINES),
         metavar="AGENT",
-        help="agent names or PATH.zip files (default: " + " ".join(BASELINES) + ")",
+        help="agent names or PATH.zip files, space- or comma-separated (default: "
+        + " ".join(BASELINES)
+        + ")",
     )
     add_episode_arguments(parser)
 
@@ -33,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = env_config(args)
     ev = evaluation_config(args)
     prepare_output_dir(args.out, args.overwrite)
-    agents = [make_agent(a, cfg, algorithm=args.algo) for a in args.agents]
+    agents = [make_agent(a, cfg, algorithm=args.algo) for a in agent_specs(args.agents)]
     for agent in agents:
         note_deployed_patience(agent, ev)
     results, paths = compare(
