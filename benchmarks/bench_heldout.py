@@ -20,6 +20,9 @@ episodes (paired difference, Newcombe's interval, McNemar's test). ``--stochasti
 trained policies with sampled actions, as the thesis tested (``dist.sample()``);
 ``--patience STEPS`` flies them with their patience bounded (``safeland evaluate
 --patience``; ``off`` lifts the bound a model file's record deploys it with).
+``--segmenter-train FIELD=VALUE`` trains a segmenter recipe's detector otherwise, as
+``safeland train-segmenter --train`` takes it (e.g. ``augment__gamma=0.5``); a detector
+already in ``--out`` is reused only when it records the same settings.
 
 A training recipe (``--recipe``, from :data:`RECIPES`) turns a scene set and a seed into a
 model; it is the one pluggable step. ``fast-finetune`` is the README's: the ``fast`` preset
@@ -80,6 +83,7 @@ from typing import Any
 from safeland.agents import EXPLICIT_LEARNED
 from safeland.cli._assignments import parse_env_overrides
 from safeland.cli._evaluation_args import patience_setting
+from safeland.cli.train_segmenter import segmenter_training
 from safeland.config import ConfigError, EnvConfig, EvaluationConfig
 from safeland.evaluation.results import recorded_summary
 from safeland.evaluation.stats import rate_text, wilson_interval
@@ -116,6 +120,10 @@ class TrainJob:
     """The env config to train in (``scenes`` as its scene set)."""
     progress: bool = True
     """Show training progress bars."""
+    segmenter_training: Any = None
+    """How a segmenter recipe trains the job's detector, other than its steps (a
+    :class:`~safeland.train.segmenter.SegmenterTraining`, ``--segmenter-train``); None:
+    :class:`~safeland.train.segmenter.SegmenterTraining`'s defaults."""
 
 
 @dataclass(frozen=True)
@@ -142,6 +150,9 @@ class Recipe:
     agent_prefix: str = ""
     """What goes before the model file in the evaluated agent's spec (``explicit-learned:``:
     a segmenter file is no policy; :func:`safeland.agents.make_agent`)."""
+    trains_segmenter: bool = False
+    """Whether the recipe trains a detector (:func:`train_segmenter_file`), so that
+    ``--segmenter-train`` applies to it."""
 
     def model(self, job: TrainJob) -> Path:
         if self.model_file is not None:
@@ -225,21 +236,28 @@ def segmenter_path(job: TrainJob) -> Path:
 
 def train_segmenter_file(path: Path, job: TrainJob, steps: int) -> None:
     """Train a safe-ground segmenter on rendered views of the job's scenes (as ``safeland
-    train-segmenter``) into ``path``, unless ``path`` holds one trained on them already;
-    ConfigError if it holds one trained on other scenes."""
+    train-segmenter``, with ``job.segmenter_training``) into ``path``, unless ``path`` holds
+    one trained so already; ConfigError if it holds one trained on other scenes or with other
+    training settings (:func:`segmenter_changes`)."""
     from safeland.agents.detector import load_segmenter
     from safeland.sim.scenes.make import SceneCollection
     from safeland.train.jobs import available_cores
     from safeland.train.segmenter import SegmenterTraining, save_segmenter, train_segmenter
 
+    training = dataclasses.replace(job.segmenter_training or SegmenterTraining(), steps=steps)
     if path.is_file():
-        recorded = load_segmenter(path)[1].get("train_scenes")
+        meta = load_segmenter(path)[1]
+        recorded = meta.get("train_scenes")
         if not isinstance(recorded, str):
             raise ConfigError(f"{str(path)!r} holds a segmenter that records no training "
                               "scenes ('train_scenes'); choose another --out")  # fmt: skip
         if parse_scene_set(recorded).names != parse_scene_set(job.scenes).names:
             raise ConfigError(f"{str(path)!r} holds a segmenter trained on {recorded!r}, not "
                               f"on {job.scenes!r}; choose another --out")  # fmt: skip
+        changed = segmenter_changes(meta, training)
+        if changed:
+            raise ConfigError(f"{str(path)!r} holds a segmenter trained otherwise "
+                              f"({'; '.join(changed)}); choose another --out")  # fmt: skip
         _log(f"reusing {path}")
         return
     _log(f"training the segmenter {path} ({steps} steps) ...")
@@ -247,9 +265,42 @@ def train_segmenter_file(path: Path, job: TrainJob, steps: int) -> None:
     net, record = train_segmenter(
         col.materialise(workers=available_cores(), progress=job.progress),
         camera=job.config.camera, motion=job.config.motion,
-        training=SegmenterTraining(steps=steps), seed=job.seed, progress=job.progress,
+        training=training, seed=job.seed, progress=job.progress,
     )  # fmt: skip
     save_segmenter(net, path, {**record, "train_scenes": job.scenes})
+
+
+RUN_ONLY_FIELDS = ("threads", "prefetch")
+""":class:`~safeland.train.segmenter.SegmenterTraining` fields that change how fast a
+detector trains, not what it learns (its prefetch draws the same batches)."""
+
+
+def segmenter_changes(meta: dict, training: Any) -> list[str]:
+    """``"FIELD = recorded, not wanted"`` for each training setting of ``training`` (a
+    :class:`~safeland.train.segmenter.SegmenterTraining`) that a segmenter file's ``meta``
+    records otherwise: its ``training`` fields but :data:`RUN_ONLY_FIELDS` and its
+    ``augment``'s as ``augment__FIELD``. A record without them (an older file) counts as
+    trained with the defaults."""
+    from safeland.train.segmenter import SegmenterTraining
+
+    def as_json(value: Any) -> Any:
+        return json.loads(json.dumps(value))
+
+    def fields(of: Any) -> dict[str, Any]:
+        plain = {k: v for k, v in dataclasses.asdict(of).items()
+                 if k not in ("augment", *RUN_ONLY_FIELDS)}  # fmt: skip
+        augment = {f"augment__{k}": v for k, v in dataclasses.asdict(of.augment).items()}
+        return as_json({**plain, **augment})
+
+    default = fields(dataclasses.replace(SegmenterTraining(), steps=training.steps))
+    recorded = dict(default)
+    if isinstance(meta.get("training"), dict):
+        recorded.update({k: v for k, v in as_json(meta["training"]).items() if k in default})
+    if isinstance(meta.get("augment"), dict):
+        recorded.update({f"augment__{k}": v for k, v in as_json(meta["augment"]).items()
+                         if f"augment__{k}" in default})  # fmt: skip
+    wanted = fields(training)
+    return [f"{k} = {recorded[k]!r}, not {wanted[k]!r}" for k in wanted if recorded[k] != wanted[k]]
 
 
 def explicit_learned_beside(job: TrainJob) -> dict[str, str]:
@@ -269,6 +320,7 @@ def explicit_learned(name: str = "explicit-learned", segmenter_steps: int = 2000
         train=lambda job: train_segmenter_file(segmenter_path(job), job, segmenter_steps),
         model_file=segmenter_path,
         agent_prefix=EXPLICIT_LEARNED,
+        trains_segmenter=True,
     )
 
 
@@ -315,7 +367,8 @@ def segmenter_dagger(
         distill_run(preset, run_dirs(job)[0], job, seg, schedule, teacher)
 
     description = f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from {teacher}"
-    return Recipe(name, description, run_dirs, train, explicit_learned_beside)
+    return Recipe(name, description, run_dirs, train, explicit_learned_beside,
+                  trains_segmenter=True)  # fmt: skip
 
 
 def validation_scenes(scenes: str, seeds: str = "2000-2049") -> str:
@@ -358,7 +411,8 @@ def segmenter_copy_ppo(
                   init_from=student / "model.zip")  # fmt: skip
 
     description = f"{copy.description} + PPO {_steps(steps)}"
-    return Recipe(name, description, run_dirs, train, explicit_learned_beside)
+    return Recipe(name, description, run_dirs, train, explicit_learned_beside,
+                  trains_segmenter=True)  # fmt: skip
 
 
 def segmenter_ppo(
@@ -387,7 +441,8 @@ def segmenter_ppo(
         train_run(preset, run, job, budget, segmenter=str(seg))
 
     description = f"segmenter {segmenter_steps} steps + PPO `fast-segmenter` {_steps(budget)}"
-    return Recipe(name, description, run_dirs, train, explicit_learned_beside)
+    return Recipe(name, description, run_dirs, train, explicit_learned_beside,
+                  trains_segmenter=True)  # fmt: skip
 
 
 RECIPES: dict[str, Recipe] = {
@@ -509,7 +564,8 @@ def train_job(job: Job, args: argparse.Namespace, config: EnvConfig) -> TrainJob
     count = len(parse_scene_set(job.scenes).names)
     env = config.replace(scene__name=job.scenes,
                          scene__cache_size=max(config.scene.cache_size, count))  # fmt: skip
-    return TrainJob(job.scenes, job.seed, job_dir(job, args), env, not args.no_progress)
+    return TrainJob(job.scenes, job.seed, job_dir(job, args), env, not args.no_progress,
+                    args.segmenter_training)  # fmt: skip
 
 
 def plan_evaluations(job: Job, args: argparse.Namespace, config: EnvConfig) -> list[Evaluation]:
@@ -685,8 +741,27 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                    help="folder keeping the generated family scenes, so that each stage and "
                    "evaluation reads them instead of generating them again (default: OUT/scenes;"
                    " 'none': generate every time)")  # fmt: skip
+    p.add_argument("--segmenter-train", action="append", default=[], metavar="FIELD=VALUE",
+                   help="a training field of a segmenter recipe's detector, as safeland "
+                   "train-segmenter --train takes it, e.g. augment__gamma=0.5 (repeatable; "
+                   "steps are the recipe's)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no training progress bars")
     args = p.parse_args(argv)
+    args.segmenter_training = None
+    if args.segmenter_train:
+        if not RECIPES[args.recipe].trains_segmenter:
+            p.error(
+                f"--segmenter-train: recipe {args.recipe!r} trains no detector; one of "
+                f"{sorted(n for n, r in RECIPES.items() if r.trains_segmenter)} does"
+            )
+        try:
+            args.segmenter_training = segmenter_training(
+                args.segmenter_train,
+                flag="--segmenter-train",
+                reserved="{key} is set by the recipe",
+            )
+        except ConfigError as exc:
+            p.error(str(exc))
     if args.scene_store is None:
         args.scene_store = args.out / "scenes"
     elif args.scene_store == "none":

@@ -368,6 +368,59 @@ def test_a_segmenter_of_other_scenes_is_refused_not_reused(tmp_path):
         bench.train_segmenter_file(path, job, steps=1)
 
 
+def test_segmenter_training_settings_reach_the_job_and_bad_ones_fail_clearly(tmp_path, capsys):
+    args = _args(tmp_path, "--recipe", "explicit-learned", "--segmenter-train",
+                 "augment__gamma=0.5", "--segmenter-train", "low_share=0.4")  # fmt: skip
+    (job,) = bench.plan_jobs(args)
+    training = bench.train_job(job, args, EnvConfig()).segmenter_training
+    assert (training.augment.gamma, training.low_share, training.augment.noise) == (0.5, 0.4, 6.0)
+    assert _args(tmp_path, "--recipe", "explicit-learned").segmenter_training is None
+    for argv, message in (
+        (["--recipe", "explicit-learned", "--segmenter-train", "steps=5"],
+         "'steps=5': steps is set by the recipe"),
+        (["--recipe", "explicit-learned", "--segmenter-train", "augment__gama=1"],
+         "RandomizationConfig has no field 'gama'"),
+        (["--recipe", "explicit-learned", "--segmenter-train", "augment__gamma=5"],
+         "RandomizationConfig.gamma must be in [0, 2.0]"),
+        (["--segmenter-train", "augment__gamma=0.5"],
+         "recipe 'fast-finetune' trains no detector; one of ['explicit-learned'"),
+    ):  # fmt: skip
+        with pytest.raises(SystemExit):
+            _args(tmp_path, *argv)
+        assert message in capsys.readouterr().err
+
+
+def test_a_segmenter_trained_otherwise_is_refused_not_reused(tmp_path):
+    pytest.importorskip("torch")
+    import dataclasses
+
+    from safeland.agents.detector import SafeGroundNet, SegmenterArch, save_segmenter
+    from safeland.train.segmenter import SegmenterTraining
+
+    net = SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,)))
+    path = tmp_path / "seed0-segmenter.pt"
+    save_segmenter(net, path, {"train_scenes": "urban:0-1"})  # an older file: the defaults
+    plain = bench.TrainJob("urban:0-1", 0, tmp_path, EnvConfig())
+    bench.train_segmenter_file(path, plain, steps=1)  # reused: nothing trained
+    default = SegmenterTraining()
+    toned = dataclasses.replace(
+        default, low_share=0.4, augment=dataclasses.replace(default.augment, gamma=0.5)
+    )
+    job = dataclasses.replace(plain, segmenter_training=toned)
+    with pytest.raises(ConfigError, match=r"trained otherwise \(low_share = 0.3, not 0.4; "
+                       r"augment__gamma = 0.0, not 0.5\)"):  # fmt: skip
+        bench.train_segmenter_file(path, job, steps=1)
+    record = {
+        "train_scenes": "urban:0-1",
+        "augment": dataclasses.asdict(toned.augment),
+        "training": {**dataclasses.asdict(toned), "steps": 1, "threads": 2, "prefetch": False},
+    }
+    save_segmenter(net, path, record)  # threads and prefetch do not change what it learns
+    bench.train_segmenter_file(path, job, steps=1)
+    with pytest.raises(ConfigError, match="augment__gamma = 0.5, not 0.0"):
+        bench.train_segmenter_file(path, plain, steps=1)
+
+
 @pytest.mark.slow
 def test_tiny_explicit_learned_study_runs_then_reuses_everything(tmp_path, monkeypatch, capsys):
     pytest.importorskip("torch")

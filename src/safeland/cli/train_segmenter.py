@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
         changes["steps"] = args.steps
     if args.batch_size is not None:
         changes["batch_size"] = args.batch_size
-    training = _training(args.train, changes)
+    training = segmenter_training(args.train, changes)
     shape = parse_assignments(args.arch, SegmenterArch(), "--arch", "FIELD=VALUE (e.g. stem=32)",
                               exclude=("ceiling",))  # fmt: skip
     train_set = parse_scene_set(args.scene)
@@ -137,9 +137,12 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _training(items: list[str], changes: dict):
-    """The :class:`SegmenterTraining` of ``--steps``/``--batch-size`` (``changes``) and the
-    ``--train FIELD=VALUE`` items, ``augment__FIELD`` setting a field of its augmentation."""
+def segmenter_training(items: list[str], changes: dict | None = None, flag: str = "--train",
+                       reserved: str = "set {key} with --{option}"):  # fmt: skip
+    """The :class:`SegmenterTraining` of ``changes`` (its steps and batch size) and the
+    ``flag FIELD=VALUE`` items, ``augment__FIELD`` setting a field of its augmentation; an
+    item setting steps or batch size is refused, saying where they are set (``reserved``, a
+    template of ``key`` and its ``option``)."""
     import dataclasses
 
     from safeland.cli._assignments import parse_assignments
@@ -149,13 +152,15 @@ def _training(items: list[str], changes: dict):
     for item in items:
         key = item.partition("=")[0].strip()
         if key in ("steps", "batch_size"):
-            raise ConfigError(f"--train {item!r}: set {key} with --{key.replace('_', '-')}")
+            hint = reserved.format(key=key, option=key.replace("_", "-"))
+            raise ConfigError(f"{flag} {item!r}: {hint}")
     default = SegmenterTraining()
-    fields = parse_assignments(items, default, "--train",
+    fields = parse_assignments(items, default, flag,
                                "FIELD=VALUE (e.g. low_share=0.6 or augment__noise=2)",
                                exclude=("steps", "batch_size"))  # fmt: skip
     augment = {k.removeprefix("augment__"): v for k, v in fields.items() if "__" in k}
     plain = {k: v for k, v in fields.items() if "__" not in k}
+    changes = changes or {}
     return SegmenterTraining(
         **plain, **changes, augment=dataclasses.replace(default.augment, **augment)
     )
