@@ -877,6 +877,8 @@ def run_study(args: argparse.Namespace) -> dict:
 def print_tables(args: argparse.Namespace, study: dict) -> None:
     recipe = RECIPES[args.recipe]
     what = "given models" if args.models else f"recipe {recipe.name} ({recipe.description})"
+    if args.segmenter_train and not args.models:
+        what += f", its detector with --segmenter-train {' '.join(args.segmenter_train)}"
     print(f"\nsuccesses of {args.episodes} (Wilson 95 %), scenes FAMILY:{args.eval_scenes}, "
           f"--seed {args.eval_seed}; {what}")  # fmt: skip
     rows = [(job.label, set(fams), e) for job, fams, e in study["models"]]

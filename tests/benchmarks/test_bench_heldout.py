@@ -445,6 +445,28 @@ def test_tiny_explicit_learned_study_runs_then_reuses_everything(tmp_path, monke
 
 
 @pytest.mark.slow
+def test_tiny_study_trains_its_detector_with_the_given_settings(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("torch")
+    from safeland.agents.detector import load_segmenter
+
+    monkeypatch.setitem(bench.RECIPES, "tiny", bench.explicit_learned("tiny", segmenter_steps=2))
+    argv = ["--leave-out", "coast", "--recipe", "tiny", "--families", "meadow", "coast",
+            "--train-seeds", "0-1", "--eval-scenes", "1000-1000", "--episodes", "2",
+            "--env", "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
+            "--segmenter-train", "augment__gamma=0.5", "--segmenter-train", "low_share=0.4",
+            "--out", str(tmp_path)]  # fmt: skip
+    assert bench.main(argv) == 0
+    assert "its detector with --segmenter-train augment__gamma=0.5 low_share=0.4" in (
+        capsys.readouterr().out
+    )
+    meta = load_segmenter(tmp_path / "tiny" / "leave-out-coast" / "seed0-segmenter.pt")[1]
+    assert (meta["augment"]["gamma"], meta["training"]["low_share"], meta["steps"]) == (0.5, 0.4, 2)
+    with pytest.raises(ConfigError, match="augment__gamma = 0.5, not 0.0"):
+        at = argv.index("augment__gamma=0.5")
+        bench.main(argv[: at - 1] + argv[at + 1 :])
+
+
+@pytest.mark.slow
 def test_tiny_study_trains_its_models_as_ray_trials(tmp_path, monkeypatch, capsys):
     pytest.importorskip("ray.tune")
     tiny = bench.fast_finetune("tiny", 256, 128, num_envs=4, batch_size=128, torch_threads=1,
