@@ -421,14 +421,19 @@ def test_a_segmenter_trained_otherwise_is_refused_not_reused(tmp_path):
         bench.train_segmenter_file(path, plain, steps=1)
 
 
+def _tiny_explicit_learned_study(tmp_path, monkeypatch, *extra: str) -> list[str]:
+    """The argv of a tiny leave-coast-out study of a 2-step ``explicit-learned`` recipe."""
+    monkeypatch.setitem(bench.RECIPES, "tiny", bench.explicit_learned("tiny", segmenter_steps=2))
+    return ["--leave-out", "coast", "--recipe", "tiny", "--families", "meadow", "coast",
+            "--train-seeds", "0-1", "--eval-scenes", "1000-1000", "--episodes", "2",
+            "--env", "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
+            *extra, "--out", str(tmp_path)]  # fmt: skip
+
+
 @pytest.mark.slow
 def test_tiny_explicit_learned_study_runs_then_reuses_everything(tmp_path, monkeypatch, capsys):
     pytest.importorskip("torch")
-    monkeypatch.setitem(bench.RECIPES, "tiny", bench.explicit_learned("tiny", segmenter_steps=2))
-    argv = ["--leave-out", "coast", "--recipe", "tiny", "--families", "meadow", "coast",
-            "--train-seeds", "0-1", "--eval-scenes", "1000-1000", "--episodes", "2",
-            "--env", "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
-            "--out", str(tmp_path)]  # fmt: skip
+    argv = _tiny_explicit_learned_study(tmp_path, monkeypatch)
     assert bench.main(argv) == 0
     first = capsys.readouterr().out
     job = tmp_path / "tiny" / "leave-out-coast"
@@ -449,21 +454,18 @@ def test_tiny_study_trains_its_detector_with_the_given_settings(tmp_path, monkey
     pytest.importorskip("torch")
     from safeland.agents.detector import load_segmenter
 
-    monkeypatch.setitem(bench.RECIPES, "tiny", bench.explicit_learned("tiny", segmenter_steps=2))
-    argv = ["--leave-out", "coast", "--recipe", "tiny", "--families", "meadow", "coast",
-            "--train-seeds", "0-1", "--eval-scenes", "1000-1000", "--episodes", "2",
-            "--env", "scene__texels_per_metre=4", "--no-progress", "--no-baselines",
-            "--segmenter-train", "augment__gamma=0.5", "--segmenter-train", "low_share=0.4",
-            "--out", str(tmp_path)]  # fmt: skip
+    argv = _tiny_explicit_learned_study(tmp_path, monkeypatch, "--segmenter-train",
+                                        "low_share=0.4", "--segmenter-train",
+                                        "augment__gamma=0.5")  # fmt: skip
     assert bench.main(argv) == 0
-    assert "its detector with --segmenter-train augment__gamma=0.5 low_share=0.4" in (
+    assert "its detector with --segmenter-train low_share=0.4 augment__gamma=0.5" in (
         capsys.readouterr().out
     )
     meta = load_segmenter(tmp_path / "tiny" / "leave-out-coast" / "seed0-segmenter.pt")[1]
     assert (meta["augment"]["gamma"], meta["training"]["low_share"], meta["steps"]) == (0.5, 0.4, 2)
     with pytest.raises(ConfigError, match="augment__gamma = 0.5, not 0.0"):
-        at = argv.index("augment__gamma=0.5")
-        bench.main(argv[: at - 1] + argv[at + 1 :])
+        bench.main(_tiny_explicit_learned_study(tmp_path, monkeypatch, "--segmenter-train",
+                                                "low_share=0.4"))  # fmt: skip
 
 
 @pytest.mark.slow
