@@ -70,6 +70,50 @@ def test_network_shape_and_mode_independence():
     torch.testing.assert_close(a, net(x, z))  # no normalisation layers
 
 
+def test_relative_inputs_ignore_exposure_and_wide_shade_but_not_colour():
+    from safeland.agents.detector import relative_inputs
+
+    g = torch.Generator().manual_seed(0)
+    image = 0.3 + 0.6 * torch.rand(1, 3, 64, 64, generator=g)
+    shaded = image.clone()
+    shaded[:, :, :, :40] *= 0.3  # a shadow wider than the window over the left part
+    a, b = relative_inputs(image, 9), relative_inputs(shaded, 9)
+    assert a.shape == (1, 4, 64, 64)
+    # inside the shadow, more than half a window from its edge, the luminance channel hardly
+    # changes and the chromaticity a little (the offset that keeps black finite), where the
+    # raw pixels lose 70 % of their light
+    inside = (slice(None), slice(None), slice(None), slice(None, 34))
+    assert (a - b)[:, 3][inside[1:]].abs().max() < 0.05
+    assert (a - b)[inside].abs().mean() < 0.2 * (image - shaded)[inside].abs().mean()
+    assert (a - b)[:, 3, :, 36:38].abs().max() > 0.2  # the shadow's edge shows
+    grey = torch.full((1, 3, 8, 8), 0.5)
+    red = grey.clone()
+    red[:, 0] = 0.9
+    assert relative_inputs(grey, 3)[:, :3].abs().max() < 1e-6
+    assert relative_inputs(red, 3)[:, 0].min() > 0.4
+
+
+def test_relative_inputs_network_round_trips_and_bad_fields_are_named(tmp_path):
+    arch = SegmenterArch(stem=4, width=8, dilations=(1, 2), inputs="relative", window=5)
+    net = SafeGroundNet(arch)
+    assert net.stem[0].in_channels == 5 and SafeGroundNet(SMALL).stem[0].in_channels == 4
+    loaded, _ = load_segmenter(save_segmenter(net, tmp_path / "rel.pt", {}))
+    assert loaded.arch == arch
+    image = np.random.default_rng(2).integers(0, 256, (2, 3, 64, 64), dtype=np.uint8)
+    np.testing.assert_array_equal(
+        net.predict_safe(image, np.array([2.0, 9.0])),
+        loaded.predict_safe(image, np.array([2.0, 9.0])),
+    )
+    for bad, message in (
+        ({"inputs": "hsv"}, r"inputs must be one of \['rgb', 'relative'\], got 'hsv'"),
+        ({"window": 4}, "window must be an odd integer in"),
+        ({"window": 65}, "window must be an odd integer in"),
+        ({"window": True}, "window must be an odd integer in"),
+    ):
+        with pytest.raises(ConfigError, match=message):
+            SegmenterArch(**bad)
+
+
 def test_training_learns_the_checkerboard():
     scene = checkerboard_scene()
     tiny = SegmenterTraining(steps=60, batch_size=32, learning_rate=1e-2, threads=1)
@@ -228,6 +272,7 @@ def test_cli_arch_sets_the_detector_shape_and_refuses_unknown_fields(tmp_path, c
         ("ceiling=3", "no field 'ceiling'"),
         ("depth=3", "no field 'depth'"),
         ("stem=0", "stem must be an integer in"),
+        ("inputs=hsv", "inputs must be one of ['rgb', 'relative']"),
         ("stem", "FIELD=VALUE"),
     ):
         code = main(["train-segmenter", "--scene", "checkerboard", "--out",

@@ -23,12 +23,14 @@ from safeland.config import ConfigError, bound_torch_file
 
 try:
     import torch
+    import torch.nn.functional as F
     from torch import nn
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
     raise ImportError("the learned detector needs torch: pip install 'safeland[sb3]'") from exc
 
 __all__ = [
     "CELL",
+    "INPUTS",
     "SEGMENTER_FORMAT",
     "SafeGroundNet",
     "SegmenterArch",
@@ -36,6 +38,7 @@ __all__ = [
     "camera_note",
     "file_sha256",
     "load_segmenter",
+    "relative_inputs",
     "save_segmenter",
 ]
 
@@ -64,6 +67,15 @@ class SegmenterArch:
     roof may share a colour, not a neighbourhood)."""
     ceiling: float = 25.0
     """Altitude in metres that maps to 1 in the altitude input channel."""
+    inputs: str = "rgb"
+    """What the network sees of the image: ``"rgb"``, the colours as rendered; or
+    ``"relative"``, each pixel's chromaticity (its channels against their mean) and its log
+    luminance less the mean log luminance of the ``window`` x ``window`` pixels around it
+    (:func:`relative_inputs`), so that neither the exposure nor shade wider than the window
+    changes what the network sees, only its edges do."""
+    window: int = 9
+    """Side in pixels (odd) of the neighbourhood ``inputs="relative"`` compares each pixel's
+    luminance with."""
 
     def __post_init__(self) -> None:
         for name, hi in (("stem", 256), ("width", 256)):
@@ -84,6 +96,36 @@ class SegmenterArch:
         c = self.ceiling
         if not (isinstance(c, (int, float)) and math.isfinite(c) and c > 0):
             raise ConfigError(f"SegmenterArch.ceiling must be a finite number > 0, got {c!r}")
+        if self.inputs not in INPUTS:
+            raise ConfigError(
+                f"SegmenterArch.inputs must be one of {list(INPUTS)}, got {self.inputs!r}"
+            )
+        w = self.window
+        if isinstance(w, bool) or not isinstance(w, int) or not (1 <= w <= 63 and w % 2 == 1):
+            raise ConfigError(f"SegmenterArch.window must be an odd integer in [1, 63], got {w!r}")
+
+    @property
+    def image_channels(self) -> int:
+        """Channels the image gives the network: 3 for ``rgb``, 4 for ``relative``."""
+        return INPUTS[self.inputs]
+
+
+INPUTS = {"rgb": 3, "relative": 4}
+"""The values of :attr:`SegmenterArch.inputs` and the image channels each gives."""
+
+
+def relative_inputs(image: torch.Tensor, window: int) -> torch.Tensor:
+    """Shade-invariant inputs of images in [0, 1] ``(B, 3, H, W)`` -> ``(B, 4, H, W)``:
+    chromaticity, each channel less the pixel's mean channel over that mean (0 for grey,
+    the same under any exposure), and log luminance less its mean over the ``window`` x ``window``
+    pixels around (edges replicated), which a shadow or an exposure wider than the window
+    leaves unchanged. The small offsets keep black pixels finite."""
+    lum = image.mean(dim=1, keepdim=True)
+    chroma = (image - lum) / (lum + 1.0 / 64.0)
+    log_lum = torch.log(lum + 1.0 / 64.0)
+    r = window // 2
+    local = F.avg_pool2d(F.pad(log_lum, (r, r, r, r), mode="replicate"), window, stride=1)
+    return torch.cat([chroma, log_lum - local], dim=1)
 
 
 class _Residual(nn.Module):
@@ -110,7 +152,7 @@ class SafeGroundNet(nn.Module):
         self.arch = arch or SegmenterArch()
         a = self.arch
         self.stem = nn.Sequential(
-            nn.Conv2d(4, a.stem, 3, stride=2, padding=1),
+            nn.Conv2d(a.image_channels + 1, a.stem, 3, stride=2, padding=1),
             nn.ReLU(),
             nn.Conv2d(a.stem, a.width, 3, stride=2, padding=1),
             nn.ReLU(),
@@ -122,6 +164,8 @@ class SafeGroundNet(nn.Module):
     def forward(self, image: torch.Tensor, altitude: torch.Tensor) -> torch.Tensor:
         b, _, h, w = image.shape
         z = (altitude.reshape(b, 1, 1, 1) * self.inv_ceiling).expand(b, 1, h, w)
+        if self.arch.inputs == "relative":
+            image = relative_inputs(image, self.arch.window)
         x = self.stem(torch.cat([image, z.to(image.dtype)], dim=1))
         return self.head(self.trunk(x))[:, 0]
 

@@ -36,8 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="FIELD=VALUE",
-        help="detector shape (SegmenterArch): stem, width or dilations, e.g. stem=32 or "
-        "dilations=1,2,4,8,1 (repeatable; default stem=16 width=32 dilations=1,2,4,8)",
+        help="detector shape (SegmenterArch): stem, width, dilations, inputs (rgb or relative: "
+        "chromaticity and luminance against a window x window neighbourhood) or window, e.g. "
+        "stem=32, dilations=1,2,4,8,1 or inputs=relative (repeatable; default stem=16 "
+        "width=32 dilations=1,2,4,8 inputs=rgb window=9)",
     )
     parser.add_argument(
         "--train",
