@@ -454,3 +454,37 @@ def test_shadowed_views_keep_their_targets_and_no_shadows_draw_nothing():
     shaded = sample_views([scene], 32, np.random.default_rng(4), cam, motion, shadows=1.0)
     assert np.array_equal(shaded[1], plain[1]) and np.array_equal(shaded[2], plain[2])
     assert shaded[0].mean() < plain[0].mean()  # darker images, the same poses and targets
+
+
+def test_grained_views_keep_their_targets_and_no_grain_draws_nothing():
+    from safeland.sim.randomization import add_grain
+    from safeland.sim.scenes import family_scene
+
+    scene = family_scene("urban", 0)
+    cam, motion = CameraConfig(), MotionConfig()
+    rng = np.random.default_rng(5)
+    plain = sample_views([scene], 32, rng, cam, motion)
+    after = rng.random()
+    rng = np.random.default_rng(5)
+    again = sample_views([scene], 32, rng, cam, motion, grain=0.0)
+    assert rng.random() == after  # grain off: the generator's draws are as before
+    for a, b in zip(plain, again, strict=True):
+        assert np.array_equal(a, b)
+    grained = sample_views([scene], 32, np.random.default_rng(5), cam, motion, grain=0.3)
+    assert np.array_equal(grained[1], plain[1]) and np.array_equal(grained[2], plain[2])
+
+    def texture(image):  # horizontal log-luminance differences between neighbours
+        lum = np.log(image.astype(np.float64).mean(axis=1) + 4.0)
+        return np.abs(np.diff(lum, axis=2)).mean()
+
+    assert texture(grained[0]) > 1.5 * texture(plain[0])
+    # the light changes, not the colour: the channels keep their ratios
+    image = np.full((64, 3, 16, 16), 50, np.uint8)
+    image[:, 0] = 100  # far below white: no channel clips
+    log_factor = add_grain(image, np.random.default_rng(0), 0.2)
+    assert np.abs(log_factor).max() > 0.1 and np.abs(log_factor).max() < 1.5
+    ratio = image[:, 0].astype(np.float64) / np.maximum(image[:, 1], 1)
+    assert np.abs(ratio - 2.0).max() < 0.05
+    for bad in (-0.1, 1.5, True, "0.2"):
+        with pytest.raises(ConfigError, match="grain must be in"):
+            SegmenterTraining(grain=bad)

@@ -27,6 +27,7 @@ __all__ = [
     "gaussian_kernel",
     "counter_normals",
     "cast_shadows",
+    "add_grain",
 ]
 
 
@@ -255,3 +256,19 @@ def cast_shadows(
     factor = 1.0 - shade[rows][:, None] * (1.0 - kept_rgb[:, :, None, None])
     image[rows] = np.clip(np.rint(image[rows] * factor), 0, 255).astype(np.uint8)
     return shade
+
+
+def add_grain(image: np.ndarray, rng: np.random.Generator, amplitude: float) -> np.ndarray:
+    """Give the frames ``image`` ``(N, 3, H, W)`` uint8, in place, a fine texture of light:
+    each pixel's three channels times ``exp(a * f)``, ``f`` a unit-variance normal field
+    averaged over 3 x 3 pixels (grains of about two pixels) and ``a`` drawn per frame in
+    ``[0, amplitude]``, as a ground of grass, litter and stones looks at a few centimetres
+    per pixel. The colours and the mask stay as they are: a training-time augmentation.
+    Returns the log factor ``(N, H, W)``."""
+    n, _, h, w = image.shape
+    a = rng.uniform(0.0, amplitude, n)
+    field = rng.standard_normal((n, h + 2, w + 2))
+    f = sum(field[:, i : i + h, j : j + w] for i in range(3) for j in range(3)) / 3.0
+    log_factor = a[:, None, None] * f
+    image[:] = np.clip(np.rint(image * np.exp(log_factor)[:, None]), 0, 255).astype(np.uint8)
+    return log_factor

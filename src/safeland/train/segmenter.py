@@ -85,6 +85,12 @@ class SegmenterTraining:
     """Range of the share of the light a cast shadow keeps (of red and green; blue keeps
     more), drawn per view: in clear weather shade is lit by the sky alone, a fraction of
     full sun."""
+    grain: float = 0.0
+    """Largest amplitude of a fine texture of light given to every view before the
+    randomisation (:func:`~safeland.sim.randomization.add_grain`: each pixel's light times
+    ``exp(a f)``, ``a`` drawn per view in ``[0, grain]``); 0 draws nothing. Real ground at
+    a few centimetres per pixel is grainier than the families' safe ground, whose texture
+    is smooth beside their rubble, rocks and crops."""
     threads: int = 1
     """torch threads while training (the renderer runs on one numba thread: its idle OpenMP
     workers spin and starve torch's; measured on the shared 2-core machine, one torch thread
@@ -114,6 +120,9 @@ class SegmenterTraining:
             raise ConfigError(
                 f"SegmenterTraining.prefetch must be true or false, got {self.prefetch!r}"
             )
+        g = self.grain
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not (0.0 <= g <= 1.0):
+            raise ConfigError(f"SegmenterTraining.grain must be in [0, 1], got {g!r}")
         for name in ("low_share", "shadows"):
             value = getattr(self, name)
             if (
@@ -173,13 +182,16 @@ def sample_views(
     augment: RandomizationConfig | None = None,
     shadows: float = 0.0,
     shadow_light: tuple[float, float] = (0.15, 0.45),
+    grain: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``n`` rendered views of ``scenes`` (a sequence of :class:`~safeland.sim.scene.Scene`)
     at random poses: ``image`` ``(n, 3, H, W)`` uint8 (``shadows`` of them shaded, keeping
-    ``shadow_light`` of the light, then all randomised by ``augment``),
+    ``shadow_light`` of the light, all given a grain of amplitude up to ``grain``, then all
+    randomised by ``augment``),
     ``altitude`` ``(n,)`` float32 and the per-cell safe fraction ``(n, H/4, W/4)``."""
     from safeland.sim.camera import render
     from safeland.sim.randomization import (
+        add_grain,
         cast_shadows,
         randomize_images,
         sample_episode_randomization,
@@ -198,6 +210,8 @@ def sample_views(
         safe[rows] = sf
     if shadows > 0.0:
         cast_shadows(image, rng, shadows, light=shadow_light)
+    if grain > 0.0:
+        add_grain(image, rng, grain)
     if augment is not None and augment.enabled:
         draws = [sample_episode_randomization(rng, augment) for _ in range(n)]
         gain = np.stack([d[0] for d in draws])
@@ -278,7 +292,7 @@ def train_segmenter(
         return sample_views(
             scenes, training.batch_size, rng, camera, motion,
             low_share=training.low_share, augment=training.augment, shadows=training.shadows,
-            shadow_light=training.shadow_light,
+            shadow_light=training.shadow_light, grain=training.grain,
         )  # fmt: skip
 
     for step, (image, z, target) in enumerate(_batches(draw, training.steps, training.prefetch), 1):
