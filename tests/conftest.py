@@ -39,6 +39,22 @@ class EngineDouble(Backend):
         return self._sim.render(index)
 
 
+class ConstantDetector:
+    """A landing-site detector that calls every cell safe with probability ``p``."""
+
+    def __init__(self, p: float):
+        self.p = p
+
+    def predict_safe(self, image, altitude):
+        n, _, h, w = image.shape
+        return np.full((n, h // 4, w // 4), self.p, np.float32)
+
+
+@pytest.fixture
+def constant_detector() -> type[ConstantDetector]:
+    return ConstantDetector
+
+
 @pytest.fixture
 def engine_double() -> type[EngineDouble]:
     """The :class:`EngineDouble` class: ``engine_double(config, num_envs)``."""

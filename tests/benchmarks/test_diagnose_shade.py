@@ -15,17 +15,6 @@ diag = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(diag)
 
 
-class _Constant:
-    """A detector that calls every cell safe with probability ``p``."""
-
-    def __init__(self, p):
-        self.p = p
-
-    def predict_safe(self, image, altitude):
-        n, _, h, w = image.shape
-        return np.full((n, h // 4, w // 4), self.p, np.float32)
-
-
 def test_cells_are_classed_by_safety_and_shade_and_edges_left_out():
     image = np.full((1, 3, 8, 8), 200, np.uint8)
     image[:, :, :4, :] = 50  # the top row of cells in shade
@@ -33,16 +22,19 @@ def test_cells_are_classed_by_safety_and_shade_and_edges_left_out():
     np.testing.assert_array_equal(diag.cell_classes(image, target), [[[0, 2], [1, -1]]])
 
 
-def test_statistics_describe_the_rendered_cells_and_every_call():
+def test_statistics_describe_the_rendered_cells_and_every_call(constant_detector):
     from safeland.sim.scenes.checkerboard import checkerboard_scene
 
-    rows = diag.view_statistics([checkerboard_scene()], 16, _Constant(0.9))
+    rows = diag.view_statistics([checkerboard_scene()], 16, constant_detector(0.9))
     assert {r["class"] for r in rows} <= set(diag.CLASSES) and rows
     for r in rows:
         assert r["cells"] > 0 and r["p"] == pytest.approx(0.9) and r["called_safe"] == 1.0
         assert 0.0 <= r["luminance"] <= 1.0 and r["texture"] >= 0.0
         assert r["luminance"] < diag.SHADE if "shade" in r["class"] else r["luminance"] >= 0.45
-    assert diag.view_statistics([checkerboard_scene()], 16, _Constant(0.5))[0]["called_safe"] == 0
+    assert (
+        diag.view_statistics([checkerboard_scene()], 16, constant_detector(0.5))[0]["called_safe"]
+        == 0
+    )
 
 
 def test_real_scenes_load_and_bad_arguments_are_refused(tmp_path):

@@ -15,17 +15,6 @@ diag = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(diag)
 
 
-class _Constant:
-    """A detector that calls every cell safe with probability ``p``."""
-
-    def __init__(self, p):
-        self.p = p
-
-    def predict_safe(self, image, altitude):
-        n, _, h, w = image.shape
-        return np.full((n, h // 4, w // 4), self.p, np.float32)
-
-
 def test_without_the_criterion_a_scene_keeps_its_semantics_and_loses_no_safe_ground():
     scene = family_scene("glacier", 2000)
     semantic = family_scene("glacier", 2000, diag.NO_CRITERION)
@@ -34,9 +23,9 @@ def test_without_the_criterion_a_scene_keeps_its_semantics_and_loses_no_safe_gro
     assert (semantic.safe & ~scene.safe).mean() > 0.02  # glacier's slopes: 4.5 % of it
 
 
-def test_the_cells_it_bins_are_slopes_past_the_limit_and_every_call_is_counted():
-    steep, called = diag.slope_cells("glacier", 2000, 16, _Constant(0.9), CameraConfig())
+def test_the_cells_it_bins_are_slopes_past_the_limit_and_every_call_is_counted(constant_detector):
+    steep, called = diag.slope_cells("glacier", 2000, 16, constant_detector(0.9), CameraConfig())
     assert len(steep) > 100 and called.all()
     assert (steep >= 15.0).mean() > 0.9  # glacier's rejected ground is slopes, not roughness
-    _, none = diag.slope_cells("glacier", 2000, 16, _Constant(0.5), CameraConfig())
+    _, none = diag.slope_cells("glacier", 2000, 16, constant_detector(0.5), CameraConfig())
     assert not none.any()
