@@ -31,7 +31,7 @@ from safeland.config import CameraConfig, MotionConfig, SceneConfig
 from safeland.sim.scenes.files import DESCRIPTOR_SUFFIXES
 from safeland.sim.scenes.make import make_scene
 from safeland.sim.scenes.spec import parse_scene_name, parse_scene_set
-from safeland.train.segmenter import sample_views
+from safeland.train.segmenter import cell_targets, sample_views
 
 SHADE = 0.45
 """Mean cell luminance (of [0, 1]) below which a cell is in shade."""
@@ -40,15 +40,23 @@ FAMILIES = "meadow:0-7,urban:0-7,construction:0-7,glacier:0-7,farmland:0-7,coast
 
 
 def cell_means(x: np.ndarray) -> np.ndarray:
-    """``(N, C, H, W)`` -> the mean of each 4 x 4-pixel cell ``(N, C, H/4, W/4)``."""
+    """``(N, C, H, W)`` -> the mean of each 4 x 4-pixel cell ``(N, C, H/4, W/4)``, channel
+    by channel as the segmenter's targets are averaged (:func:`cell_targets`)."""
     n, c, h, w = x.shape
-    return x.reshape(n, c, h // CELL, CELL, w // CELL, CELL).mean(axis=(3, 5))
+    return cell_targets(np.asarray(x, np.float32).reshape(n * c, h, w)).reshape(
+        n, c, h // CELL, w // CELL
+    )
 
 
-def cell_classes(image: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Class index of each cell ``(N, H/4, W/4)``: 0-3 as :data:`CLASSES`, -1 for a cell on
-    an edge between safe and unsafe ground."""
-    lum = cell_means(image.astype(np.float32).mean(axis=1, keepdims=True) / 255.0)[:, 0]
+def cell_luminance(image: np.ndarray) -> np.ndarray:
+    """Mean luminance in [0, 1] of each cell ``(N, H/4, W/4)`` of uint8 images."""
+    return cell_means(image.astype(np.float32).mean(axis=1, keepdims=True) / 255.0)[:, 0]
+
+
+def cell_classes(lum: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Class index of each cell ``(N, H/4, W/4)`` of cell luminance ``lum`` and safe fraction
+    ``target``: 0-3 as :data:`CLASSES`, -1 for a cell on an edge between safe and unsafe
+    ground."""
     out = np.full(target.shape, -1, np.int64)
     shade = lum < SHADE
     out[(target >= 0.99) & shade] = 0
@@ -67,9 +75,9 @@ def view_statistics(scenes, views: int, net, seed: int = 0) -> list[dict]:
     chroma = cell_means(rel[:, :3])
     n, _, h, w = rel.shape
     texture = rel[:, 3].reshape(n, h // CELL, CELL, w // CELL, CELL).std(axis=(2, 4))
-    lum = cell_means(image.astype(np.float32).mean(axis=1, keepdims=True) / 255.0)[:, 0]
+    lum = cell_luminance(image)
     p = net.predict_safe(image, z)
-    kind = cell_classes(image, target)
+    kind = cell_classes(lum, target)
     rows = []
     for k, name in enumerate(CLASSES):
         m = kind == k

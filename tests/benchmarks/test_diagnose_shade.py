@@ -19,7 +19,9 @@ def test_cells_are_classed_by_safety_and_shade_and_edges_left_out():
     image = np.full((1, 3, 8, 8), 200, np.uint8)
     image[:, :, :4, :] = 50  # the top row of cells in shade
     target = np.array([[[1.0, 0.0], [1.0, 0.5]]], np.float32)
-    np.testing.assert_array_equal(diag.cell_classes(image, target), [[[0, 2], [1, -1]]])
+    lum = diag.cell_luminance(image)
+    np.testing.assert_allclose(lum, [[[50 / 255, 50 / 255], [200 / 255, 200 / 255]]], rtol=1e-6)
+    np.testing.assert_array_equal(diag.cell_classes(lum, target), [[[0, 2], [1, -1]]])
 
 
 def test_statistics_describe_the_rendered_cells_and_every_call(constant_detector):

@@ -119,10 +119,11 @@ def relative_inputs(image: torch.Tensor, window: int) -> torch.Tensor:
     chromaticity, each channel less the pixel's mean channel over that mean (0 for grey,
     the same under any exposure), and log luminance less its mean over the ``window`` x ``window``
     pixels around (edges replicated), which a shadow or an exposure wider than the window
-    leaves unchanged. The small offsets keep black pixels finite."""
+    leaves unchanged."""
     lum = image.mean(dim=1, keepdim=True)
-    chroma = (image - lum) / (lum + 1.0 / 64.0)
-    log_lum = torch.log(lum + 1.0 / 64.0)
+    dark = 1.0 / 64.0  # the offset that keeps black finite
+    chroma = (image - lum) / (lum + dark)
+    log_lum = torch.log(lum + dark)
     r = window // 2
     local = F.avg_pool2d(F.pad(log_lum, (r, r, r, r), mode="replicate"), window, stride=1)
     return torch.cat([chroma, log_lum - local], dim=1)
