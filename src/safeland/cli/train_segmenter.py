@@ -47,9 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="FIELD=VALUE",
         help="a training field (SegmenterTraining) other than steps and batch size, e.g. "
-        "low_share=0.6, learning_rate=1e-3, or the view augmentation's augment__noise=2, "
-        "augment__blur=0.5, augment__gamma=0.5 (repeatable; default low_share=0.3, augment "
-        "exposure=0.7 colour=0.2 noise=6 blur=1.2, no gamma, saturation or contrast)",
+        "low_share=0.6, learning_rate=1e-3, shadows=0.5, grain=0.2, or the view "
+        "augmentation's augment__noise=2, augment__blur=0.5, augment__gamma=0.5 (repeatable; "
+        "default low_share=0.3, no shadows or grain, augment exposure=0.7 colour=0.2 noise=6 "
+        "blur=1.2, no gamma, saturation or contrast)",
     )
     parser.add_argument(
         "--workers",
