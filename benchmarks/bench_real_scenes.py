@@ -55,12 +55,13 @@ AGENTS = (
 OUTCOMES = ("collision", "unsafe-landing", "timeout")
 
 
-def scene_files(folder: Path) -> list[Path]:
-    """The scene descriptors (``*.json``, ``*.yaml``, ``*.yml``) of ``folder``, by name."""
+def scene_files(folder: Path, flag: str = "--scenes") -> list[Path]:
+    """The scene descriptors (``*.json``, ``*.yaml``, ``*.yml``) of ``folder``, by name; none
+    is an error naming ``flag``, the option that gave the folder."""
     found = sorted(p for p in folder.iterdir() if p.suffix in DESCRIPTOR_SUFFIXES)
     if not found:
         raise ConfigError(
-            f"--scenes: no scene file ({', '.join(DESCRIPTOR_SUFFIXES)}) in {str(folder)!r}"
+            f"{flag}: no scene file ({', '.join(DESCRIPTOR_SUFFIXES)}) in {str(folder)!r}"
         )
     return found
 

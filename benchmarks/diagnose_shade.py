@@ -26,9 +26,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from safeland.agents.detector import CELL, load_segmenter, relative_inputs
-from safeland.config import CameraConfig, MotionConfig, SceneConfig
-from safeland.sim.scenes.files import DESCRIPTOR_SUFFIXES
+from bench_real_scenes import (  # the real scenes, listed as that study lists them
+    SCENES,
+    scene_files,
+)
+from safeland.agents.detector import CELL, SegmenterArch, load_segmenter, relative_inputs
+from safeland.config import CameraConfig, ConfigError, MotionConfig, SceneConfig
 from safeland.sim.scenes.make import make_scene
 from safeland.sim.scenes.spec import parse_scene_name, parse_scene_set
 from safeland.train.segmenter import cell_targets, sample_views
@@ -71,7 +74,7 @@ def view_statistics(scenes, views: int, net, seed: int = 0) -> list[dict]:
     chromaticity, texture and the detector's calls (absent for a class with no cell)."""
     camera, motion = CameraConfig(), MotionConfig()
     image, z, target = sample_views(scenes, views, np.random.default_rng(seed), camera, motion)
-    rel = relative_inputs(torch.from_numpy(image).float() / 255.0, 9).numpy()
+    rel = relative_inputs(torch.from_numpy(image).float() / 255.0, SegmenterArch().window).numpy()
     chroma = cell_means(rel[:, :3])
     n, _, h, w = rel.shape
     texture = rel[:, 3].reshape(n, h // CELL, CELL, w // CELL, CELL).std(axis=(2, 4))
@@ -93,11 +96,9 @@ def view_statistics(scenes, views: int, net, seed: int = 0) -> list[dict]:
 
 
 def real_scenes(folder: Path) -> list:
-    """The file scenes of ``folder`` (their descriptors), loaded as the env loads them."""
-    paths = sorted(p for p in folder.iterdir() if p.suffix in DESCRIPTOR_SUFFIXES)
-    if not paths:
-        raise SystemExit(f"--real: no scene descriptor in {str(folder)!r}")
-    return [make_scene(SceneConfig(name=str(p))) for p in paths]
+    """The file scenes of ``folder`` (their descriptors, as the real-scene benchmark lists
+    them), loaded as the env loads them."""
+    return [make_scene(SceneConfig(name=str(p))) for p in scene_files(folder, "--real")]
 
 
 def family_sets(spec: str) -> dict[str, list]:
@@ -129,7 +130,7 @@ def table(sets: dict[str, list], views: int, net) -> str:
 def main(argv: list[str] | None = None) -> str:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--segmenter", default=str(files("safeland") / "data/segmenter-scenes-64.pt"))
-    ap.add_argument("--real", type=Path, default=Path(__file__).parent / "real_scenes")
+    ap.add_argument("--real", type=Path, default=SCENES, help="folder of real scene files")
     ap.add_argument("--scenes", default=FAMILIES, help=f"family scenes (default {FAMILIES})")
     ap.add_argument("--views", type=int, default=512, help="views per set (default 512)")
     args = ap.parse_args(argv)
@@ -138,7 +139,11 @@ def main(argv: list[str] | None = None) -> str:
     if not args.real.is_dir():
         ap.error(f"--real: {str(args.real)!r} is not a folder")
     net, _ = load_segmenter(args.segmenter)
-    sets = {"real": real_scenes(args.real), **family_sets(args.scenes)}
+    try:
+        real = real_scenes(args.real)
+    except ConfigError as err:
+        ap.error(str(err))
+    sets = {"real": real, **family_sets(args.scenes)}
     text = table(sets, args.views, net)
     print(text, flush=True)
     return text

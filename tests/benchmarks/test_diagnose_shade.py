@@ -2,17 +2,25 @@
 texture and the detector's calls are measured on what was rendered."""
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+from safeland.config import ConfigError
 
 pytest.importorskip("torch")
 
 _PATH = Path(__file__).resolve().parents[2] / "benchmarks" / "diagnose_shade.py"
 _spec = importlib.util.spec_from_file_location("diagnose_shade", _PATH)
 diag = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(diag)
+# run as a script, it imports its sibling bench_real_scenes from its own folder
+sys.path.insert(0, str(_PATH.parent))
+try:
+    _spec.loader.exec_module(diag)
+finally:
+    sys.path.remove(str(_PATH.parent))
 
 
 def test_cells_are_classed_by_safety_and_shade_and_edges_left_out():
@@ -41,7 +49,7 @@ def test_statistics_describe_the_rendered_cells_and_every_call(constant_detector
 
 def test_real_scenes_load_and_bad_arguments_are_refused(tmp_path):
     assert len(diag.real_scenes(_PATH.parent / "real_scenes")) == 11
-    with pytest.raises(SystemExit, match="no scene descriptor"):
+    with pytest.raises(ConfigError, match="--real: no scene file"):
         diag.real_scenes(tmp_path)
     with pytest.raises(SystemExit, match="not a family scene"):
         diag.family_sets("checkerboard")
