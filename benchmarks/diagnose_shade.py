@@ -30,7 +30,13 @@ from bench_real_scenes import (  # the real scenes, listed as that study lists t
     SCENES,
     scene_files,
 )
-from safeland.agents.detector import CELL, SegmenterArch, load_segmenter, relative_inputs
+from safeland.agents.detector import (
+    CELL,
+    SegmenterArch,
+    SegmenterFileError,
+    load_segmenter,
+    relative_inputs,
+)
 from safeland.config import CameraConfig, ConfigError, MotionConfig, SceneConfig
 from safeland.sim.scenes.make import make_scene
 from safeland.sim.scenes.spec import parse_scene_name, parse_scene_set
@@ -138,12 +144,11 @@ def main(argv: list[str] | None = None) -> str:
         ap.error(f"--views must be >= 1, got {args.views}")
     if not args.real.is_dir():
         ap.error(f"--real: {str(args.real)!r} is not a folder")
-    net, _ = load_segmenter(args.segmenter)
     try:
-        real = real_scenes(args.real)
-    except ConfigError as err:
+        net, _ = load_segmenter(args.segmenter)
+        sets = {"real": real_scenes(args.real), **family_sets(args.scenes)}
+    except (ConfigError, SegmenterFileError) as err:
         ap.error(str(err))
-    sets = {"real": real, **family_sets(args.scenes)}
     text = table(sets, args.views, net)
     print(text, flush=True)
     return text

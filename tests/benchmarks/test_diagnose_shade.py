@@ -40,15 +40,26 @@ def test_statistics_describe_the_rendered_cells_and_every_call(constant_detector
     for r in rows:
         assert r["cells"] > 0 and r["p"] == pytest.approx(0.9) and r["called_safe"] == 1.0
         assert 0.0 <= r["luminance"] <= 1.0 and r["texture"] >= 0.0
-        assert r["luminance"] < diag.SHADE if "shade" in r["class"] else r["luminance"] >= 0.45
+        assert (
+            r["luminance"] < diag.SHADE if "shade" in r["class"] else r["luminance"] >= diag.SHADE
+        )
     assert (
         diag.view_statistics([checkerboard_scene()], 16, constant_detector(0.5))[0]["called_safe"]
         == 0
     )
 
 
-def test_real_scenes_load_and_bad_arguments_are_refused(tmp_path):
+def test_real_scenes_load_and_bad_arguments_are_refused(tmp_path, capsys):
     assert len(diag.real_scenes(_PATH.parent / "real_scenes")) == 11
+    for argv, message in (
+        (["--segmenter", str(tmp_path / "none.pt")], "does not exist"),
+        (["--scenes", "meadow:x"], "seeds must be an integer"),
+        (["--real", str(tmp_path)], "--real: no scene file"),
+    ):
+        with pytest.raises(SystemExit) as exit_:
+            diag.main(argv)
+        assert exit_.value.code == 2
+        assert message in capsys.readouterr().err
     with pytest.raises(ConfigError, match="--real: no scene file"):
         diag.real_scenes(tmp_path)
     with pytest.raises(SystemExit, match="not a family scene"):
