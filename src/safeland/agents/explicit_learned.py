@@ -18,12 +18,25 @@ import numpy as np
 from safeland.agents.explicit_lsd import ExplicitLSDAgent
 from safeland.config import CameraConfig, EnvConfig, MotionConfig
 
-__all__ = ["ExplicitLearnedAgent"]
+__all__ = ["ExplicitLearnedAgent", "SAFE_LEVEL"]
+
+SAFE_LEVEL = 0.7
+"""The detector's predicted safe fraction from which a cell counts as safe ground.
+
+A detector's probabilities are not the true mask's fractions: on ground unlike its training
+the shipped one rates safe and unsafe ground alike near 0.5 (sunlit real ground 0.45, sunlit
+crowns 0.32), so a cell at 0.5 is not one it trusts. With the planner's patience bounded, a
+stricter level costs no timeouts (once patience runs out the level relaxes to the best ground
+it sees), and on the shipped detector 0.6-0.8 land more of the families' validation seeds
+(2000-2049) than 0.5 (254/300): 267, 263, 261; 0.3 lands 245, 0.9 256. 0.7 was kept: the
+validation plateau's middle, and of its levels the most on the real orthophotos
+(README, "Real orthophotos"). Until this constant the level was 0.5."""
 
 
 class ExplicitLearnedAgent(ExplicitLSDAgent):
     """Plan like explicit-lsd on the detector's predicted safe probability per 4 x 4-pixel
-    cell (a cell counts as safe at probability >= ``safe_level``), with its bounded patience
+    cell (a cell counts as safe at probability >= ``safe_level``, :data:`SAFE_LEVEL` by
+    default), with its bounded patience
     (:class:`~safeland.agents.explicit_lsd.ExplicitLSDAgent`): what keeps a detector that
     rates unfamiliar ground low from searching until the time limit."""
 
@@ -35,7 +48,7 @@ class ExplicitLearnedAgent(ExplicitLSDAgent):
         segmenter: str | Path,
         camera: CameraConfig | None = None,
         motion: MotionConfig | None = None,
-        safe_level: float = 0.5,
+        safe_level: float = SAFE_LEVEL,
         seed: int | None = None,
         patience: int | None = 60,
         relax_per_step: float = 0.05,

@@ -37,6 +37,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "the --segmenter file's predicted mask (explicit-learned: images and altitude only, "
         "so the student can match it)",
     )
+    parser.add_argument(
+        "--teacher-level",
+        type=float,
+        default=None,
+        metavar="LEVEL",
+        help="the teacher planner's safe level in (0, 1]: a cell counts as safe from this "
+        "fraction (default: the planner's own, 0.5 of the true mask for explicit-lsd, 0.7 "
+        "of the predicted one for explicit-learned)",
+    )
     parser.add_argument("--iterations", type=int, default=None, help="DAgger rounds (24)")
     parser.add_argument(
         "--steps-per-iteration", type=int, default=None, help="steps of every env per round (128)"
@@ -87,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
         schedule=DistillConfig(**schedule),
         segmenter=args.segmenter,
         teacher=args.teacher,
+        teacher_level=args.teacher_level,
         progress=not args.no_progress,
         command=["safeland", "distill", *sys.argv[2:]],
     )

@@ -301,15 +301,18 @@ def _report(i: int, schedule: DistillConfig, row: dict) -> None:
     )
 
 
-def _make_teacher(name: str, env_config: EnvConfig, segmenter: str | None):
-    """The agent :func:`distill` copies: ``name`` is one of :data:`TEACHERS`."""
+def _make_teacher(name: str, env_config: EnvConfig, segmenter: str | None, level: float | None):
+    """The agent :func:`distill` copies: ``name`` is one of :data:`TEACHERS`, planning at
+    safe level ``level`` (None: the planner's own default)."""
+    kwargs = {} if level is None else {"safe_level": level, "min_level": min(level, 0.05)}
     if name == "explicit-lsd":
         from safeland.agents.explicit_lsd import ExplicitLSDAgent
 
-        return ExplicitLSDAgent.from_config(env_config)
+        return ExplicitLSDAgent(camera=env_config.camera, motion=env_config.motion, **kwargs)
     from safeland.agents.explicit_learned import ExplicitLearnedAgent
 
-    return ExplicitLearnedAgent.from_file(segmenter, env_config)
+    return ExplicitLearnedAgent(segmenter, camera=env_config.camera, motion=env_config.motion,
+                                **kwargs)  # fmt: skip
 
 
 def _rounds(model, venv, teacher, seed, schedule, save, progress) -> tuple[int, float]:
@@ -352,11 +355,15 @@ def distill(
     schedule: DistillConfig | None = None,
     segmenter: str | None = None,
     teacher: str = "explicit-lsd",
+    teacher_level: float | None = None,
     progress: bool = True,
     command: list[str] | None = None,
 ) -> DistillResult:
     """Distil ``teacher`` (one of :data:`TEACHERS`; ``"explicit-learned"`` plans on the
-    ``segmenter`` file's mask) into ``preset``'s policy on ``config``'s scenes; write run dir
+    ``segmenter`` file's mask; ``teacher_level`` its planner's safe level, None for the
+    planner's default: 0.5 of the true mask for explicit-lsd,
+    :data:`~safeland.agents.explicit_learned.SAFE_LEVEL` for explicit-learned) into
+    ``preset``'s policy on ``config``'s scenes; write run dir
     ``out`` (``run.json``, ``model.zip``, the latest student after every round). ``out`` must
     not exist or be empty; nothing is written when the student or the teacher cannot be
     built."""
@@ -372,6 +379,12 @@ def distill(
             "teacher 'explicit-learned' plans on a learned detector's mask: give its file "
             "(--segmenter FILE.pt)"
         )
+    if teacher_level is not None and not (
+        isinstance(teacher_level, (int, float))
+        and not isinstance(teacher_level, bool)
+        and 0.0 < teacher_level <= 1.0
+    ):
+        raise ConfigError(f"teacher_level must be a number in (0, 1], got {teacher_level!r}")
     out = Path(out)
     if out.exists() and any(out.iterdir()):
         raise FileExistsError(f"--out {str(out)!r} is not empty; choose another folder")
@@ -380,10 +393,11 @@ def distill(
     if cache_note is not None:
         print(f"safeland distill: note: {cache_note}", file=sys.stderr)
     model, encoder, note = _build_student(preset, env_config, seed, segmenter)
-    planner = _make_teacher(teacher, env_config, segmenter)
+    planner = _make_teacher(teacher, env_config, segmenter, teacher_level)
     record = _run_record(
         preset, env_config, seed, schedule, encoder, note, segmenter, teacher, command
     )
+    record["teacher_safe_level"] = planner.safe_level
     out.mkdir(parents=True, exist_ok=True)
     _write_json(out / RUN_FILE, record)
 
