@@ -92,6 +92,9 @@ def test_distill_copies_the_planner_on_a_learned_detector(tmp_path):
             progress=False)  # fmt: skip
     record = json.loads((out / "run.json").read_text())
     assert record["teacher"] == "explicit-learned" and len(record["rounds"]) == 3
+    from safeland.agents.explicit_learned import SAFE_LEVEL
+
+    assert record["teacher_safe_level"] == SAFE_LEVEL  # the planner's own default
     # The student reads the detector's output, and so does the teacher: the labels are a
     # function of what the student sees, so a round's data can be fitted.
     assert record["rounds"][-1]["loss"] < record["rounds"][0]["loss"]
@@ -103,6 +106,24 @@ def test_distill_refuses_a_teacher_it_cannot_build(tmp_path):
     with pytest.raises(ConfigError, match="explicit-lsd, explicit-learned"):
         distill(TINY, tmp_path / "b", schedule=SCHEDULE, teacher="oracle")
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    for bad in (0.0, 1.5, float("nan"), True):
+        with pytest.raises(ConfigError, match=r"teacher_level must be a number in \(0, 1\]"):
+            distill(TINY, tmp_path / "c", schedule=SCHEDULE, teacher_level=bad)
+    assert not (tmp_path / "c").exists()
+
+
+def test_distill_teacher_level_sets_the_copied_planners_level(tmp_path):
+    out = tmp_path / "run"
+    code = main(["distill", "--preset", "fast", "--hp", "num_envs=4", "--hp", "batch_size=32",
+                 "--hp", "torch_threads=1", "--iterations", "1", "--steps-per-iteration", "4",
+                 "--teacher-level", "0.25", "--out", str(out), "--no-progress"])  # fmt: skip
+    assert code == 0
+    assert json.loads((out / "run.json").read_text())["teacher_safe_level"] == 0.25
+    from safeland.train.distill import _make_teacher
+    from safeland.config import EnvConfig
+
+    assert _make_teacher("explicit-lsd", EnvConfig(), None, None).safe_level == 0.5
+    assert _make_teacher("explicit-lsd", EnvConfig(), None, 0.02).min_level == 0.02
 
 
 def test_a_teacher_on_the_students_detector_serves_both_with_one_pass(tmp_path):

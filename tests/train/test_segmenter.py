@@ -411,6 +411,31 @@ def test_explicit_learned_plans_in_the_world_frame_too(tmp_path):
     assert env.action_space.contains(int(action))
 
 
+def test_explicit_learned_counts_a_cell_safe_from_its_safe_level(tmp_path):
+    from safeland.agents.explicit_learned import SAFE_LEVEL, ExplicitLearnedAgent
+    from safeland.config import EnvConfig
+
+    seg = save_segmenter(SafeGroundNet(SMALL), tmp_path / "seg.pt", {})
+    cfg = EnvConfig()
+
+    class Rated:  # a detector that rates one off-centre patch at 0.6, the rest at 0.1
+        def predict_safe(self, image, altitude):
+            p = np.full((len(image), 16, 16), 0.1, dtype=np.float32)
+            p[:, 6:10, 12:16] = 0.6
+            return p
+
+    obs = {"image": np.zeros((1, 3, 64, 64), np.uint8), "altitude": np.array([[10.0]])}
+    moves = {}
+    for level in (SAFE_LEVEL, 0.5):
+        agent = ExplicitLearnedAgent(seg, camera=cfg.camera, motion=cfg.motion,
+                                     safe_level=level)  # fmt: skip
+        agent.net = Rated()
+        dx, rest = divmod(int(agent.act(obs, 1)[0]), 9)
+        moves[level] = (dx - 1, rest % 3 - 1)  # (x move, altitude move)
+    assert SAFE_LEVEL > 0.6 and moves[SAFE_LEVEL] == (0, 1)  # nothing it trusts: climb
+    assert moves[0.5] == (1, 0)  # the patch counts: fly right toward it
+
+
 def test_segmenter_features_memo_overflow_mid_batch():
     from safeland.train.extractors import SegmenterFeatures
 
