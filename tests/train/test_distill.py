@@ -119,8 +119,8 @@ def test_distill_teacher_level_sets_the_copied_planners_level(tmp_path):
                  "--teacher-level", "0.25", "--out", str(out), "--no-progress"])  # fmt: skip
     assert code == 0
     assert json.loads((out / "run.json").read_text())["teacher_safe_level"] == 0.25
-    from safeland.train.distill import _make_teacher
     from safeland.config import EnvConfig
+    from safeland.train.distill import _make_teacher
 
     assert _make_teacher("explicit-lsd", EnvConfig(), None, None).safe_level == 0.5
     assert _make_teacher("explicit-lsd", EnvConfig(), None, 0.02).min_level == 0.02
