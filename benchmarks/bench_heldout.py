@@ -80,7 +80,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from safeland.agents import EXPLICIT_LEARNED
+from safeland.agents import EXPLICIT_LEARNED, planned_safe_level
 from safeland.cli._assignments import parse_env_overrides
 from safeland.cli._evaluation_args import patience_setting
 from safeland.cli.train_segmenter import segmenter_training
@@ -594,11 +594,13 @@ def reuse_summary(
     ev: Evaluation, args: argparse.Namespace, flown: EnvConfig | None = None
 ) -> dict | None:
     """``ev``'s recorded summary if its ``summary.json`` exists and, for a model file, records
-    that file (None otherwise); ConfigError when it was recorded for other scenes, episodes,
-    seed, action mode, patience or, given ``flown``, env config
+    that file, and for a planner the safe level it plans at (None otherwise); ConfigError
+    when it was recorded for other scenes, episodes, seed, action mode, patience or, given
+    ``flown``, env config
     (:func:`~safeland.evaluation.results.recorded_summary`)."""
     return recorded_summary(ev.out, ev.agent, ev.scene, args.episodes, args.eval_seed,
-                            ev.deterministic, ev.patience, flown)  # fmt: skip
+                            ev.deterministic, ev.patience, flown,
+                            planned_safe_level(ev.agent))  # fmt: skip
 
 
 def run_evaluation(ev: Evaluation, args: argparse.Namespace, config: EnvConfig) -> dict:

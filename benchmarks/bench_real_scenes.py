@@ -33,7 +33,7 @@ import sys
 from importlib.resources import files
 from pathlib import Path
 
-from safeland.agents import EXPLICIT_LEARNED
+from safeland.agents import EXPLICIT_LEARNED, planned_safe_level
 from safeland.cli._assignments import parse_env_overrides
 from safeland.cli._evaluation_args import agent_specs, patience_setting
 from safeland.config import NO_PATIENCE, ConfigError, EnvConfig, EvaluationConfig
@@ -76,7 +76,8 @@ def agent_name(spec: str) -> str:
 
 def evaluation_summary(agent: str, scene: Path, out: Path, args, config: EnvConfig) -> dict:
     """The summary of ``agent`` on ``scene``: reused from ``out`` when it was flown with the
-    same model file, episodes and env config, or flown and written there."""
+    same model file, episodes, env config and, for a planner, safe level, or flown and
+    written there."""
     from safeland.agents import make_agent, with_patience
     from safeland.evaluation import evaluate
     from safeland.evaluation.results import write_result
@@ -89,7 +90,8 @@ def evaluation_summary(agent: str, scene: Path, out: Path, args, config: EnvConf
     built = make_agent(agent, cfg)
     flown = flown_config(with_patience(built, ev.patience), cfg, ev)
     summary = recorded_summary(out, agent, cfg.scene.name, args.episodes, args.seed,
-                               deterministic, args.patience, flown)  # fmt: skip
+                               deterministic, args.patience, flown,
+                               planned_safe_level(agent))  # fmt: skip
     if summary is None:
         result = evaluate(built, cfg, ev, progress=False)
         write_result(result, out, overwrite=True)

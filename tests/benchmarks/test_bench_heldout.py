@@ -162,6 +162,12 @@ def test_recorded_evaluations_are_reused_only_when_they_match(tmp_path):
     assert bench.reuse_summary(ev_seg, args) is None  # no segmenter (yet)
     seg.write_text("x")
     os.utime(seg, (0, 0))
+    assert bench.reuse_summary(ev_seg, args) is None  # recorded before levels: at 0.5
+    from safeland.agents.explicit_learned import SAFE_LEVEL
+
+    summary["safe_level"] = SAFE_LEVEL  # the planner's level now
+    (ev.out / "summary.json").write_text(json.dumps(summary))
+    os.utime(ev.out / "summary.json", (1, 1))
     assert bench.reuse_summary(ev_seg, args) == summary
     os.utime(seg, None)
     assert bench.reuse_summary(ev_seg, args) is None  # trained again since

@@ -129,3 +129,32 @@ def test_a_segmenters_evaluation_is_reused_only_for_that_file(tmp_path):
         fh.write(b"\0")
     os.utime(seg, (0, 0))
     assert recorded_summary(*again) is None
+
+
+def test_a_planners_evaluation_records_its_safe_level_and_is_reused_only_at_it(tmp_path):
+    import json
+    import shutil
+    from importlib.resources import files
+
+    from safeland.agents import make_agent, planned_safe_level
+    from safeland.agents.explicit_learned import SAFE_LEVEL
+    from safeland.evaluation.results import LEVEL_BEFORE_RECORDED, recorded_summary
+
+    seg = tmp_path / "seg.pt"
+    shutil.copy(files("safeland") / "data" / "segmenter-scenes-64.pt", seg)
+    spec, cfg = f"explicit-learned:{seg}", EnvConfig().replace(task__max_steps=20)
+    assert planned_safe_level(spec) == SAFE_LEVEL
+    assert planned_safe_level("explicit-lsd") == 0.5 and planned_safe_level("just-land") is None
+    ev = EvaluationConfig(episodes=1)
+    out = write_result(evaluate(make_agent(spec, cfg), cfg, ev, progress=False), tmp_path / "e")
+    assert read_summary(out)["safe_level"] == SAFE_LEVEL
+    again = (out, spec, "checkerboard", 1, 0, True, None, None)
+    assert recorded_summary(*again, SAFE_LEVEL) is not None
+    assert recorded_summary(*again, 0.5) is None  # flown at another level: fly it again
+    summary = json.loads((out / "summary.json").read_text())
+    del summary["safe_level"]  # a record from before the level was recorded: flown at 0.5
+    (out / "summary.json").write_text(json.dumps(summary))
+    assert recorded_summary(*again, LEVEL_BEFORE_RECORDED) is not None
+    assert recorded_summary(*again, SAFE_LEVEL) is None
+    just = write_result(evaluate(make_agent("just-land"), cfg, ev, progress=False), tmp_path / "j")
+    assert read_summary(just)["safe_level"] is None

@@ -37,6 +37,7 @@ __all__ = [
     "agent_model_file",
     "deployed_patience",
     "make_agent",
+    "planned_safe_level",
     "recorded_patience",
     "with_patience",
 ]
@@ -69,6 +70,20 @@ def agent_model_file(spec: str | Path) -> Path | None:
     if text in AGENTS or text in CONTINUOUS_AGENTS:
         return None
     return Path(text.removeprefix(EXPLICIT_LEARNED))
+
+
+def planned_safe_level(spec: str | Path) -> float | None:
+    """The safe level the agent ``spec`` of :func:`make_agent` plans at (``safe_level``, as
+    an evaluation records it): explicit-lsd's 0.5 of the true mask, explicit-learned's
+    :data:`~safeland.agents.explicit_learned.SAFE_LEVEL`; None for an agent without one."""
+    text = str(spec)
+    if text == "explicit-lsd":
+        return ExplicitLSDAgent().safe_level
+    if text.startswith(EXPLICIT_LEARNED):
+        from safeland.agents.explicit_learned import SAFE_LEVEL
+
+        return SAFE_LEVEL
+    return None
 
 
 def make_agent(

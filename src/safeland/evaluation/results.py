@@ -242,6 +242,11 @@ def read_summary(directory: str | Path) -> dict[str, Any]:
     return summary
 
 
+LEVEL_BEFORE_RECORDED = 0.5
+"""The safe level every explicit planner flew at before summaries recorded it (``safe_level``):
+a summary without the key is of a planner at 0.5."""
+
+
 def recorded_summary(
     directory: str | Path,
     agent: str,
@@ -251,11 +256,15 @@ def recorded_summary(
     deterministic: bool,
     patience: int | str | None = None,
     config: EnvConfig | None = None,
+    safe_level: float | None = None,
 ) -> dict[str, Any] | None:
     """The summary an evaluation of ``agent`` recorded in ``directory``, to reuse instead of
     flying it again: None when there is none, or when ``agent``'s model file (a policy or a
     segmenter) is missing or is not the file it recorded (its ``model_sha256``; for a summary
-    without one, a file newer than it: trained again since). ConfigError when it was
+    without one, a file newer than it: trained again since), or when ``safe_level`` (the
+    level an explicit planner would fly at, its ``safe_level``; None for other agents) is not
+    the level it recorded (a summary without one: :data:`LEVEL_BEFORE_RECORDED`). ConfigError
+    when it was
     recorded for another scene set, episode count, seed, action mode or patience (the setting
     as the evaluation records it, a model's deployed bound for None:
     :func:`~safeland.agents.recorded_patience`), or, given ``config`` (the env config the
@@ -278,6 +287,10 @@ def recorded_summary(
             return None
         if not isinstance(sha256, str) and model.stat().st_mtime > path.stat().st_mtime:
             return None
+    if safe_level is not None:
+        level = summary.get("safe_level", LEVEL_BEFORE_RECORDED)
+        if not isinstance(level, (int, float)) or float(level) != float(safe_level):
+            return None  # flown at another level: fly it again
     recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"),
                 summary.get("deterministic", True), summary.get("patience"))  # fmt: skip
     wanted = (scene, episodes, seed, deterministic, recorded_patience(agent, patience))
@@ -422,6 +435,7 @@ def read_result(directory: str | Path) -> EvaluationResult:
         offsets=offsets,
         backend=backend,
         model_sha256=summary.get("model_sha256"),
+        safe_level=summary.get("safe_level"),
     )
 
 

@@ -175,6 +175,10 @@ class EvaluationResult:
     """SHA-256 of the file the agent was loaded from (a policy ``.zip``, an
     ``explicit-learned`` segmenter ``.pt``; the agent's ``sha256``), None for a built-in
     agent: what a study checks before it reuses the evaluation."""
+    safe_level: float | None = None
+    """The safe level an explicit planner flew at (its ``safe_level``: a cell of its map
+    counts as safe from it), None for any other agent: a study re-flies a planner's
+    evaluation recorded at another level."""
 
     @property
     def num_episodes(self) -> int:
@@ -228,6 +232,7 @@ class EvaluationResult:
             "deterministic": self.evaluation.deterministic,
             "patience": self.evaluation.patience,
             "model_sha256": self.model_sha256,
+            "safe_level": self.safe_level,
             "early_termination": bool(self.config.task.early_termination),
             "safeland_version": __version__,
             **(
@@ -310,8 +315,10 @@ class _Run:
         episodes["scene"] = episodes["scene"].astype(str)
         offsets = np.concatenate([[0], np.cumsum(episodes["steps"])]).astype(np.int64)
         steps = {f: np.concatenate(v) for f, v in self.step_rows.items()}
+        level = getattr(self.agent, "safe_level", None)
         return EvaluationResult(name, self.env.config, ev, episodes, steps, offsets, elapsed,
-                                self.env.backend.name, sha256)  # fmt: skip
+                                self.env.backend.name, sha256,
+                                None if level is None else float(level))  # fmt: skip
 
 
 def flown_config(agent: Any, config: EnvConfig | None, ev: EvaluationConfig) -> EnvConfig:
