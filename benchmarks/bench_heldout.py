@@ -327,11 +327,21 @@ def explicit_learned(name: str = "explicit-learned", segmenter_steps: int = 2000
 def distill_run(preset, run: Path, job: TrainJob, segmenter: Path, schedule, teacher: str):
     """Distil ``teacher`` into run directory ``run`` on the job's ``segmenter`` unless that
     run finished; an unfinished one is moved aside and started again (a distillation has
-    no checkpoint to resume)."""
+    no checkpoint to resume). ConfigError when the finished run copied the planner at
+    another safe level than ``teacher`` plans at now (a run without one: 0.5)."""
+    from safeland.evaluation.results import LEVEL_BEFORE_RECORDED
     from safeland.train.distill import distill
 
     record = run / "run.json"
-    if record.is_file() and json.loads(record.read_text()).get("finished"):
+    done = json.loads(record.read_text()) if record.is_file() else {}
+    if done.get("finished"):
+        spec = teacher if teacher == "explicit-lsd" else f"{EXPLICIT_LEARNED}{segmenter}"
+        level, now = done.get("teacher_safe_level", LEVEL_BEFORE_RECORDED), planned_safe_level(spec)
+        if level != now:
+            raise ConfigError(
+                f"{str(run)!r} holds a copy of {teacher} at the safe level {level!r}, which now "
+                f"plans at {now!r}; choose another --out"
+            )
         _log(f"reusing {run / 'model.zip'}")
         return
     if run.exists():

@@ -493,3 +493,20 @@ def test_tiny_study_trains_its_models_as_ray_trials(tmp_path, monkeypatch, capsy
     for run in ("seed0-ft", "seed1-ft"):
         record = json.loads((tmp_path / "tiny" / "trained" / run / "run.json").read_text())
         assert record["finished"]["num_timesteps"] >= 128
+
+
+def test_a_finished_copy_is_reused_only_at_the_level_its_teacher_plans_at(tmp_path):
+    from safeland.agents.explicit_learned import SAFE_LEVEL
+
+    job = bench.TrainJob("urban:0-1", 0, tmp_path, EnvConfig(), progress=False)
+    run = tmp_path / "copy"
+    run.mkdir()
+    record = {"finished": {"states": 1}}  # a copy from before levels were recorded: at 0.5
+    (run / "run.json").write_text(json.dumps(record))
+    bench.distill_run(None, run, job, tmp_path / "s.pt", None, "explicit-lsd")  # 0.5 still
+    with pytest.raises(ConfigError, match="at the safe level 0.5, which now plans at 0.7"):
+        bench.distill_run(None, run, job, tmp_path / "s.pt", None, "explicit-learned")
+    record["teacher_safe_level"] = SAFE_LEVEL
+    (run / "run.json").write_text(json.dumps(record))
+    bench.distill_run(None, run, job, tmp_path / "s.pt", None, "explicit-learned")  # reused
+    assert json.loads((run / "run.json").read_text()) == record
