@@ -23,14 +23,15 @@ __all__ = ["ExplicitLearnedAgent", "SAFE_LEVEL"]
 SAFE_LEVEL = 0.7
 """The detector's predicted safe fraction from which a cell counts as safe ground.
 
-A detector's probabilities are not the true mask's fractions: on ground unlike its training
-the shipped one rates safe and unsafe ground alike near 0.5 (sunlit real ground 0.45, sunlit
-crowns 0.32), so a cell at 0.5 is not one it trusts. With the planner's patience bounded, a
-stricter level costs no timeouts (once patience runs out the level relaxes to the best ground
-it sees), and on the shipped detector 0.6-0.8 land more of the families' validation seeds
-(2000-2049) than 0.5 (254/300): 267, 263, 261; 0.3 lands 245, 0.9 256. 0.7 was kept: the
-validation plateau's middle, and of its levels the most on the real orthophotos
-(README, "Real orthophotos"). Until this constant the level was 0.5."""
+A detector's probabilities are no safe fractions on ground unlike its training: the shipped
+one rates real safe ground in sun at 0.45 on average and real tree crowns in sun at 0.32, so
+a cell at 0.5 is one it hardly tells apart. With the planner's patience bounded a stricter
+level costs no timeouts (once patience runs out the level relaxes to the best ground in
+view). On the shipped detector, levels 0.6-0.8 land more of the families' validation seeds
+(2000-2049, 300 episodes) than 0.5's 254: 267, 263, 261 (0.3: 245, 0.9: 256). 0.7 is that
+plateau's middle; the real orthophotos, on which no detector trained, decided between it and
+0.6 (436 against 408 of 550; README, "A stricter safe level"). Until this constant the level
+was 0.5."""
 
 
 class ExplicitLearnedAgent(ExplicitLSDAgent):
