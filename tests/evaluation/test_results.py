@@ -158,3 +158,9 @@ def test_a_planners_evaluation_records_its_safe_level_and_is_reused_only_at_it(t
     assert recorded_summary(*again, SAFE_LEVEL) is None
     just = write_result(evaluate(make_agent("just-land"), cfg, ev, progress=False), tmp_path / "j")
     assert read_summary(just)["safe_level"] is None
+    assert read_result(out).safe_level is None  # the key removed above reads as none recorded
+    for bad in ("0.7", 2.0, True):
+        summary["safe_level"] = bad
+        (out / "summary.json").write_text(json.dumps(summary))
+        with pytest.raises(ValueError, match=r"summary.json.*safe_level must be null or a number"):
+            read_result(out)

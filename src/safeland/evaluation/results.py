@@ -264,9 +264,8 @@ def recorded_summary(
     without one, a file newer than it: trained again since), or when ``safe_level`` (the
     level an explicit planner would fly at, its ``safe_level``; None for other agents) is not
     the level it recorded (a summary without one: :data:`LEVEL_BEFORE_RECORDED`). ConfigError
-    when it was
-    recorded for another scene set, episode count, seed, action mode or patience (the setting
-    as the evaluation records it, a model's deployed bound for None:
+    when it was recorded for another scene set, episode count, seed, action mode or patience
+    (the setting as the evaluation records it, a model's deployed bound for None:
     :func:`~safeland.agents.recorded_patience`), or, given ``config`` (the env config the
     evaluation would fly in, :func:`~safeland.evaluation.runner.flown_config`), in another
     env config: a resumed study must not mix evaluations."""
@@ -425,6 +424,14 @@ def read_result(directory: str | Path) -> EvaluationResult:
             raise ConfigError(f"backend must be a backend's name, got {backend!r}")
     except ConfigError as exc:
         raise ConfigError(f"result file {str(path)!r}: {exc}") from None
+    level = summary.get("safe_level")
+    if level is not None and not (
+        isinstance(level, (int, float)) and not isinstance(level, bool) and 0 < level <= 1
+    ):
+        raise ConfigError(
+            f"result file {str(directory / 'summary.json')!r}: safe_level must be null or a "
+            f"number in (0, 1], got {level!r}"
+        )
     steps, offsets, episodes = _read_trajectories(directory / "trajectories.npz")
     return EvaluationResult(
         agent=summary["agent"],
@@ -435,7 +442,7 @@ def read_result(directory: str | Path) -> EvaluationResult:
         offsets=offsets,
         backend=backend,
         model_sha256=summary.get("model_sha256"),
-        safe_level=summary.get("safe_level"),
+        safe_level=None if level is None else float(level),
     )
 
 
