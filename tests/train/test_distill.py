@@ -107,7 +107,7 @@ def test_distill_refuses_a_teacher_it_cannot_build(tmp_path):
         distill(TINY, tmp_path / "b", schedule=SCHEDULE, teacher="oracle")
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
     for bad in (0.0, 1.5, float("nan"), True):
-        with pytest.raises(ConfigError, match=r"teacher_level must be a number in \(0, 1\]"):
+        with pytest.raises(ConfigError, match=r"\(--teacher-level\) must be a number in \(0, 1\]"):
             distill(TINY, tmp_path / "c", schedule=SCHEDULE, teacher_level=bad)
     assert not (tmp_path / "c").exists()
 

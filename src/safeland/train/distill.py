@@ -384,7 +384,9 @@ def distill(
         and not isinstance(teacher_level, bool)
         and 0.0 < teacher_level <= 1.0
     ):
-        raise ConfigError(f"teacher_level must be a number in (0, 1], got {teacher_level!r}")
+        raise ConfigError(
+            f"teacher_level (--teacher-level) must be a number in (0, 1], got {teacher_level!r}"
+        )
     out = Path(out)
     if out.exists() and any(out.iterdir()):
         raise FileExistsError(f"--out {str(out)!r} is not empty; choose another folder")
