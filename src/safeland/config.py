@@ -96,6 +96,13 @@ def is_patience(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and value >= 0
 
 
+def is_safe_level(value: Any) -> bool:
+    """Whether ``value`` is a planner's safe level: a number in (0, 1], the fraction of a cell
+    from which it counts as safe (``safe_level`` of the explicit planners, a teacher's level,
+    an evaluation's record of it)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value <= 1
+
+
 NO_PATIENCE = "off"
 """The patience setting that flies every agent unbounded: a model's deployed bound and the
 explicit planners' own are lifted (:attr:`EvaluationConfig.patience`)."""

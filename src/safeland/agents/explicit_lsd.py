@@ -24,7 +24,14 @@ import numpy as np
 from safeland.agents.base import Agent
 from safeland.agents.baselines import flare_descent
 from safeland.agents.patience import bound_patience, check_patience
-from safeland.config import CameraConfig, DynamicsConfig, EnvConfig, FlareConfig, MotionConfig
+from safeland.config import (
+    CameraConfig,
+    DynamicsConfig,
+    EnvConfig,
+    FlareConfig,
+    MotionConfig,
+    is_safe_level,
+)
 from safeland.sim.distance import distance_to_unsafe
 from safeland.sim.dynamics import ACTION_DIM
 
@@ -95,7 +102,7 @@ class ExplicitLSDAgent(Agent):
         super().__init__(seed)
         self.camera = camera or CameraConfig()
         self.motion = motion or MotionConfig()
-        if not 0.0 < safe_level <= 1.0:
+        if not is_safe_level(safe_level):
             raise ValueError(f"safe_level must be in (0, 1], got {safe_level!r}")
         if not 0.0 < min_level <= safe_level:
             raise ValueError(

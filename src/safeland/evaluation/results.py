@@ -32,6 +32,7 @@ from safeland.config import (
     EnvConfig,
     EvaluationConfig,
     from_mapping,
+    is_safe_level,
     load_json,
     read_user_text,
 )
@@ -288,7 +289,7 @@ def recorded_summary(
             return None
     if safe_level is not None:
         level = summary.get("safe_level", LEVEL_BEFORE_RECORDED)
-        if not isinstance(level, (int, float)) or float(level) != float(safe_level):
+        if not is_safe_level(level) or float(level) != float(safe_level):
             return None  # flown at another level: fly it again
     recorded = (summary.get("scene"), summary.get("episodes"), summary.get("seed"),
                 summary.get("deterministic", True), summary.get("patience"))  # fmt: skip
@@ -425,9 +426,7 @@ def read_result(directory: str | Path) -> EvaluationResult:
     except ConfigError as exc:
         raise ConfigError(f"result file {str(path)!r}: {exc}") from None
     level = summary.get("safe_level")
-    if level is not None and not (
-        isinstance(level, (int, float)) and not isinstance(level, bool) and 0 < level <= 1
-    ):
+    if level is not None and not is_safe_level(level):
         raise ConfigError(
             f"result file {str(directory / 'summary.json')!r}: safe_level must be null or a "
             f"number in (0, 1], got {level!r}"

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from safeland.config import ConfigError, EnvConfig
+from safeland.config import ConfigError, EnvConfig, is_safe_level
 from safeland.sim.scenes.make import scene_cache_note
 from safeland.train.presets import TrainPreset
 
@@ -379,11 +379,7 @@ def distill(
             "teacher 'explicit-learned' plans on a learned detector's mask: give its file "
             "(--segmenter FILE.pt)"
         )
-    if teacher_level is not None and not (
-        isinstance(teacher_level, (int, float))
-        and not isinstance(teacher_level, bool)
-        and 0.0 < teacher_level <= 1.0
-    ):
+    if teacher_level is not None and not is_safe_level(teacher_level):
         raise ConfigError(
             f"teacher_level (--teacher-level) must be a number in (0, 1], got {teacher_level!r}"
         )
