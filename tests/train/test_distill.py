@@ -151,3 +151,84 @@ def test_a_teacher_on_the_students_detector_serves_both_with_one_pass(tmp_path):
     np.testing.assert_allclose(shared["probability"], own["probability"], atol=1e-3)
     assert shared["probability"].dtype == np.float16
     np.testing.assert_array_equal(teacher.act_on_prediction(obs, p), teacher.predict(obs)[0])
+
+
+@pytest.mark.parametrize("k", range(8))
+def test_a_turned_view_turns_the_planners_action(k):
+    from safeland.agents.explicit_lsd import ExplicitLSDAgent
+    from safeland.train.distill import turn_lattice_action, turn_view
+
+    planner = ExplicitLSDAgent(patience=None)
+    maps, rows = [], []
+    for r in range(1, 14):  # one 3 x 3 safe block anywhere: a single farthest point
+        for c in range(1, 14):
+            m = np.zeros((16, 16), np.float32)
+            m[r - 1 : r + 2, c - 1 : c + 2] = 1.0
+            maps.append(m)
+            rows.append((r, c))
+    maps = np.stack(maps)
+    obs = {"altitude": np.full((len(maps), 1), 6.0, np.float32)}
+    plain = planner.plan_actions(obs, len(maps), maps, 0.5)[0]
+    turned = planner.plan_actions(obs, len(maps), np.ascontiguousarray(turn_view(maps, k)), 0.5)
+    assert len(set(plain.tolist())) > 9  # the blocks ask for many different moves
+    np.testing.assert_array_equal(turned[0], turn_lattice_action(plain, k))
+
+
+def test_turning_an_action_is_a_bijection_that_keeps_the_vertical_move():
+    from safeland.train.distill import SYMMETRIES, turn_lattice_action
+
+    actions = np.arange(27)
+    images = [turn_lattice_action(actions, k) for k in range(SYMMETRIES)]
+    assert len({tuple(a.tolist()) for a in images}) == SYMMETRIES  # eight distinct maps
+    for a in images:
+        assert sorted(a.tolist()) == list(range(27))
+        np.testing.assert_array_equal(a % 3, actions % 3)
+
+
+def test_symmetry_is_refused_where_a_turn_does_not_turn_the_label(tmp_path):
+    from safeland.config import EnvConfig
+
+    schedule = DistillConfig(iterations=1, steps_per_iteration=4, symmetry=True)
+    with pytest.raises(ConfigError, match=r"--symmetry.*'segmenter' encoder"):
+        distill(TINY, tmp_path / "a", schedule=schedule, progress=False)
+    world = EnvConfig().replace(motion__action_frame="world")
+    with pytest.raises(ConfigError, match="action_frame 'world'"):
+        distill(TINY.replace(encoder="segmenter"), tmp_path / "b", config=world,
+                schedule=schedule, segmenter="unused.pt", progress=False)  # fmt: skip
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    with pytest.raises(ConfigError, match="DistillConfig.symmetry must be True or False"):
+        DistillConfig(symmetry=1)
+
+
+def test_distill_cli_symmetry_fits_turned_states(tmp_path):
+    pytest.importorskip("torch")
+    from safeland.train.segmenter import SafeGroundNet, SegmenterArch, save_segmenter
+
+    seg = save_segmenter(
+        SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), tmp_path / "s.pt", {}
+    )
+    out = tmp_path / "run"
+    argv = [
+        "distill", "--out", str(out), "--segmenter", str(seg), "--teacher", "explicit-learned",
+        "--iterations", "3", "--steps-per-iteration", "8", "--hp", "num_envs=4",
+        "--hp", "batch_size=32", "--hp", "torch_threads=1", "--symmetry", "--no-progress",
+    ]  # fmt: skip
+    assert main(argv) == 0
+    record = json.loads((out / "run.json").read_text())
+    assert record["schedule"]["symmetry"] is True and len(record["rounds"]) == 3
+
+
+def test_turned_rows_turn_maps_and_labels_together():
+    from safeland.train.distill import _turned, turn_lattice_action, turn_view
+
+    rng = np.random.default_rng(3)
+    maps = rng.random((64, 1, 16, 16)).astype(np.float16)
+    rows = {"probability": maps, "altitude": np.ones((64, 1), np.float32),
+            "action": rng.integers(0, 27, 64)}  # fmt: skip
+    out = _turned(rows, np.random.default_rng(7))
+    k = np.random.default_rng(7).integers(0, 8, 64)  # the same draws
+    assert len(set(k.tolist())) > 4
+    for i in range(64):
+        np.testing.assert_array_equal(out["probability"][i], turn_view(maps[i], k[i]))
+        assert out["action"][i] == turn_lattice_action(rows["action"][i], k[i])
+    np.testing.assert_array_equal(out["altitude"], rows["altitude"])

@@ -54,6 +54,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--epochs", type=float, default=None, help="fit size per round in data-set passes (2)"
     )
     parser.add_argument(
+        "--symmetry",
+        action="store_true",
+        help="fit each stored state in a random one of the eight turns and mirror images of "
+        "its view, the teacher's action turned to match (needs --segmenter, body-frame "
+        "lattice moves)",
+    )
+    parser.add_argument(
         "--hp", action="append", default=[], metavar="FIELD=VALUE", help="preset field"
     )
     parser.add_argument(
@@ -88,6 +95,8 @@ def run(args: argparse.Namespace) -> int:
         )
         if v is not None
     }
+    if args.symmetry:
+        schedule["symmetry"] = True
     result = distill(
         preset,
         args.out,

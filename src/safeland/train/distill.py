@@ -67,6 +67,13 @@ class DistillConfig:
     """Adam's learning rate, decaying linearly to 10 % of it at the last round."""
     beta_decay: float = 0.5
     """beta_i = beta_decay ** i: the share of teacher actions executed in round i."""
+    symmetry: bool = False
+    """Fit each sampled state in one of the eight rotations and mirror images of its view,
+    drawn at random, with the teacher's action turned and mirrored to match
+    (:func:`turn_lattice_action`). The explicit planners' rule is equivariant under these
+    (a turned view turns its target), so this multiplies the data set by eight without new
+    labels. Needs a student that stores its detector's map (the ``segmenter`` encoder)
+    and body-frame moves (``motion.action_frame='body'``)."""
 
     def __post_init__(self) -> None:
         for name in ("iterations", "steps_per_iteration", "capacity", "max_fit_samples"):
@@ -86,6 +93,56 @@ class DistillConfig:
                 "DistillConfig.learning_rate must be a finite number > 0, "
                 f"got {self.learning_rate!r}"
             )
+        if not isinstance(self.symmetry, bool):
+            raise ConfigError(
+                f"DistillConfig.symmetry must be True or False, got {self.symmetry!r}"
+            )
+
+
+SYMMETRIES = 8
+"""The eight turns and mirror images of a square view (the dihedral group of the square)."""
+
+
+def turn_view(view: np.ndarray, k: int) -> np.ndarray:
+    """View ``(..., H, W)`` under symmetry ``k`` in ``range(SYMMETRIES)``: transposed when
+    bit 2 is set, then mirrored left-right (bit 0), then top-bottom (bit 1)."""
+    if k & 4:
+        view = np.swapaxes(view, -1, -2)
+    if k & 1:
+        view = view[..., ::-1]
+    if k & 2:
+        view = view[..., ::-1, :]
+    return view
+
+
+def turn_lattice_action(action: np.ndarray, k: int) -> np.ndarray:
+    """Lattice actions ``9 (dx + 1) + 3 (dy + 1) + (dz + 1)`` in the body frame (x image right,
+    y image up) under symmetry ``k`` of :func:`turn_view`: transposing the view swaps the
+    axes and flips both (x' = -y, y' = -x), a left-right mirror flips x, a top-bottom mirror
+    flips y; the vertical move stays."""
+    action = np.asarray(action, dtype=np.int64)
+    dx, dy, dz = action // 9 - 1, (action // 3) % 3 - 1, action % 3 - 1
+    if k & 4:
+        dx, dy = -dy, -dx
+    if k & 1:
+        dx = -dx
+    if k & 2:
+        dy = -dy
+    return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)
+
+
+def _turned(rows: dict[str, np.ndarray], rng) -> dict[str, np.ndarray]:
+    """``rows`` (stored maps ``probability`` and ``action`` labels) each under a random one
+    of the :data:`SYMMETRIES`."""
+    k = rng.integers(0, SYMMETRIES, len(rows["action"]))
+    maps = np.empty_like(rows["probability"])
+    actions = np.empty_like(rows["action"])
+    for j in range(SYMMETRIES):
+        sel = k == j
+        if sel.any():
+            maps[sel] = turn_view(rows["probability"][sel], j)
+            actions[sel] = turn_lattice_action(rows["action"][sel], j)
+    return {**rows, "probability": maps, "action": actions}
 
 
 @dataclass
@@ -221,8 +278,12 @@ def _collect(venv, obs, teacher, student, data, steps, beta, rng) -> tuple[Any, 
     return obs, {"agreement": agree / max(total, 1), "success": landed / max(ended, 1)}
 
 
-def _fit(student: _Student, optimizer, data: _Reservoir, samples: int, batch: int, rng) -> float:
-    """Cross-entropy steps of the student's action distribution on the data set's labels."""
+def _fit(
+    student: _Student, optimizer, data: _Reservoir, samples: int, batch: int, rng,
+    symmetry: bool = False,
+) -> float:  # fmt: skip
+    """Cross-entropy steps of the student's action distribution on the data set's labels,
+    each state under a random symmetry (:func:`_turned`) when ``symmetry``."""
     import torch
 
     policy = student.policy
@@ -230,6 +291,8 @@ def _fit(student: _Student, optimizer, data: _Reservoir, samples: int, batch: in
     losses = []
     for _ in range(max(samples // batch, 1)):
         rows = data.sample(rng.integers(0, data.size, batch))
+        if symmetry:
+            rows = _turned(rows, rng)
         dist = student.distribution(rows)
         loss = -dist.log_prob(torch.as_tensor(rows["action"])).mean()
         optimizer.zero_grad(set_to_none=True)
@@ -315,6 +378,26 @@ def _make_teacher(name: str, env_config: EnvConfig, segmenter: str | None, level
                                 **kwargs)  # fmt: skip
 
 
+def _check_symmetry(preset: TrainPreset, env_config: EnvConfig) -> None:
+    """Refuse :attr:`DistillConfig.symmetry` where turning a stored state does not turn its
+    label exactly: a student that stores images (a rendered view's lighting has a direction),
+    or moves along world axes or in the continuous task (a turned view needs a turned
+    heading)."""
+    if preset.encoder != "segmenter":
+        raise ConfigError(
+            "DistillConfig.symmetry (--symmetry) needs a student on a frozen detector (the "
+            f"'segmenter' encoder, --segmenter FILE.pt); preset {preset.name!r} has encoder "
+            f"{preset.encoder!r}"
+        )
+    motion = env_config.motion
+    if motion.action_frame != "body" or motion.action_space != "lattice":
+        raise ConfigError(
+            "DistillConfig.symmetry (--symmetry) needs lattice moves in the body frame "
+            "(motion__action_frame=body, motion__action_space=lattice); got action_frame "
+            f"{motion.action_frame!r}, action_space {motion.action_space!r}"
+        )
+
+
 def _rounds(model, venv, teacher, seed, schedule, save, progress) -> tuple[int, float]:
     """DAgger's collect-and-fit rounds; ``save(row)`` after each. Returns ``(states seen,
     last round's agreement)``."""
@@ -336,7 +419,8 @@ def _rounds(model, venv, teacher, seed, schedule, save, progress) -> tuple[int, 
         for group in optimizer.param_groups:
             group["lr"] = schedule.learning_rate * (1.0 - 0.9 * i / max(schedule.iterations - 1, 1))
         samples = min(int(schedule.epochs * data.size), schedule.max_fit_samples)
-        loss = _fit(student, optimizer, data, samples, schedule.batch_size, rng)
+        loss = _fit(student, optimizer, data, samples, schedule.batch_size, rng,
+                    schedule.symmetry)  # fmt: skip
         row = {"round": i, "beta": round(beta, 4), "states": data.seen, "loss": round(loss, 4),
                **{k: round(v, 4) for k, v in stats.items()},
                "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
@@ -387,6 +471,8 @@ def distill(
     if out.exists() and any(out.iterdir()):
         raise FileExistsError(f"--out {str(out)!r} is not empty; choose another folder")
     env_config = training_env_config(config, preset.reward)
+    if schedule.symmetry:
+        _check_symmetry(preset, env_config)
     cache_note = scene_cache_note(env_config.scene)
     if cache_note is not None:
         print(f"safeland distill: note: {cache_note}", file=sys.stderr)
