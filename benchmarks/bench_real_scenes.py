@@ -15,10 +15,11 @@ and the other outcomes.
 
 The default agents are the references and the shipped models: explicit-lsd on the true
 mask, just-land, the pixel policy ``fast-scenes-64.zip``, the planner on the shipped
-detector (``explicit-learned:segmenter-scenes-64.pt``) and the shipped policy
-``segmenter-copy-ppo-64.zip``. Each evaluation is written to ``OUT/AGENT/SCENE`` and reused by
-a later run with the same episodes, seed, action mode, patience and env config (``--env``) and
-the same model file (its SHA-256), so an interrupted run resumes where it stopped.
+detector (``explicit-learned:segmenter-scenes-64.pt``) and the shipped policies
+``segmenter-copy-ppo-64.zip`` and ``segmenter-copy-64.zip``. Each evaluation is written to
+``OUT/AGENT/SCENE`` and reused by a later run with the same episodes, seed, action mode,
+patience and env config (``--env``) and the same model file (its SHA-256), so an
+interrupted run resumes where it stopped.
 ``--patience STEPS`` flies every agent with its patience bounded (``safeland evaluate
 --patience``): after STEPS steps without descending it descends every step; ``--patience
 off`` flies every agent unbounded. Without it each agent flies as built (the planners with
@@ -51,6 +52,7 @@ AGENTS = (
     str(_DATA / "fast-scenes-64.zip"),
     f"explicit-learned:{_DATA / 'segmenter-scenes-64.pt'}",
     str(_DATA / "segmenter-copy-ppo-64.zip"),
+    str(_DATA / "segmenter-copy-64.zip"),
 )
 OUTCOMES = ("collision", "unsafe-landing", "timeout")
 

@@ -54,3 +54,20 @@ def test_shipped_copy_ppo_policy_records_its_detector_and_lands_on_held_out_urba
     config = EnvConfig().replace(scene__name="urban:1000-1049")  # disjoint from training
     result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
     assert result.summary()["success_rate"] >= 0.7  # 9 of 10 measured; just-land: 13 of 50
+
+
+def test_shipped_symmetric_copy_records_its_detector_and_lands_on_held_out_urban_scenes():
+    meta = json.loads((DATA / "segmenter-copy-64.json").read_text())
+    from safeland.agents import deployed_patience
+    from safeland.agents.detector import file_sha256
+
+    assert file_sha256(DATA / meta["model"]) == meta["sha256"]
+    segmenter = json.loads((DATA / "segmenter-scenes-64.json").read_text())
+    assert meta["segmenter_sha256"] == segmenter["sha256"]  # the shipped detector, inside
+    assert meta["train_scenes"] == segmenter["train_scenes"]
+    assert "--symmetry" in meta["commands"][1] and meta["teacher_safe_level"] == 0.7
+    assert deployed_patience(DATA / meta["model"]) == 60
+    agent = make_agent(DATA / meta["model"])
+    config = EnvConfig().replace(scene__name="urban:1000-1049")  # disjoint from training
+    result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
+    assert result.summary()["success_rate"] >= 0.7  # 9 of 10 measured; just-land: 13 of 50
