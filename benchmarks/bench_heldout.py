@@ -32,7 +32,9 @@ for 5 M steps, then 2.5 M more from that model with the learning rate decaying l
 scenes (as ``safeland train-segmenter``, 6-8 minutes on 2 cores), evaluated as the agent
 ``explicit-learned:FILE.pt``. ``segmenter-dagger`` distils explicit-lsd into a policy on such
 a segmenter, ``segmenter-copy`` distils explicit-learned on the same segmenter (a teacher the
-student can copy, about 10 minutes), ``segmenter-copy-ppo`` fine-tunes that student by PPO
+student can copy, about 10 minutes; ``segmenter-copy-symmetric`` fits it in eight
+orientations of each view, the shipped ``segmenter-copy-64.json``'s commands),
+``segmenter-copy-ppo`` fine-tunes that student by PPO
 (300,000 steps, the critic warmed up first, selection on seeds 2000-2049 of the trained
 families; the shipped ``segmenter-copy-ppo-64.json``'s commands), ``segmenter-ppo`` trains
 the ``fast-segmenter`` preset (PPO) on it; each evaluates ``explicit-learned`` on the same
@@ -355,18 +357,20 @@ def distill_run(preset, run: Path, job: TrainJob, segmenter: Path, schedule, tea
 
 def segmenter_dagger(
     name: str = "segmenter-dagger", segmenter_steps: int = 2000, iterations: int = 16,
-    epochs: float = 4.0, teacher: str = "explicit-lsd",
+    epochs: float = 4.0, teacher: str = "explicit-lsd", symmetry: bool = False,
 ) -> Recipe:  # fmt: skip
     """The distillation recipe: a safe-ground segmenter trained on rendered views of the job's
     scenes (``safeland train-segmenter``), then an image-only student on that frozen encoder
     distilled by DAgger (``safeland distill``) from ``teacher``: explicit-lsd on the
     ground-truth mask (privileged), or explicit-learned, the same planner on the job's own
-    segmenter (which the student can copy exactly)."""
+    segmenter (which the student can copy exactly); with ``symmetry`` each stored state is
+    fitted in a random one of its view's eight orientations (``safeland distill
+    --symmetry``)."""
     from safeland.train.distill import DistillConfig
     from safeland.train.presets import train_preset
 
     preset = train_preset("fast").replace(encoder="segmenter", torch_threads=1, numba_threads=1)
-    schedule = DistillConfig(iterations=iterations, epochs=epochs)
+    schedule = DistillConfig(iterations=iterations, epochs=epochs, symmetry=symmetry)
 
     def run_dirs(job: TrainJob) -> list[Path]:
         return [job.out / f"seed{job.seed}-dagger"]
@@ -377,6 +381,8 @@ def segmenter_dagger(
         distill_run(preset, run_dirs(job)[0], job, seg, schedule, teacher)
 
     description = f"segmenter {segmenter_steps} steps + DAgger {iterations} rounds from {teacher}"
+    if symmetry:
+        description += " in eight orientations"
     return Recipe(name, description, run_dirs, train, explicit_learned_beside,
                   trains_segmenter=True)  # fmt: skip
 
@@ -461,6 +467,7 @@ RECIPES: dict[str, Recipe] = {
         fast_finetune(),
         segmenter_dagger(),
         segmenter_dagger("segmenter-copy", teacher="explicit-learned"),
+        segmenter_dagger("segmenter-copy-symmetric", teacher="explicit-learned", symmetry=True),
         segmenter_copy_ppo(),
         explicit_learned(),
         segmenter_ppo(),

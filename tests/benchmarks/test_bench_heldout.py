@@ -250,6 +250,7 @@ def test_given_models_get_one_directory_each(tmp_path):
     ("name", "run", "described"),
     [("segmenter-dagger", "seed3-dagger", "DAgger 16 rounds from explicit-lsd"),
      ("segmenter-copy", "seed3-dagger", "DAgger 16 rounds from explicit-learned"),
+     ("segmenter-copy-symmetric", "seed3-dagger", "explicit-learned in eight orientations"),
      ("segmenter-ppo", "seed3-ppo", "PPO `fast-segmenter` 1.5 M"),
      ("segmenter-copy-ppo", "seed3-ppo", "from explicit-learned + PPO 0.3 M")],
 )  # fmt: skip
@@ -305,6 +306,20 @@ def test_the_copy_recipe_selects_on_other_seeds_of_the_trained_families():
     recipe = bench.RECIPES["segmenter-copy-ppo"]
     job = bench.TrainJob("meadow:0-1", 3, Path("/j"), EnvConfig())
     assert recipe.run_dirs(job) == [Path("/j/seed3-dagger"), Path("/j/seed3-ppo")]
+
+
+@pytest.mark.slow
+def test_tiny_symmetric_copy_study_fits_its_states_in_eight_orientations(
+    tmp_path, monkeypatch, capsys
+):
+    pytest.importorskip("torch")
+    tiny = bench.segmenter_dagger("tiny", segmenter_steps=2, iterations=1, epochs=1.0,
+                                  teacher="explicit-learned", symmetry=True)  # fmt: skip
+    monkeypatch.setitem(bench.RECIPES, "tiny", tiny)
+    assert bench.main(_tiny_meadow_study(tmp_path)) == 0
+    copy = json.loads((tmp_path / "tiny" / "trained" / "seed0-dagger" / "run.json").read_text())
+    assert copy["teacher"] == "explicit-learned" and copy["finished"]
+    assert copy["schedule"]["symmetry"] is True
 
 
 @pytest.mark.slow
