@@ -19,6 +19,13 @@ TINY = train_preset("fast").replace(
 SCHEDULE = DistillConfig(iterations=3, steps_per_iteration=8, capacity=64, batch_size=16)
 
 
+def _tiny_segmenter(path):
+    """A fresh detector of the smallest architecture, saved to ``path``."""
+    from safeland.train.segmenter import SafeGroundNet, SegmenterArch, save_segmenter
+
+    return save_segmenter(SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), path, {})
+
+
 def test_reservoir_keeps_a_uniform_sample_once_full():
     rng = np.random.default_rng(0)
     r = _Reservoir(100, {"action": ((), np.int64)}, rng)
@@ -57,11 +64,7 @@ def test_distill_writes_a_loadable_run(tmp_path):
 
 def test_distill_cli_with_a_segmenter_student(tmp_path, capsys):
     torch = pytest.importorskip("torch")
-    from safeland.train.segmenter import SafeGroundNet, SegmenterArch, save_segmenter
-
-    seg = save_segmenter(
-        SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), tmp_path / "s.pt", {}
-    )
+    seg = _tiny_segmenter(tmp_path / "s.pt")
     out = tmp_path / "run"
     argv = [
         "distill", "--out", str(out), "--segmenter", str(seg), "--iterations", "2",
@@ -81,11 +84,7 @@ def test_distill_cli_with_a_segmenter_student(tmp_path, capsys):
 
 def test_distill_copies_the_planner_on_a_learned_detector(tmp_path):
     pytest.importorskip("torch")
-    from safeland.train.segmenter import SafeGroundNet, SegmenterArch, save_segmenter
-
-    seg = save_segmenter(
-        SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), tmp_path / "s.pt", {}
-    )
+    seg = _tiny_segmenter(tmp_path / "s.pt")
     preset = TINY.replace(encoder="segmenter")
     out = tmp_path / "run"
     distill(preset, out, schedule=SCHEDULE, segmenter=str(seg), teacher="explicit-learned",
@@ -202,11 +201,7 @@ def test_symmetry_is_refused_where_a_turn_does_not_turn_the_label(tmp_path):
 
 def test_distill_cli_symmetry_fits_turned_states(tmp_path):
     pytest.importorskip("torch")
-    from safeland.train.segmenter import SafeGroundNet, SegmenterArch, save_segmenter
-
-    seg = save_segmenter(
-        SafeGroundNet(SegmenterArch(stem=4, width=8, dilations=(1,))), tmp_path / "s.pt", {}
-    )
+    seg = _tiny_segmenter(tmp_path / "s.pt")
     out = tmp_path / "run"
     argv = [
         "distill", "--out", str(out), "--segmenter", str(seg), "--teacher", "explicit-learned",

@@ -42,32 +42,24 @@ def test_shipped_segmenter_drives_explicit_learned_on_held_out_urban_scenes():
     assert result.summary()["success_rate"] >= 0.6  # 8 of 10 measured; just-land: 13 of 50
 
 
-def test_shipped_copy_ppo_policy_records_its_detector_and_lands_on_held_out_urban_scenes():
-    meta = json.loads((DATA / "segmenter-copy-ppo-64.json").read_text())
-    from safeland.agents.detector import file_sha256
-
-    assert file_sha256(DATA / meta["model"]) == meta["sha256"]
-    segmenter = json.loads((DATA / "segmenter-scenes-64.json").read_text())
-    assert meta["segmenter_sha256"] == segmenter["sha256"]  # the shipped detector, inside
-    assert meta["train_scenes"] == segmenter["train_scenes"]
-    agent = make_agent(DATA / meta["model"])
-    config = EnvConfig().replace(scene__name="urban:1000-1049")  # disjoint from training
-    result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
-    assert result.summary()["success_rate"] >= 0.7  # 9 of 10 measured; just-land: 13 of 50
-
-
-def test_shipped_symmetric_copy_records_its_detector_and_lands_on_held_out_urban_scenes():
-    meta = json.loads((DATA / "segmenter-copy-64.json").read_text())
+@pytest.mark.parametrize("name", ["segmenter-copy-ppo-64", "segmenter-copy-64"])
+def test_shipped_detector_policy_records_its_detector_and_lands_on_held_out_urban_scenes(name):
     from safeland.agents import deployed_patience
     from safeland.agents.detector import file_sha256
 
+    meta = json.loads((DATA / f"{name}.json").read_text())
     assert file_sha256(DATA / meta["model"]) == meta["sha256"]
     segmenter = json.loads((DATA / "segmenter-scenes-64.json").read_text())
     assert meta["segmenter_sha256"] == segmenter["sha256"]  # the shipped detector, inside
     assert meta["train_scenes"] == segmenter["train_scenes"]
-    assert "--symmetry" in meta["commands"][1] and meta["teacher_safe_level"] == 0.7
     assert deployed_patience(DATA / meta["model"]) == 60
     agent = make_agent(DATA / meta["model"])
     config = EnvConfig().replace(scene__name="urban:1000-1049")  # disjoint from training
     result = evaluate(agent, config, EvaluationConfig(episodes=10, seed=1), progress=False)
-    assert result.summary()["success_rate"] >= 0.7  # 9 of 10 measured; just-land: 13 of 50
+    assert result.summary()["success_rate"] >= 0.7  # 9 of 10 measured for both; just-land: 13
+
+
+def test_the_symmetric_copy_records_how_it_was_distilled():
+    meta = json.loads((DATA / "segmenter-copy-64.json").read_text())
+    assert "--symmetry" in meta["commands"][1] and meta["schedule"]["symmetry"] is True
+    assert meta["teacher"] == "explicit-learned" and meta["teacher_safe_level"] == 0.7
