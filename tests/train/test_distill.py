@@ -158,13 +158,12 @@ def test_a_turned_view_turns_the_planners_action(k):
     from safeland.train.distill import turn_lattice_action, turn_view
 
     planner = ExplicitLSDAgent(patience=None)
-    maps, rows = [], []
+    maps = []
     for r in range(1, 14):  # one 3 x 3 safe block anywhere: a single farthest point
         for c in range(1, 14):
             m = np.zeros((16, 16), np.float32)
             m[r - 1 : r + 2, c - 1 : c + 2] = 1.0
             maps.append(m)
-            rows.append((r, c))
     maps = np.stack(maps)
     obs = {"altitude": np.full((len(maps), 1), 6.0, np.float32)}
     plain = planner.plan_actions(obs, len(maps), maps, 0.5)[0]

@@ -120,8 +120,9 @@ def turn_lattice_action(action: np.ndarray, k: int) -> np.ndarray:
     y image up) under symmetry ``k`` of :func:`turn_view`: transposing the view swaps the
     axes and flips both (x' = -y, y' = -x), a left-right mirror flips x, a top-bottom mirror
     flips y; the vertical move stays."""
-    action = np.asarray(action, dtype=np.int64)
-    dx, dy, dz = action // 9 - 1, (action // 3) % 3 - 1, action % 3 - 1
+    from safeland.sim.motion import LATTICE
+
+    dx, dy, dz = np.moveaxis(LATTICE[np.asarray(action, dtype=np.int64)], -1, 0)
     if k & 4:
         dx, dy = -dy, -dx
     if k & 1:
